@@ -1,0 +1,2 @@
+//! `deform`: the operator's tool.
+fn main() {}

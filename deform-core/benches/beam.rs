@@ -1,0 +1,4 @@
+//! Beam benchmarks (divan).
+fn main() {
+    divan::main();
+}

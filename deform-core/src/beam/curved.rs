@@ -1,0 +1,1 @@
+//! Circular cantilever (in progress).

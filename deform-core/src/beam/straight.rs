@@ -1,0 +1,1 @@
+//! Straight cantilever (in progress).

@@ -1,0 +1,1 @@
+//! Beam kernel tests: curved (exact and thin) and straight cantilevers.

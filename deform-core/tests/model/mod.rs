@@ -1,0 +1,1 @@
+//! Skeleton-model tests: meshes, anchors, contact, skeleton, distribution, interpolation.
