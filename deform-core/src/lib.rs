@@ -13,4 +13,7 @@
 #![deny(unused_results)]
 
 pub mod beam;
+pub mod contact;
+pub mod force;
 pub mod math;
+pub mod skeleton;

@@ -1,0 +1,675 @@
+//! Contact detection, contact regions and their tracking over time (beam-skeleton.md §3.1-3.2).
+//!
+//! # Model
+//!
+//! The rigid tool is an analytic probe (a sphere, or a capsule along the tool's z axis) at the
+//! pose `world_T_tool`. Every surface vertex of the elastic object is tested against the probe's
+//! signed distance function (SDF, negative inside the probe) [our choice, §3.1]:
+//!
+//! ```text
+//! sphere:   phi(x) = |x - c| - r                         c = world_T_tool * 0
+//! capsule:  phi(x) = |x - q(x)| - r,  q(x) = closest point of the segment
+//!           c +- h z (z = world_T_tool * e_z) to x
+//! vertex v is in contact with tool t  <=>  phi_t(x_v) < 0,  penetration p_v = -phi_t(x_v)
+//! (a vertex inside several probes belongs to the deepest one)
+//! ```
+//!
+//! The vertices are tested at their rest positions: the force law's depth is the indentation of
+//! the undeformed surface (the Hertz definition), and a region's own dent must not push its
+//! vertices out of the probe [our choice; the sequential geometry update of §3.8 enters through
+//! the anchors' positions, see `model`].
+//!
+//! A contact **region** is a connected component, over mesh edges, of in-contact vertices of one
+//! tool. For region R with vertex areas w_v, normals n_v, positions x_v (§3.2, [our choice]):
+//!
+//! ```text
+//! A_c = sum w_v                                   contact area [m^2]
+//! a_c = max( sqrt(A_c / pi), mean edge length )   equivalent radius [m]
+//! n_c = normalize( sum w_v n_v )                  region normal (outward)
+//! d   = max_v p_v (n_v . n_c)                     depth [m]  (d <= 0: the region is released)
+//! P   = point of the rest surface nearest to the centroid sum w_v x_v / A_c, searched over the
+//!       triangles incident to the region's vertices (exact for a region smaller than the
+//!       local radius of curvature)
+//! ```
+//!
+//! **Identity over time** [our choice, §3.1]: a component inherits the id of a region of the
+//! previous update that it overlaps (shares vertices with). Previous regions are served in
+//! formation order, oldest first, each taking the unclaimed component that overlaps it most, so a
+//! merge keeps the older id and a split gives the larger part the old id and the rest new ids.
+//! Components without a predecessor are new regions, appended in discovery order (vertex index)
+//! to the ordered list, which realises the paper's "regions form one by one". A previous region
+//! that no component overlaps is released and drops out; the others keep their order.
+//!
+//! # Units and conventions
+//!
+//! SI: [m], [m^2]. Normals are outward unit vectors of the elastic surface.
+//!
+//! # Reference
+//!
+//! beam-skeleton.md §3.1-3.2; C. Ericson, *Real-Time Collision Detection* (2005), §5.1.5
+//! (closest point on a triangle).
+
+use crate::math::{Iso3, Point3, Real, UnitVec3, Vec3};
+
+/// The rigid probe's shape, in the tool frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Probe {
+    /// A sphere centred at the tool origin.
+    Sphere {
+        /// Radius [m].
+        radius: Real,
+    },
+    /// A capsule: the points within `radius` of the segment from `-half_length` to
+    /// `+half_length` along the tool's z axis.
+    Capsule {
+        /// Radius [m].
+        radius: Real,
+        /// Half length of the core segment, along tool z [m].
+        half_length: Real,
+    },
+}
+
+/// One rigid tool: its pose, its probe shape and its velocity.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ToolState {
+    /// Pose of the tool: maps tool coordinates into world coordinates.
+    pub world_t_tool: Iso3,
+    /// The probe's shape in the tool frame.
+    pub probe: Probe,
+    /// Linear velocity of the tool origin [m/s] (carried for damping effects; the quasi-static
+    /// model does not use it).
+    pub velocity: Vec3,
+}
+
+/// The probe's signed distance at a point and its geometry there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProbeDistance {
+    /// Signed distance [m], negative inside the probe.
+    pub distance: Real,
+    /// Mean curvature of the probe surface at the nearest probe point [1/m]: `1/r` on a sphere
+    /// or a capsule cap, `1/(2r)` on the capsule's cylinder.
+    pub curvature: Real,
+}
+
+impl Probe {
+    /// Whether the shape parameters are finite and positive (`half_length >= 0`).
+    #[must_use]
+    pub fn is_valid(&self) -> bool {
+        match *self {
+            Self::Sphere { radius } => radius.is_finite() && radius > 0.0,
+            Self::Capsule {
+                radius,
+                half_length,
+            } => {
+                radius.is_finite() && radius > 0.0 && half_length.is_finite() && half_length >= 0.0
+            }
+        }
+    }
+
+    /// Signed distance from `p` (world) to the probe at `world_t_tool`, and the probe curvature.
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use deform_core::contact::Probe;
+    /// use deform_core::math::{Iso3, Point3};
+    /// let probe = Probe::Sphere { radius: 0.01 };
+    /// let d = probe.distance(&Iso3::identity(), &Point3::new(0.0, 0.0, 0.004));
+    /// assert!((d.distance + 0.006).abs() < 1e-15);
+    /// assert!((d.curvature - 100.0).abs() < 1e-12);
+    /// ```
+    #[must_use]
+    pub fn distance(&self, world_t_tool: &Iso3, p: &Point3) -> ProbeDistance {
+        let c = Point3::from(world_t_tool.translation.vector);
+        match *self {
+            Self::Sphere { radius } => ProbeDistance {
+                distance: (p - c).norm() - radius,
+                curvature: 1.0 / radius,
+            },
+            Self::Capsule {
+                radius,
+                half_length,
+            } => {
+                let z = world_t_tool.rotation * Vec3::z();
+                let t = (p - c).dot(&z);
+                let (tc, curvature) = if t > half_length {
+                    (half_length, 1.0 / radius)
+                } else if t < -half_length {
+                    (-half_length, 1.0 / radius)
+                } else {
+                    (t, 0.5 / radius)
+                };
+                let q = c + z * tc;
+                ProbeDistance {
+                    distance: (p - q).norm() - radius,
+                    curvature,
+                }
+            }
+        }
+    }
+}
+
+/// Why a contact tracker could not be built.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum ContactTrackerBuildError {
+    /// The per-vertex arrays have different lengths. Fix: pass one normal and one area per
+    /// position.
+    #[error("positions, normals and areas must have the same length")]
+    LengthMismatch,
+    /// A triangle names a vertex that does not exist. Fix: validate the mesh first.
+    #[error("triangle {0} references a vertex out of range")]
+    BadTriangle(usize),
+    /// `max_regions` is 0 or above `u16::MAX`. Fix: pass 1..=65535.
+    #[error("max_regions must be in 1..=65535")]
+    BadCapacity,
+    /// A position, normal or area is not finite. Fix: clean the mesh.
+    #[error("vertex {0} has a non-finite position, normal or area")]
+    NonFinite(usize),
+}
+
+/// One tracked contact region (see the module docs for the definitions).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactRegion {
+    /// Identity, stable while the region lives; never reused by a tracker.
+    pub id: u32,
+    /// Storage slot in `0..max_regions`, stable while the region lives (index per-region state
+    /// by it).
+    pub slot: u16,
+    /// Index of the tool that makes this contact.
+    pub tool: u16,
+    /// Equivalent contact point P on the rest surface [m].
+    pub point: Point3,
+    /// Region normal `n_c` (outward).
+    pub normal: UnitVec3,
+    /// Depth `d` [m], > 0.
+    pub depth: Real,
+    /// Contact area `A_c` [m^2].
+    pub area: Real,
+    /// Equivalent radius `a_c` [m].
+    pub radius: Real,
+    /// Probe mean curvature at the deepest vertex [1/m].
+    pub probe_curvature: Real,
+    /// Index of the deepest vertex.
+    pub deepest_vertex: u32,
+    /// True in the update that created the region.
+    pub created: bool,
+    first: u32,
+    len: u32,
+}
+
+/// Per-update counters of the tracker.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ContactEvents {
+    /// Regions created in this update.
+    pub created: u16,
+    /// Regions released in this update.
+    pub released: u16,
+    /// Components dropped because `max_regions` regions already existed.
+    pub dropped: u16,
+}
+
+const NONE: u32 = u32::MAX;
+
+/// Detects and tracks contact regions; every buffer is sized in [`ContactTracker::new`], so
+/// [`ContactTracker::update`] allocates nothing.
+#[derive(Debug, Clone)]
+pub struct ContactTracker {
+    positions: Vec<Point3>,
+    normals: Vec<UnitVec3>,
+    areas: Vec<Real>,
+    triangles: Vec<[u32; 3]>,
+    adj_offsets: Vec<u32>,
+    adj: Vec<u32>,
+    tri_offsets: Vec<u32>,
+    tri_of: Vec<u32>,
+    mean_edge: Real,
+    max_regions: usize,
+    // per-vertex scratch
+    tool_of: Vec<u32>,
+    penetration: Vec<Real>,
+    probe_curv: Vec<Real>,
+    label: Vec<u32>,
+    prev_slot: Vec<u32>,
+    stack: Vec<u32>,
+    members: Vec<u32>,
+    prev_members: Vec<u32>,
+    // per-component scratch: (first, len, tool)
+    comps: Vec<(u32, u32, u16)>,
+    comp_region: Vec<u32>,
+    overlap: Vec<u32>,
+    regions: Vec<ContactRegion>,
+    next_regions: Vec<ContactRegion>,
+    slot_used: Vec<bool>,
+    next_id: u32,
+}
+
+impl ContactTracker {
+    /// Builds a tracker over a surface mesh (rest positions, triangles, outward vertex normals,
+    /// vertex areas) for at most `max_regions` simultaneous regions.
+    ///
+    /// # Errors
+    ///
+    /// [`ContactTrackerBuildError`] for inconsistent or non-finite input.
+    pub fn new(
+        positions: &[Point3],
+        triangles: &[[u32; 3]],
+        normals: &[UnitVec3],
+        areas: &[Real],
+        max_regions: usize,
+    ) -> Result<Self, ContactTrackerBuildError> {
+        let n = positions.len();
+        if normals.len() != n || areas.len() != n {
+            return Err(ContactTrackerBuildError::LengthMismatch);
+        }
+        if max_regions == 0 || max_regions > u16::MAX as usize {
+            return Err(ContactTrackerBuildError::BadCapacity);
+        }
+        for v in 0..n {
+            let ok = positions[v].coords.iter().all(|x| x.is_finite())
+                && normals[v].iter().all(|x| x.is_finite())
+                && areas[v].is_finite();
+            if !ok {
+                return Err(ContactTrackerBuildError::NonFinite(v));
+            }
+        }
+        for (i, t) in triangles.iter().enumerate() {
+            if t.iter().any(|&v| v as usize >= n) {
+                return Err(ContactTrackerBuildError::BadTriangle(i));
+            }
+        }
+        // Vertex adjacency and vertex->triangle incidence (CSR).
+        let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(triangles.len() * 6);
+        let mut tri_count = vec![0u32; n + 1];
+        let mut edge_sum = 0.0;
+        for t in triangles {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                pairs.push((a, b));
+                pairs.push((b, a));
+                edge_sum += (positions[a as usize] - positions[b as usize]).norm();
+                tri_count[a as usize + 1] += 1;
+            }
+        }
+        let mean_edge = if triangles.is_empty() {
+            0.0
+        } else {
+            edge_sum / (3 * triangles.len()) as Real
+        };
+        pairs.sort_unstable();
+        pairs.dedup();
+        let mut adj_offsets = vec![0u32; n + 1];
+        for &(a, _) in &pairs {
+            adj_offsets[a as usize + 1] += 1;
+        }
+        for v in 0..n {
+            adj_offsets[v + 1] += adj_offsets[v];
+            tri_count[v + 1] += tri_count[v];
+        }
+        let adj: Vec<u32> = pairs.iter().map(|&(_, b)| b).collect();
+        let mut fill = tri_count.clone();
+        let mut tri_of = vec![0u32; tri_count[n] as usize];
+        for (i, t) in triangles.iter().enumerate() {
+            for &v in t {
+                tri_of[fill[v as usize] as usize] = i as u32;
+                fill[v as usize] += 1;
+            }
+        }
+        Ok(Self {
+            positions: positions.to_vec(),
+            normals: normals.to_vec(),
+            areas: areas.to_vec(),
+            triangles: triangles.to_vec(),
+            adj_offsets,
+            adj,
+            tri_offsets: tri_count,
+            tri_of,
+            mean_edge,
+            max_regions,
+            tool_of: vec![NONE; n],
+            penetration: vec![0.0; n],
+            probe_curv: vec![0.0; n],
+            label: vec![NONE; n],
+            prev_slot: vec![NONE; n],
+            stack: Vec::with_capacity(n),
+            members: Vec::with_capacity(n),
+            prev_members: Vec::with_capacity(n),
+            comps: Vec::with_capacity(n),
+            comp_region: Vec::with_capacity(n),
+            overlap: vec![0; n.max(1) * max_regions],
+            regions: Vec::with_capacity(max_regions),
+            next_regions: Vec::with_capacity(max_regions),
+            slot_used: vec![false; max_regions],
+            next_id: 0,
+        })
+    }
+
+    /// The tracked regions in formation order (oldest first).
+    #[must_use]
+    pub fn regions(&self) -> &[ContactRegion] {
+        &self.regions
+    }
+
+    /// The vertices of a region of the latest update.
+    #[must_use]
+    pub fn region_vertices(&self, region: &ContactRegion) -> &[u32] {
+        let first = region.first as usize;
+        self.members
+            .get(first..first + region.len as usize)
+            .unwrap_or(&[])
+    }
+
+    /// Mean edge length of the mesh [m] (the floor of the equivalent radius).
+    #[must_use]
+    pub fn mean_edge_length(&self) -> Real {
+        self.mean_edge
+    }
+
+    /// The vertex neighbours of `v` over mesh edges (empty for an out-of-range index).
+    #[must_use]
+    pub fn neighbours(&self, v: usize) -> &[u32] {
+        if v >= self.positions.len() {
+            return &[];
+        }
+        &self.adj[self.adj_offsets[v] as usize..self.adj_offsets[v + 1] as usize]
+    }
+
+    /// Forgets every region (they are released without events).
+    pub fn clear(&mut self) {
+        for &v in &self.members {
+            self.prev_slot[v as usize] = NONE;
+        }
+        self.members.clear();
+        self.regions.clear();
+        self.slot_used.iter_mut().for_each(|s| *s = false);
+    }
+
+    /// Detects the contacts of `tools` with the surface and updates the tracked regions.
+    ///
+    /// Tools with an invalid probe or a non-finite pose are ignored. Allocation-free.
+    pub fn update(&mut self, tools: &[ToolState]) -> ContactEvents {
+        let mut events = ContactEvents::default();
+        let n = self.positions.len();
+        // 1. Per-vertex contact test.
+        for v in 0..n {
+            self.tool_of[v] = NONE;
+            self.label[v] = NONE;
+        }
+        for (t, tool) in tools.iter().enumerate().take(u16::MAX as usize) {
+            if !tool.probe.is_valid() || !iso_is_finite(&tool.world_t_tool) {
+                continue;
+            }
+            for v in 0..n {
+                let d = tool.probe.distance(&tool.world_t_tool, &self.positions[v]);
+                if d.distance < 0.0
+                    && (self.tool_of[v] == NONE || -d.distance > self.penetration[v])
+                {
+                    self.tool_of[v] = t as u32;
+                    self.penetration[v] = -d.distance;
+                    self.probe_curv[v] = d.curvature;
+                }
+            }
+        }
+        // 2. Connected components per tool.
+        std::mem::swap(&mut self.members, &mut self.prev_members);
+        self.members.clear();
+        self.comps.clear();
+        for seed in 0..n {
+            if self.tool_of[seed] == NONE || self.label[seed] != NONE {
+                continue;
+            }
+            let c = self.comps.len() as u32;
+            let tool = self.tool_of[seed];
+            let first = self.members.len() as u32;
+            self.stack.clear();
+            self.stack.push(seed as u32);
+            self.label[seed] = c;
+            while let Some(v) = self.stack.pop() {
+                self.members.push(v);
+                let (lo, hi) = (
+                    self.adj_offsets[v as usize] as usize,
+                    self.adj_offsets[v as usize + 1] as usize,
+                );
+                for i in lo..hi {
+                    let w = self.adj[i] as usize;
+                    if self.tool_of[w] == tool && self.label[w] == NONE {
+                        self.label[w] = c;
+                        self.stack.push(w as u32);
+                    }
+                }
+            }
+            let len = self.members.len() as u32 - first;
+            self.comps.push((first, len, tool as u16));
+        }
+        // 3. Overlap of components with the previous regions (by slot).
+        let m = self.max_regions;
+        let nc = self.comps.len();
+        self.overlap[..nc * m].iter_mut().for_each(|x| *x = 0);
+        for &v in &self.prev_members {
+            let s = self.prev_slot[v as usize];
+            let c = self.label[v as usize];
+            if s != NONE && c != NONE {
+                self.overlap[c as usize * m + s as usize] += 1;
+            }
+        }
+        self.comp_region.clear();
+        self.comp_region.resize(nc, NONE);
+        // 4. Previous regions, oldest first, claim their best unclaimed component.
+        self.next_regions.clear();
+        for r in 0..self.regions.len() {
+            let region = self.regions[r];
+            let s = region.slot as usize;
+            let mut best = NONE;
+            let mut best_overlap = 0;
+            for c in 0..nc {
+                let o = self.overlap[c * m + s];
+                if o > best_overlap && self.comp_region[c] == NONE && self.comps[c].2 == region.tool
+                {
+                    best = c as u32;
+                    best_overlap = o;
+                }
+            }
+            if best == NONE {
+                self.slot_used[s] = false;
+                events.released += 1;
+            } else {
+                self.comp_region[best as usize] = self.next_regions.len() as u32;
+                let mut next = region;
+                next.created = false;
+                next.first = self.comps[best as usize].0;
+                next.len = self.comps[best as usize].1;
+                self.next_regions.push(next);
+            }
+        }
+        // 5. New regions.
+        for c in 0..nc {
+            if self.comp_region[c] != NONE {
+                continue;
+            }
+            let Some(slot) = self.slot_used.iter().position(|u| !*u) else {
+                events.dropped += 1;
+                continue;
+            };
+            self.slot_used[slot] = true;
+            let (first, len, tool) = self.comps[c];
+            self.comp_region[c] = self.next_regions.len() as u32;
+            self.next_regions.push(ContactRegion {
+                id: self.next_id,
+                slot: slot as u16,
+                tool,
+                point: Point3::origin(),
+                normal: UnitVec3::new_unchecked(Vec3::z()),
+                depth: 0.0,
+                area: 0.0,
+                radius: 0.0,
+                probe_curvature: 0.0,
+                deepest_vertex: 0,
+                created: true,
+                first,
+                len,
+            });
+            self.next_id = self.next_id.wrapping_add(1);
+            events.created += 1;
+        }
+        // 6. Geometry of every region; regions with no positive depth are released.
+        std::mem::swap(&mut self.regions, &mut self.next_regions);
+        let mut r = 0;
+        while r < self.regions.len() {
+            if self.measure(r) {
+                r += 1;
+            } else {
+                let region = self.regions.remove(r);
+                self.slot_used[region.slot as usize] = false;
+                if region.created {
+                    events.created -= 1;
+                } else {
+                    events.released += 1;
+                }
+            }
+        }
+        // 7. Remember slot membership for the next update.
+        for &v in &self.prev_members {
+            self.prev_slot[v as usize] = NONE;
+        }
+        for region in &self.regions {
+            let (first, len) = (region.first as usize, region.len as usize);
+            for &v in &self.members[first..first + len] {
+                self.prev_slot[v as usize] = region.slot as u32;
+            }
+        }
+        events
+    }
+
+    /// Computes P, n_c, d, A_c, a_c of region `r`; false when the depth is not positive.
+    fn measure(&mut self, r: usize) -> bool {
+        let region = &mut self.regions[r];
+        let (first, len) = (region.first as usize, region.len as usize);
+        let verts = &self.members[first..first + len];
+        let mut area = 0.0;
+        let mut normal = Vec3::zeros();
+        let mut centroid = Vec3::zeros();
+        for &v in verts {
+            let v = v as usize;
+            let w = self.areas[v].max(0.0);
+            area += w;
+            normal += self.normals[v].into_inner() * w;
+            centroid += self.positions[v].coords * w;
+        }
+        let Some(n_c) = UnitVec3::try_new(normal, 1e-300) else {
+            return false;
+        };
+        if area <= 0.0 {
+            return false;
+        }
+        let centroid = Point3::from(centroid / area);
+        let mut depth = 0.0;
+        let mut deepest = verts[0];
+        for &v in verts {
+            let p = self.penetration[v as usize] * self.normals[v as usize].dot(&n_c);
+            if p > depth {
+                depth = p;
+                deepest = v;
+            }
+        }
+        if !(depth > 0.0) {
+            return false;
+        }
+        // Nearest rest-surface point to the centroid over the incident triangles.
+        let mut best = self.positions[deepest as usize];
+        let mut best_d2 = Real::INFINITY;
+        for &v in verts {
+            let (lo, hi) = (
+                self.tri_offsets[v as usize] as usize,
+                self.tri_offsets[v as usize + 1] as usize,
+            );
+            for &t in &self.tri_of[lo..hi] {
+                let [a, b, c] = self.triangles[t as usize];
+                let q = closest_point_on_triangle(
+                    &centroid,
+                    &self.positions[a as usize],
+                    &self.positions[b as usize],
+                    &self.positions[c as usize],
+                );
+                let d2 = (q - centroid).norm_squared();
+                if d2 < best_d2 {
+                    best_d2 = d2;
+                    best = q;
+                }
+            }
+        }
+        region.point = best;
+        region.normal = n_c;
+        region.depth = depth;
+        region.area = area;
+        region.radius = (area / std::f64::consts::PI).sqrt().max(self.mean_edge);
+        region.probe_curvature = self.probe_curv[deepest as usize];
+        region.deepest_vertex = deepest;
+        true
+    }
+}
+
+fn iso_is_finite(iso: &Iso3) -> bool {
+    iso.translation.vector.iter().all(|x| x.is_finite())
+        && iso.rotation.coords.iter().all(|x| x.is_finite())
+}
+
+/// Closest point to `p` on the triangle `(a, b, c)` (Ericson §5.1.5; degenerate triangles give a
+/// point of the triangle's edges or vertices).
+///
+/// # Example
+///
+/// ```
+/// use deform_core::contact::closest_point_on_triangle;
+/// use deform_core::math::Point3;
+/// let (a, b, c) = (Point3::origin(), Point3::new(1.0, 0.0, 0.0), Point3::new(0.0, 1.0, 0.0));
+/// let q = closest_point_on_triangle(&Point3::new(0.25, 0.25, 3.0), &a, &b, &c);
+/// assert_eq!(q, Point3::new(0.25, 0.25, 0.0));
+/// assert_eq!(closest_point_on_triangle(&Point3::new(-1.0, -1.0, 0.0), &a, &b, &c), a);
+/// ```
+#[must_use]
+pub fn closest_point_on_triangle(p: &Point3, a: &Point3, b: &Point3, c: &Point3) -> Point3 {
+    let ab = b - a;
+    let ac = c - a;
+    let ap = p - a;
+    let d1 = ab.dot(&ap);
+    let d2 = ac.dot(&ap);
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return *a;
+    }
+    let bp = p - b;
+    let d3 = ab.dot(&bp);
+    let d4 = ac.dot(&bp);
+    if d3 >= 0.0 && d4 <= d3 {
+        return *b;
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let den = d1 - d3;
+        let v = if den > 0.0 { d1 / den } else { 0.0 };
+        return a + ab * v;
+    }
+    let cp = p - c;
+    let d5 = ab.dot(&cp);
+    let d6 = ac.dot(&cp);
+    if d6 >= 0.0 && d5 <= d6 {
+        return *c;
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let den = d2 - d6;
+        let w = if den > 0.0 { d2 / den } else { 0.0 };
+        return a + ac * w;
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let den = (d4 - d3) + (d5 - d6);
+        let w = if den > 0.0 { (d4 - d3) / den } else { 0.0 };
+        return b + (c - b) * w;
+    }
+    let sum = va + vb + vc;
+    if !(sum > 0.0) {
+        return *a;
+    }
+    let v = vb / sum;
+    let w = vc / sum;
+    a + ab * v + ac * w
+}
