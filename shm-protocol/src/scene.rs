@@ -1,0 +1,189 @@
+//! The scene snapshot: everything a late joiner (mesh worker, inspector) needs to rebuild the
+//! loaded scene, as plain arrays. It travels bincode-encoded (bincode 2, standard config) as
+//! the `[u8]` payload of the `scene` topic; the [`SceneHeader`](crate::SceneHeader) carries its
+//! hash = FNV-1a 64 of the encoded bytes.
+use serde::{Deserialize, Serialize};
+
+use crate::{FNV_OFFSET, fnv1a64};
+
+/// Version of the snapshot's serde schema (independent of the wire protocol version,
+/// checked on decode).
+pub const SNAPSHOT_VERSION: u32 = 1;
+
+/// One anchor of the loaded scene.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SceneAnchor {
+    /// Rest position [m].
+    pub position: [f64; 3],
+    /// Mesh vertex index of the anchor.
+    pub vertex: u32,
+    /// 0 = on the outer surface, 1 = on the hole surface.
+    pub kind: u8,
+    /// Outward unit normal at the anchor.
+    pub normal: [f64; 3],
+}
+
+/// The loaded scene as plain data.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SceneSnapshot {
+    /// [`SNAPSHOT_VERSION`] of the writer.
+    pub snapshot_version: u32,
+    /// Scene name (the namespace component of the service names).
+    pub name: String,
+    /// Rest vertex positions [m].
+    pub positions: Vec<[f64; 3]>,
+    /// Triangles (vertex indices, counter-clockwise seen from outside).
+    pub triangles: Vec<[u32; 3]>,
+    /// Per-vertex surface: 0 = outer, 1 = hole.
+    pub surface: Vec<u8>,
+    /// Per-vertex support flag (fixed to the ground).
+    pub support: Vec<bool>,
+    /// Anchors in the order of the `anchors` topic's arrays.
+    pub anchors: Vec<SceneAnchor>,
+    /// Effects the pipeline was assembled from (e.g. `"contact_force"`, `"circular_beams"`).
+    pub effects: Vec<String>,
+    /// Servo rate [Hz].
+    pub rate_hz: f64,
+    /// Free-form `key = value` parameters for the record (material, force law, ...).
+    pub parameters: Vec<(String, String)>,
+}
+
+/// Why a snapshot could not be encoded.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneEncodeError {
+    /// bincode failed (should not happen for this plain-data type). Fix: report a bug.
+    #[error("could not encode the scene snapshot: {0}")]
+    Bincode(#[from] bincode::error::EncodeError),
+}
+
+/// Why a blob could not be decoded into a snapshot.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneDecodeError {
+    /// The bytes are not a snapshot of this schema. Fix: run every process from the same build.
+    #[error("the scene blob is not a valid snapshot ({0}); run every process from the same build")]
+    Bincode(#[from] bincode::error::DecodeError),
+    /// The blob's hash differs from the header's. Fix: the sample is corrupt; reopen the topic.
+    #[error("scene blob hash {found:#018x} differs from the header's {expected:#018x}")]
+    HashMismatch {
+        /// Hash in the header.
+        expected: u64,
+        /// Hash of the bytes.
+        found: u64,
+    },
+    /// The snapshot schema version differs. Fix: run every process from the same build.
+    #[error(
+        "scene snapshot v{found} but this reader speaks v{expected}; run every process from the same build"
+    )]
+    VersionMismatch {
+        /// Our version.
+        expected: u32,
+        /// The blob's version.
+        found: u32,
+    },
+    /// Per-vertex arrays disagree in length or a triangle/anchor names a missing vertex.
+    /// Fix: the writer is broken; report a bug.
+    #[error("inconsistent scene snapshot: {0}")]
+    Inconsistent(&'static str),
+}
+
+impl SceneSnapshot {
+    /// Encodes to the wire blob and returns it with its hash.
+    ///
+    /// # Errors
+    ///
+    /// [`SceneEncodeError`] if bincode fails.
+    pub fn encode(&self) -> Result<(Vec<u8>, u64), SceneEncodeError> {
+        let blob = bincode::serde::encode_to_vec(self, bincode::config::standard())?;
+        let hash = blob_hash(&blob);
+        Ok((blob, hash))
+    }
+
+    /// Decodes a blob, checking it against the header's hash.
+    ///
+    /// # Errors
+    ///
+    /// [`SceneDecodeError`] on bad bytes, hash or version mismatch or inconsistent arrays.
+    pub fn decode(blob: &[u8], expected_hash: u64) -> Result<Self, SceneDecodeError> {
+        let found = blob_hash(blob);
+        if found != expected_hash {
+            return Err(SceneDecodeError::HashMismatch {
+                expected: expected_hash,
+                found,
+            });
+        }
+        let (s, _): (Self, usize) =
+            bincode::serde::decode_from_slice(blob, bincode::config::standard())?;
+        if s.snapshot_version != SNAPSHOT_VERSION {
+            return Err(SceneDecodeError::VersionMismatch {
+                expected: SNAPSHOT_VERSION,
+                found: s.snapshot_version,
+            });
+        }
+        let n = s.positions.len();
+        if s.surface.len() != n || s.support.len() != n {
+            return Err(SceneDecodeError::Inconsistent(
+                "per-vertex arrays differ in length",
+            ));
+        }
+        if s.triangles.iter().flatten().any(|&v| v as usize >= n)
+            || s.anchors.iter().any(|a| a.vertex as usize >= n)
+        {
+            return Err(SceneDecodeError::Inconsistent(
+                "a triangle or anchor names a vertex that does not exist",
+            ));
+        }
+        Ok(s)
+    }
+}
+
+/// The scene hash of a blob: FNV-1a 64 of its bytes.
+pub fn blob_hash(blob: &[u8]) -> u64 {
+    fnv1a64(FNV_OFFSET, blob)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> SceneSnapshot {
+        SceneSnapshot {
+            snapshot_version: SNAPSHOT_VERSION,
+            name: "tri".into(),
+            positions: vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            triangles: vec![[0, 1, 2]],
+            surface: vec![0; 3],
+            support: vec![true, false, false],
+            anchors: vec![SceneAnchor {
+                position: [1.0, 0.0, 0.0],
+                vertex: 1,
+                kind: 0,
+                normal: [1.0, 0.0, 0.0],
+            }],
+            effects: vec!["contact_force".into()],
+            rate_hz: 1000.0,
+            parameters: vec![("E".into(), "3e6".into())],
+        }
+    }
+
+    #[test]
+    fn snapshot_round_trips_and_checks_hash() {
+        let s = sample();
+        let (blob, hash) = s.encode().unwrap();
+        assert_eq!(SceneSnapshot::decode(&blob, hash).unwrap(), s);
+        assert!(matches!(
+            SceneSnapshot::decode(&blob, hash ^ 1),
+            Err(SceneDecodeError::HashMismatch { .. })
+        ));
+    }
+
+    #[test]
+    fn inconsistent_snapshot_is_rejected() {
+        let mut s = sample();
+        s.triangles[0][2] = 9;
+        let (blob, hash) = s.encode().unwrap();
+        assert!(matches!(
+            SceneSnapshot::decode(&blob, hash),
+            Err(SceneDecodeError::Inconsistent(_))
+        ));
+    }
+}
