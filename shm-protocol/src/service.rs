@@ -175,7 +175,7 @@ fn attribute_pairs<L: WireLayout>() -> Option<AttributePairs> {
     ))
 }
 
-fn map_create<S: Service>(
+fn map_create(
     e: PublishSubscribeCreateError,
     full: &str,
     retry_open: impl FnOnce() -> Result<(), PublishSubscribeOpenError>,
@@ -298,7 +298,7 @@ pub fn create<S: Service, P: WirePayload>(
     match build().create_with_attributes(&specifier::<P>()) {
         Ok(s) => Ok(s),
         Err(e) => {
-            map_create::<S>(e, &full, || build().open().map(drop))?;
+            map_create(e, &full, || build().open().map(drop))?;
             build()
                 .create_with_attributes(&specifier::<P>())
                 .map_err(|e| ServiceCreateError::Iceoryx {
@@ -359,7 +359,7 @@ where
     match build().create_with_attributes(&specifier::<H>()) {
         Ok(s) => Ok(s),
         Err(e) => {
-            map_create::<S>(e, &full, || build().open().map(drop))?;
+            map_create(e, &full, || build().open().map(drop))?;
             build()
                 .create_with_attributes(&specifier::<H>())
                 .map_err(|e| ServiceCreateError::Iceoryx {
