@@ -84,8 +84,10 @@ fn created_service_opens_and_carries_a_frame() {
     let reader = service::open::<_, AnchorFrame>(&node, &names).unwrap();
     let sub = reader.subscriber_builder().create().unwrap();
     let publ = svc.publisher_builder().create().unwrap();
-    let mut frame = AnchorFrame::default();
-    frame.anchor_count = 2;
+    let mut frame = AnchorFrame {
+        anchor_count: 2,
+        ..Default::default()
+    };
     frame.displacement[1] = [0.0, -1e-3, 0.0];
     frame.header.sequence = 41;
     publ.send_copy(frame).unwrap();
