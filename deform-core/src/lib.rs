@@ -16,4 +16,5 @@ pub mod beam;
 pub mod contact;
 pub mod force;
 pub mod math;
+pub mod mesh;
 pub mod skeleton;
