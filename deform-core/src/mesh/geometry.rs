@@ -3,12 +3,13 @@
 //!
 //! Model (discrete differential geometry, Meyer, Desbrun, Schröder & Barr, "Discrete
 //! differential-geometry operators for triangulated 2-manifolds", 2003, eq. 8 with the
-//! barycentric area) [our choice of estimator; beam-skeleton.md §3.0 asks for "any standard"]:
+//! mixed Voronoi area) [our choice of estimator; beam-skeleton.md §3.0 asks for "any standard"]:
 //!
 //! ```text
 //! area-weighted normal   n_i = normalize( sum_{t ∋ i} (x1 - x0) x (x2 - x0) )
 //! vertex area            A_i = (1/3) sum_{t ∋ i} area(t)                          [m^2]
-//! cotangent Laplacian    K_i = 1/(2 A_i) sum_{j ∈ N(i)} (cot α_ij + cot β_ij)(x_j - x_i)
+//! mixed Voronoi area     A^M_i (Meyer et al. fig. 4; used only to normalise K_i)
+//! cotangent Laplacian    K_i = 1/(2 A^M_i) sum_{j ∈ N(i)} (cot α_ij + cot β_ij)(x_j - x_i)
 //!                            ≈ Δ_S x = -2 H n
 //! mean curvature         H_i = -(K_i · n_i) / 2                                    [1/m]
 //! ```
@@ -50,11 +51,14 @@ pub(crate) fn vertex_areas(mesh: &TriMesh) -> Vec<Real> {
     acc
 }
 
-/// Cotangent-Laplacian mean curvature per vertex [1/m] (see module docs for the sign).
-pub(crate) fn mean_curvature(mesh: &TriMesh, normals: &[UnitVec3], areas: &[Real]) -> Vec<Real> {
+/// Cotangent-Laplacian mean curvature per vertex [1/m] (see module docs for the sign),
+/// normalised by the mixed Voronoi area.
+pub(crate) fn mean_curvature(mesh: &TriMesh, normals: &[UnitVec3]) -> Vec<Real> {
     let p = mesh.positions();
     let mut lap = vec![Vec3::zeros(); mesh.vertex_count()];
+    let mut mixed = vec![0.0; mesh.vertex_count()];
     for tri in mesh.triangles() {
+        let mut cots = [0.0; 3];
         for k in 0..3 {
             // The angle at corner k is opposite the edge (i, j).
             let o = tri[k] as usize;
@@ -67,14 +71,33 @@ pub(crate) fn mean_curvature(mesh: &TriMesh, normals: &[UnitVec3], areas: &[Real
                 continue;
             }
             let cot = u.dot(&w) / cross;
+            cots[k] = cot;
             let d = p[j] - p[i];
             lap[i] += cot * d;
             lap[j] -= cot * d;
         }
+        // Mixed area (Meyer et al. 2003, fig. 4).
+        let area = triangle_cross(p, tri).norm() * 0.5;
+        let obtuse = (0..3).find(|&k| cots[k] < 0.0);
+        for k in 0..3 {
+            let v = tri[k] as usize;
+            mixed[v] += match obtuse {
+                Some(o) if o == k => area / 2.0,
+                Some(_) => area / 4.0,
+                None => {
+                    // Voronoi part of corner k: (|x_k - x_a|^2 cot b + |x_k - x_b|^2 cot a) / 8
+                    let a = (k + 1) % 3;
+                    let b = (k + 2) % 3;
+                    let la = (p[tri[a] as usize] - p[v]).norm_squared();
+                    let lb = (p[tri[b] as usize] - p[v]).norm_squared();
+                    (la * cots[b] + lb * cots[a]) / 8.0
+                }
+            };
+        }
     }
     lap.iter()
         .zip(normals)
-        .zip(areas)
+        .zip(&mixed)
         .map(|((l, n), a)| {
             if *a > 0.0 {
                 -(l.dot(n)) / (4.0 * a)

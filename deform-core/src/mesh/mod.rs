@@ -154,7 +154,7 @@ impl ElasticObject {
         let has_hole = surface.contains(&SurfaceKind::Hole);
         let normals = geometry::vertex_normals(&mesh);
         let areas = geometry::vertex_areas(&mesh);
-        let curvature = geometry::mean_curvature(&mesh, &normals, &areas);
+        let curvature = geometry::mean_curvature(&mesh, &normals);
         let (adjacency_offsets, adjacency) = geometry::adjacency(&mesh);
         let (bbox_min, bbox_max) = trimesh::bbox(mesh.positions());
         let diag = (bbox_max - bbox_min).norm();

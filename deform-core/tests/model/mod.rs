@@ -1,1 +1,2 @@
 //! Skeleton-model tests: meshes, anchors, contact, skeleton, distribution, interpolation.
+mod mesh;
