@@ -1,2 +1,5 @@
 //! Skeleton-model tests: meshes, anchors, contact, skeleton, distribution, interpolation.
 mod mesh;
+mod contact;
+mod force;
+mod skeleton;
