@@ -12,9 +12,11 @@
 #![forbid(unsafe_code)]
 #![deny(unused_results)]
 
+pub mod anchors;
 pub mod beam;
 pub mod contact;
 pub mod force;
 pub mod math;
 pub mod mesh;
+pub mod scene;
 pub mod skeleton;
