@@ -18,5 +18,6 @@ pub mod contact;
 pub mod force;
 pub mod math;
 pub mod mesh;
+pub mod model;
 pub mod scene;
 pub mod skeleton;

@@ -3,3 +3,4 @@ mod mesh;
 mod contact;
 mod force;
 mod skeleton;
+mod anchors;
