@@ -570,7 +570,7 @@ impl ContactTracker {
                 deepest = v;
             }
         }
-        if !(depth > 0.0) {
+        if depth.is_nan() || depth <= 0.0 {
             return false;
         }
         // Nearest rest-surface point to the centroid over the incident triangles.
@@ -666,7 +666,7 @@ pub fn closest_point_on_triangle(p: &Point3, a: &Point3, b: &Point3, c: &Point3)
         return b + (c - b) * w;
     }
     let sum = va + vb + vc;
-    if !(sum > 0.0) {
+    if sum.is_nan() || sum <= 0.0 {
         return *a;
     }
     let v = vb / sum;

@@ -212,7 +212,7 @@ impl ForceLaw {
     /// ```
     #[must_use]
     pub fn magnitude(&self, depth: Real) -> Real {
-        if !(depth > 0.0) || !depth.is_finite() {
+        if depth.is_nan() || depth <= 0.0 || !depth.is_finite() {
             return 0.0;
         }
         match *self {

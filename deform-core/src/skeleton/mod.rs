@@ -1,2 +1,833 @@
-//! The beam skeleton of one contact region (beam-skeleton.md §3.5-3.7).
+//! The beam skeleton of one contact region: beams from the contact point P to the admissible
+//! anchors, the force split over them and the anchor motion, stored as per-anchor gains
+//! (beam-skeleton.md §3.4 item 7, §3.5-3.7; issue 3 items 5-7 and 10).
+//!
+//! # Model
+//!
+//! Inputs: the equivalent contact point P (on the rest surface), its outward normal `n_P`, the
+//! equivalent contact radius `a_c`, the unit direction `f` of the force that the tool applies
+//! to the object (frictionless contact: `f = -n_P`), and the current anchor positions `A_j`.
+//!
+//! **Admissible anchors** (§3.4 item 7) [our choice]: `|A_j - P| >= L_min`,
+//! `L_min = max(3 a_c, min_length_fraction x bbox diagonal)`. A very short beam is nearly
+//! rigid and would take the whole load.
+//!
+//! **Beam per admissible anchor** (§3.5):
+//!
+//! ```text
+//! L = |A - P|, e = (A - P)/L
+//! straight   if the segment P-A lies inside the object [L&X via paper], or circular beams are
+//!            off, or the circle is nearly flat (b > flat_ratio L) [our choice]:
+//!            K = (3 E I / L^3)(I3 - e e^T)                       bending only, tip free
+//! circular   otherwise [paper §III.C]:
+//!   plane    m = normalize(e x f)                                 the plane through P, A, F
+//!            (f parallel to e [our choice]: m = normalize(e x n_P), then e x n_A, then the
+//!             bounding-box axis, thinnest first, within 0.1 of perpendicular to e - the ring's
+//!             own plane for a ring pressed towards its far side; beam-skeleton.md's "hole
+//!             axis" plane would cut a ring's tube twice; if none fits, a straight beam)
+//!   section  S = plane ∩ object; rho_P, rho_A = curvature of the section loop nearest to P
+//!            (to A) at P (at A), three-point circle over +-h, h = curvature_span_edges x mean
+//!            edge length
+//!   radius   b = 1/min(|rho_P|, |rho_A|) + epsilon  [paper];  b < L/2 -> b = L/2 + epsilon,
+//!            rho = 0 or b > flat_ratio L -> straight  [our choice]
+//!   centre   C on the bisector of PA in the plane, |C - M| = sqrt(b^2 - L^2/4), on the side
+//!            opposite n_P + n_A  [our choice]
+//!   arc      minor span alpha = 2 asin(L/(2b)); the arc must run through material: the
+//!            mid-fibre points (radius b - w/2) at 1/4, 1/2, 3/4 of the span must be inside the
+//!            object; else the major arc 2 pi - alpha, else the other centre (minor, major),
+//!            else a straight beam  [our choice; this also builds the beams to inner anchors,
+//!            for which the paper gives no construction]
+//!   frame    e1 = (P - C)/b (radial at P), e2 = unit tangent at P towards A along the arc
+//!   width    w = width_fraction x t_min (t_min = minimum wall thickness), a = b - w,
+//!            out-of-plane depth h_z = w  [our choice, §3.5 item 6]
+//!   K        = [e1 e2] C_P^-1 [e1 e2]^T, C_P = sym. physical 2x2 end compliance [m/N] in
+//!            (e1, e2), from beam::curved (the beam engineer's thin or exact model)
+//!   tangential load off: only the radial component is carried, K = e1 e1^T / C_P,11
+//! ```
+//!
+//! The straight beams use the same rectangular section `w x h_z`, `I = h_z w^3/12`, so
+//! straight and circular beams of one skeleton have consistent stiffnesses [our choice].
+//!
+//! **Split and anchor motion**: see [`distribute`]. The compatible split (default) or the
+//! paper-literal ratio split gives `F^j` for a unit force along `f`; anchor rule (A) gives the
+//! displacement gain per unit depth, rule (C) the displacement gain per newton, with the
+//! released-end compliance
+//!
+//! ```text
+//! straight:  C^A = (L^3 / 3EI)(I3 - e e^T)
+//! circular:  C^A = [e1_A e2_A] C_P [e1_A e2_A]^T, e1_A = (A - C)/b, e2_A = tangent at A
+//!            pointing back to P (the same arc, clamped at P, loaded at A)  [our choice]
+//! ```
+//!
+//! **Linearity** [paper: the elastic solution is linear]: at a fixed P the skeleton is built
+//! once; each tick scales the per-anchor gains by the current force magnitude (and depth):
+//!
+//! ```text
+//! F^j(t)  = |F|(t) g_j                  g_j  = force gain [N/N]
+//! dU_j(t) = d(t)  h_j   (rule A)        h_j  = displacement gain [m/m]
+//! dU_j(t) = |F|(t) h_j  (rule C)        h_j  = displacement gain [m/N]
+//! ```
+//!
+//! # Units
+//!
+//! SI: [m], [N], [Pa], stiffness [N/m], compliance [m/N].
+//!
+//! # Reference
+//!
+//! T. Cui, J. Xiao, A. Song, "Modeling Global Deformation using Circular Beams for Haptic
+//! Interaction", §III.C-D; beam-skeleton.md §3.4-3.7; curved-beam.md for the beam mathematics.
+
 pub mod distribute;
+
+use crate::beam::{CurvedModel, Material, Plane};
+use crate::math::{Mat2, Mat3, Point3, Real, UnitVec3, Vec3};
+use crate::mesh::{ElasticObject, SectionWorkspace};
+use distribute::SplitReport;
+
+/// How the contact force is split over the beams (§3.6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Distribution {
+    /// Compatible parallel split `F^j = K_j K_tot^+ F` [our choice]: the beam forces sum to F
+    /// and every beam shares the displacement of the common end. The default, because it is
+    /// the only split that satisfies both of the paper's statements.
+    #[default]
+    Compatible,
+    /// The paper-literal ratio split (trial forces `K_j delta_P`, rescaled by least squares);
+    /// its residual is reported.
+    PaperRatio,
+}
+
+/// How the anchors move (§3.7).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum AnchorRule {
+    /// Rule (A): `dU_j = gamma d F^j/|F|`, `|dU_j| <= d` [our choice]. Bounded by the depth,
+    /// independent of the beam section.
+    DepthShare {
+        /// Share factor `gamma` in [0, 1].
+        gamma: Real,
+    },
+    /// Rule (C): `dU_j = C_j^A F^j`, the released-end elastic motion [our choice, the closest
+    /// reading of the paper]. Physically dimensioned; scales with `1/(E I)` of the beams.
+    ReleasedEnd,
+}
+
+impl Default for AnchorRule {
+    /// Rule (A) with `gamma = 1`: the whole depth is shared out by load (beam-skeleton.md
+    /// §3.7 recommendation).
+    fn default() -> Self {
+        Self::DepthShare { gamma: 1.0 }
+    }
+}
+
+/// Every knob of skeleton building.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SkeletonParameters {
+    /// Young's modulus `E` [Pa]. Default 3e6 (Table I, rubber).
+    pub youngs_modulus: Real,
+    /// Poisson's ratio `mu`. Default 0.47 (Table I).
+    pub poisson_ratio: Real,
+    /// `epsilon` of `b = 1/|rho_min| + epsilon` [m]. Default 1 mm (Table I: 0.5-1 mm).
+    pub epsilon: Real,
+    /// Beam width as a fraction of the minimum wall thickness, `w = f t_min`. Default 0.2
+    /// ("much smaller than the minimum thickness" [paper]).
+    pub width_fraction: Real,
+    /// Build circular beams where the segment P-A leaves the object. Default true (off: every
+    /// beam is straight, the Luo & Xiao base model).
+    pub circular_beams: bool,
+    /// Let circular beams carry the tangential load component `F2`. Default true (off: radial
+    /// only, a knob of the accuracy study).
+    pub tangential_load: bool,
+    /// A circle with `b > flat_ratio L` becomes a straight beam. Default 20 (§3.5).
+    pub flat_ratio: Real,
+    /// `L_min = max(3 a_c, min_length_fraction x bbox diagonal)`. Default 0.1 (§3.4).
+    pub min_length_fraction: Real,
+    /// Half span of the three-point section curvature, in mean edge lengths. Default 3.
+    pub curvature_span_edges: Real,
+    /// The force split. Default [`Distribution::Compatible`].
+    pub distribution: Distribution,
+    /// The anchor-motion rule. Default [`AnchorRule::DepthShare`] with `gamma = 1`.
+    pub anchor_rule: AnchorRule,
+    /// The curved-beam theory. Default [`CurvedModel::Exact`] (the paper's plane-elasticity
+    /// solution; `Thin` is the Castigliano beam).
+    pub curved_model: CurvedModel,
+}
+
+impl Default for SkeletonParameters {
+    fn default() -> Self {
+        Self {
+            youngs_modulus: 3.0e6,
+            poisson_ratio: 0.47,
+            epsilon: 1.0e-3,
+            width_fraction: 0.2,
+            circular_beams: true,
+            tangential_load: true,
+            flat_ratio: 20.0,
+            min_length_fraction: 0.1,
+            curvature_span_edges: 3.0,
+            distribution: Distribution::Compatible,
+            anchor_rule: AnchorRule::default(),
+            curved_model: CurvedModel::Exact,
+        }
+    }
+}
+
+/// Why skeleton building could not start (checked once, in [`SkeletonBuilder::new`]).
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum SkeletonBuildError {
+    /// A parameter is out of range; the payload names it. Fix: `E > 0`, `mu` in (-1, 0.5),
+    /// `epsilon >= 0`, `width_fraction` in (0, 1), `flat_ratio > 1`, `min_length_fraction >= 0`,
+    /// `curvature_span_edges > 0`, `gamma` in [0, 1], all finite.
+    #[error("skeleton parameter `{0}` is out of range")]
+    BadParameter(&'static str),
+    /// No anchors. Fix: select at least one anchor.
+    #[error("no anchors: a skeleton needs at least one")]
+    NoAnchors,
+    /// The object's minimum wall thickness is not finite and positive, so no beam width can be
+    /// derived. Fix: check the mesh (it must be a closed solid).
+    #[error("the object's minimum wall thickness is not positive")]
+    BadWallThickness,
+}
+
+/// Why one skeleton could not be formed (returned by [`SkeletonBuilder::build`]).
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum SkeletonFormError {
+    /// An input (point, normal, direction, radius or an anchor position) is not finite, or the
+    /// direction is zero. Fix: pass finite values and a unit direction.
+    #[error("non-finite or degenerate skeleton input")]
+    NonFinite,
+    /// The contact point lies farther than the tolerance from the object's rest surface.
+    /// Fix: pass a point of the surface (the contact module projects P onto it).
+    #[error("contact point is {distance} m from the surface (tolerance {tolerance} m)")]
+    ContactOffSurface {
+        /// Distance from the surface [m] (negative inside).
+        distance: Real,
+        /// The accepted tolerance [m].
+        tolerance: Real,
+    },
+    /// No anchor is at least `L_min` away from P. Fix: more or better spread anchors, or a
+    /// smaller `min_length_fraction`.
+    #[error("no admissible anchor: every anchor is closer than L_min = {l_min} m")]
+    NoAdmissibleAnchor {
+        /// The exclusion radius [m].
+        l_min: Real,
+    },
+    /// The anchor arrays do not match the builder's anchor count. Fix: pass one position and
+    /// one normal per anchor.
+    #[error("expected {expected} anchors, got {got}")]
+    AnchorCount {
+        /// Anchor count of the builder.
+        expected: usize,
+        /// Count passed.
+        got: usize,
+    },
+}
+
+/// What one anchor's beam is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum BeamKind {
+    /// No beam: the anchor is not admissible (closer than `L_min`).
+    #[default]
+    None,
+    /// A straight cantilever.
+    Straight,
+    /// A circular cantilever.
+    Circular,
+}
+
+/// Why a beam is straight although circular beams are on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum StraightReason {
+    /// Not straight, or the segment P-A lies inside the object (the regular case).
+    #[default]
+    Regular,
+    /// Circular beams are off.
+    CircularOff,
+    /// The force is parallel to P-A and no fallback plane was found.
+    NoPlane,
+    /// The section curvature is zero or `b > flat_ratio L`.
+    Flat,
+    /// No arc of the circle runs through material.
+    NoArc,
+    /// The curved-beam model rejected the geometry or gave a non-definite compliance.
+    BadBeam,
+}
+
+/// One anchor's beam in a built skeleton.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct BeamReport {
+    /// The beam kind.
+    pub kind: BeamKind,
+    /// Why a beam is straight (diagnostics of the degenerate cases).
+    pub straight_reason: StraightReason,
+    /// Chord length `|A - P|` [m].
+    pub chord: Real,
+    /// Outer radius `b` [m] (circular), 0 otherwise.
+    pub radius: Real,
+    /// Arc span `alpha` [rad] (circular), 0 otherwise.
+    pub span: Real,
+    /// Centre `C` [m] (circular), origin otherwise.
+    pub centre: Point3,
+    /// World-frame stiffness at P [N/m].
+    pub stiffness: Mat3,
+    /// World-frame released-end compliance at the anchor [m/N] (rule C).
+    pub release_compliance: Mat3,
+}
+
+/// One built skeleton: beams and per-anchor gains (allocated once by [`Skeleton::new`]).
+#[derive(Debug, Clone)]
+pub struct Skeleton {
+    point: Point3,
+    direction: Vec3,
+    beams: Vec<BeamReport>,
+    force_gain: Vec<Vec3>,
+    displacement_gain: Vec<Vec3>,
+    report: SplitReport,
+    rule: AnchorRule,
+    valid: bool,
+}
+
+impl Skeleton {
+    /// A skeleton for `anchor_count` anchors, empty (all gains zero) until built.
+    #[must_use]
+    pub fn new(anchor_count: usize) -> Self {
+        Self {
+            point: Point3::origin(),
+            direction: Vec3::zeros(),
+            beams: vec![BeamReport::default(); anchor_count],
+            force_gain: vec![Vec3::zeros(); anchor_count],
+            displacement_gain: vec![Vec3::zeros(); anchor_count],
+            report: SplitReport::default(),
+            rule: AnchorRule::default(),
+            valid: false,
+        }
+    }
+
+    /// Resets to the empty skeleton (zero gains).
+    pub fn clear(&mut self) {
+        self.beams
+            .iter_mut()
+            .for_each(|b| *b = BeamReport::default());
+        self.force_gain.iter_mut().for_each(|g| *g = Vec3::zeros());
+        self.displacement_gain
+            .iter_mut()
+            .for_each(|g| *g = Vec3::zeros());
+        self.report = SplitReport::default();
+        self.valid = false;
+    }
+
+    /// Whether the last build succeeded.
+    #[must_use]
+    pub fn is_valid(&self) -> bool {
+        self.valid
+    }
+
+    /// The contact point P it was built at [m].
+    #[must_use]
+    pub fn point(&self) -> Point3 {
+        self.point
+    }
+
+    /// The unit force direction `f` it was built for.
+    #[must_use]
+    pub fn direction(&self) -> Vec3 {
+        self.direction
+    }
+
+    /// The beams, one per anchor (kind `None` for an inadmissible anchor).
+    #[must_use]
+    pub fn beams(&self) -> &[BeamReport] {
+        &self.beams
+    }
+
+    /// Anchor force per newton of contact force, `g_j = F^j/|F|` [N/N], one per anchor.
+    #[must_use]
+    pub fn force_gains(&self) -> &[Vec3] {
+        &self.force_gain
+    }
+
+    /// Anchor displacement gain, one per anchor: per metre of depth [m/m] under rule (A), per
+    /// newton [m/N] under rule (C) (see [`Skeleton::anchor_rule`]).
+    #[must_use]
+    pub fn displacement_gains(&self) -> &[Vec3] {
+        &self.displacement_gain
+    }
+
+    /// The rule the displacement gains follow.
+    #[must_use]
+    pub fn anchor_rule(&self) -> AnchorRule {
+        self.rule
+    }
+
+    /// The split's report for a unit force (residual [N/N], shared end displacement [m/N]).
+    #[must_use]
+    pub fn split_report(&self) -> SplitReport {
+        self.report
+    }
+
+    /// Anchor `j`'s displacement [m] for force magnitude `force` [N] and depth `depth` [m].
+    #[must_use]
+    pub fn anchor_displacement(&self, j: usize, force: Real, depth: Real) -> Vec3 {
+        let g = self.displacement_gain.get(j).copied().unwrap_or_default();
+        match self.rule {
+            AnchorRule::DepthShare { .. } => g * depth,
+            AnchorRule::ReleasedEnd => g * force,
+        }
+    }
+}
+
+/// The contact geometry a skeleton is built from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SkeletonInput {
+    /// Contact point P on the rest surface [m].
+    pub point: Point3,
+    /// Outward normal at P.
+    pub normal: UnitVec3,
+    /// Unit direction of the force the tool applies to the object (`-normal` without friction).
+    pub direction: UnitVec3,
+    /// Equivalent contact radius `a_c` [m].
+    pub radius: Real,
+}
+
+/// Builds skeletons for one object and one anchor count; owns every scratch buffer, so
+/// [`SkeletonBuilder::build`] allocates nothing.
+#[derive(Debug, Clone)]
+pub struct SkeletonBuilder {
+    params: SkeletonParameters,
+    material: Material,
+    thin_axes: [usize; 3],
+    anchor_count: usize,
+    width: Real,
+    depth: Real,
+    inertia: Real,
+    l_min_fixed: Real,
+    half_span: Real,
+    surface_tolerance: Real,
+    section: SectionWorkspace,
+    stiffness: Vec<Mat3>,
+    forces: Vec<Vec3>,
+    index: Vec<usize>,
+}
+
+impl SkeletonBuilder {
+    /// Validates the parameters and sizes every buffer for `anchor_count` anchors on `object`.
+    ///
+    /// # Errors
+    ///
+    /// [`SkeletonBuildError`] for a parameter out of range, no anchors, or an object without a
+    /// positive wall thickness.
+    pub fn new(
+        object: &ElasticObject,
+        anchor_count: usize,
+        params: &SkeletonParameters,
+    ) -> Result<Self, SkeletonBuildError> {
+        let p = params;
+        let bad = SkeletonBuildError::BadParameter;
+        if !(p.youngs_modulus.is_finite() && p.youngs_modulus > 0.0) {
+            return Err(bad("youngs_modulus"));
+        }
+        let material = Material::new(p.youngs_modulus, p.poisson_ratio, Plane::Stress)
+            .map_err(|_| bad("poisson_ratio"))?;
+        if !(p.epsilon.is_finite() && p.epsilon >= 0.0) {
+            return Err(bad("epsilon"));
+        }
+        if !(p.width_fraction > 0.0 && p.width_fraction < 1.0) {
+            return Err(bad("width_fraction"));
+        }
+        if !(p.flat_ratio.is_finite() && p.flat_ratio > 1.0) {
+            return Err(bad("flat_ratio"));
+        }
+        if !(p.min_length_fraction.is_finite() && p.min_length_fraction >= 0.0) {
+            return Err(bad("min_length_fraction"));
+        }
+        if !(p.curvature_span_edges.is_finite() && p.curvature_span_edges > 0.0) {
+            return Err(bad("curvature_span_edges"));
+        }
+        if let AnchorRule::DepthShare { gamma } = p.anchor_rule
+            && !(0.0..=1.0).contains(&gamma)
+        {
+            return Err(bad("gamma"));
+        }
+        if anchor_count == 0 {
+            return Err(SkeletonBuildError::NoAnchors);
+        }
+        let t_min = object.min_wall_thickness();
+        if !(t_min.is_finite() && t_min > 0.0) {
+            return Err(SkeletonBuildError::BadWallThickness);
+        }
+        let width = p.width_fraction * t_min;
+        let depth = width;
+        let edge = object.mean_edge_length();
+        let (lo, hi) = object.bbox();
+        let extent = hi - lo;
+        let mut thin_axes = [0, 1, 2];
+        thin_axes.sort_by(|&a, &b| extent[a].total_cmp(&extent[b]));
+        Ok(Self {
+            params: *p,
+            material,
+            thin_axes,
+            anchor_count,
+            width,
+            depth,
+            inertia: depth * width * width * width / 12.0,
+            l_min_fixed: p.min_length_fraction * object.bbox_diagonal(),
+            half_span: p.curvature_span_edges * edge,
+            surface_tolerance: 0.5 * edge.max(1e-9),
+            section: object.section_workspace(),
+            stiffness: vec![Mat3::zeros(); anchor_count],
+            forces: vec![Vec3::zeros(); anchor_count],
+            index: Vec::with_capacity(anchor_count),
+        })
+    }
+
+    /// The parameters.
+    #[must_use]
+    pub fn parameters(&self) -> &SkeletonParameters {
+        &self.params
+    }
+
+    /// Beam width `w` [m] (also the out-of-plane depth `h_z`).
+    #[must_use]
+    pub fn beam_width(&self) -> Real {
+        self.width
+    }
+
+    /// `L_min` for a contact of equivalent radius `radius` [m].
+    #[must_use]
+    pub fn min_length(&self, radius: Real) -> Real {
+        (3.0 * radius).max(self.l_min_fixed)
+    }
+
+    /// Builds the skeleton of one contact into `out` (see the module docs). Allocation-free.
+    ///
+    /// `anchor_positions` are the anchors' current positions (rest plus the displacement of
+    /// earlier regions, §3.8), `anchor_normals` their rest outward normals.
+    ///
+    /// # Errors
+    ///
+    /// [`SkeletonFormError`]; `out` is cleared (zero gains) on error.
+    pub fn build(
+        &mut self,
+        object: &ElasticObject,
+        anchor_positions: &[Point3],
+        anchor_normals: &[UnitVec3],
+        input: &SkeletonInput,
+        out: &mut Skeleton,
+    ) -> Result<(), SkeletonFormError> {
+        out.clear();
+        let n = self.anchor_count;
+        if anchor_positions.len() != n || anchor_normals.len() != n || out.beams.len() != n {
+            return Err(SkeletonFormError::AnchorCount {
+                expected: n,
+                got: anchor_positions.len(),
+            });
+        }
+        let finite = input.point.coords.iter().all(|x| x.is_finite())
+            && input.normal.iter().all(|x| x.is_finite())
+            && input.direction.iter().all(|x| x.is_finite())
+            && input.radius.is_finite()
+            && input.radius >= 0.0
+            && anchor_positions
+                .iter()
+                .all(|a| a.coords.iter().all(|x| x.is_finite()));
+        if !finite || (input.direction.norm() - 1.0).abs() > 1e-6 {
+            return Err(SkeletonFormError::NonFinite);
+        }
+        let distance = object.signed_distance(&input.point);
+        if distance.is_nan() || distance.abs() > self.surface_tolerance {
+            return Err(SkeletonFormError::ContactOffSurface {
+                distance,
+                tolerance: self.surface_tolerance,
+            });
+        }
+        let l_min = self.min_length(input.radius);
+        self.index.clear();
+        for (j, a) in anchor_positions.iter().enumerate() {
+            if (a - input.point).norm() >= l_min {
+                self.index.push(j);
+            }
+        }
+        if self.index.is_empty() {
+            return Err(SkeletonFormError::NoAdmissibleAnchor { l_min });
+        }
+        for k in 0..self.index.len() {
+            let j = self.index[k];
+            let beam = self.beam(object, &anchor_positions[j], &anchor_normals[j], input);
+            self.stiffness[k] = beam.stiffness;
+            out.beams[j] = beam;
+        }
+        let m = self.index.len();
+        let f = input.direction.into_inner();
+        let report = match self.params.distribution {
+            Distribution::Compatible => {
+                distribute::compatible_split(&self.stiffness[..m], &f, &mut self.forces[..m])
+            }
+            Distribution::PaperRatio => {
+                distribute::ratio_split(&self.stiffness[..m], &f, &f, &mut self.forces[..m])
+            }
+        };
+        for k in 0..m {
+            let j = self.index[k];
+            let g = self.forces[k];
+            out.force_gain[j] = g;
+            out.displacement_gain[j] = match self.params.anchor_rule {
+                AnchorRule::DepthShare { gamma } => distribute::depth_share_gain(&g, gamma),
+                AnchorRule::ReleasedEnd => out.beams[j].release_compliance * g,
+            };
+        }
+        let all_finite = out
+            .force_gain
+            .iter()
+            .chain(out.displacement_gain.iter())
+            .all(|g| g.iter().all(|x| x.is_finite()));
+        if !all_finite {
+            out.clear();
+            return Err(SkeletonFormError::NonFinite);
+        }
+        out.point = input.point;
+        out.direction = f;
+        out.report = report;
+        out.rule = self.params.anchor_rule;
+        out.valid = true;
+        Ok(())
+    }
+
+    fn straight(&self, chord: Real, axis: &Vec3, reason: StraightReason) -> BeamReport {
+        let stiffness = beam_models::straight_stiffness(
+            &self.material,
+            self.width,
+            self.depth,
+            chord,
+            &UnitVec3::new_unchecked(*axis),
+        )
+        .unwrap_or_else(Mat3::zeros);
+        let bend = Mat3::identity() - axis * axis.transpose();
+        let ei = self.params.youngs_modulus * self.inertia;
+        BeamReport {
+            kind: BeamKind::Straight,
+            straight_reason: reason,
+            chord,
+            stiffness,
+            release_compliance: bend * (chord * chord * chord / (3.0 * ei)),
+            ..BeamReport::default()
+        }
+    }
+
+    /// The unit normal of the beam plane: `e x f`, else `e x n_P`, else `e x n_A`, else the
+    /// bounding-box axis (thinnest first) most nearly perpendicular to `e` (for a ring pressed
+    /// towards its opposite side this is the ring's own plane) [our choice].
+    fn beam_plane(
+        &self,
+        e: &Vec3,
+        input: &SkeletonInput,
+        anchor_normal: &UnitVec3,
+    ) -> Option<UnitVec3> {
+        let sin_min = 1e-3;
+        for c in [input.direction, input.normal, *anchor_normal] {
+            let m = e.cross(&c);
+            if m.norm() > sin_min {
+                return Some(UnitVec3::new_normalize(m));
+            }
+        }
+        for k in self.thin_axes {
+            let a = Vec3::ith(k, 1.0);
+            if a.dot(e).abs() < 0.1 {
+                return UnitVec3::try_new(a - e * a.dot(e), 1e-12);
+            }
+        }
+        None
+    }
+
+    fn beam(
+        &mut self,
+        object: &ElasticObject,
+        anchor: &Point3,
+        anchor_normal: &UnitVec3,
+        input: &SkeletonInput,
+    ) -> BeamReport {
+        let p = input.point;
+        let chord_vec = anchor - p;
+        let chord = chord_vec.norm();
+        let e = chord_vec / chord;
+        if object.segment_inside(&p, anchor) {
+            return self.straight(chord, &e, StraightReason::Regular);
+        }
+        if !self.params.circular_beams {
+            return self.straight(chord, &e, StraightReason::CircularOff);
+        }
+        // The beam plane through P, A and F (fallbacks: n_P, n_A, the bbox axes).
+        let Some(m) = self.beam_plane(&e, input, anchor_normal) else {
+            return self.straight(chord, &e, StraightReason::NoPlane);
+        };
+        // Section curvature at P and at A.
+        let (rho_p, rho_a) = {
+            let section = object.section(&p, &m, &mut self.section);
+            let mut near_p: Option<&[Point3]> = None;
+            let mut near_a: Option<&[Point3]> = None;
+            let (mut dp, mut da) = (Real::INFINITY, Real::INFINITY);
+            for l in section.loops() {
+                let pts = section.points(l);
+                for q in pts {
+                    let x = (q - p).norm_squared();
+                    if x < dp {
+                        dp = x;
+                        near_p = Some(pts);
+                    }
+                    let y = (q - anchor).norm_squared();
+                    if y < da {
+                        da = y;
+                        near_a = Some(pts);
+                    }
+                }
+            }
+            let rp = near_p.and_then(|pts| object.section_curvature_at(pts, &p, self.half_span));
+            let ra =
+                near_a.and_then(|pts| object.section_curvature_at(pts, anchor, self.half_span));
+            (rp, ra)
+        };
+        let rho_min = match (rho_p, rho_a) {
+            (Some(a), Some(b)) => a.abs().min(b.abs()),
+            (Some(a), None) | (None, Some(a)) => a.abs(),
+            (None, None) => 0.0,
+        };
+        if rho_min.is_nan() || rho_min <= 0.0 || !rho_min.is_finite() {
+            return self.straight(chord, &e, StraightReason::Flat);
+        }
+        let eps = self.params.epsilon;
+        let mut b = 1.0 / rho_min + eps;
+        if b > self.params.flat_ratio * chord {
+            return self.straight(chord, &e, StraightReason::Flat);
+        }
+        if b < 0.5 * chord + eps.max(1e-12) {
+            b = 0.5 * chord + eps.max(1e-9 * chord);
+        }
+        let w = self.width;
+        if w >= b {
+            return self.straight(chord, &e, StraightReason::BadBeam);
+        }
+        // Centre candidates: opposite the mean outward normal first.
+        let q = m.cross(&e).normalize();
+        let mean_n = input.normal.into_inner() + anchor_normal.into_inner();
+        let h = (b * b - 0.25 * chord * chord).max(0.0).sqrt();
+        let mid = p + chord_vec * 0.5;
+        let first_sign = if q.dot(&mean_n) > 0.0 { -1.0 } else { 1.0 };
+        let minor = 2.0 * (0.5 * chord / b).min(1.0).asin();
+        let r_mid = b - 0.5 * w;
+        for sign in [first_sign, -first_sign] {
+            let c = mid + q * (sign * h);
+            let e1 = (p - c) / b;
+            // e2: in-plane unit tangent at P with A at +minor.
+            let mut t = m.cross(&e1);
+            if (anchor - c).dot(&t) < 0.0 {
+                t = -t;
+            }
+            for (span, e2) in [(minor, t), (std::f64::consts::TAU - minor, -t)] {
+                let inside = [0.25, 0.5, 0.75].iter().all(|s| {
+                    let th = s * span;
+                    object.contains(&(c + (e1 * th.cos() + e2 * th.sin()) * r_mid))
+                });
+                if !inside {
+                    continue;
+                }
+                let Some(comp) = beam_models::curved_compliance(
+                    &self.material,
+                    self.params.curved_model,
+                    b,
+                    w,
+                    self.depth,
+                    span,
+                ) else {
+                    return self.straight(chord, &e, StraightReason::BadBeam);
+                };
+                let sym = (comp + comp.transpose()) * 0.5;
+                let frame = nalgebra::Matrix3x2::from_columns(&[e1, e2]);
+                let k2 = if self.params.tangential_load {
+                    sym.try_inverse()
+                } else if sym[(0, 0)] > 0.0 {
+                    Some(Mat2::new(1.0 / sym[(0, 0)], 0.0, 0.0, 0.0))
+                } else {
+                    None
+                };
+                let Some(k2) = k2.filter(|k| k[(0, 0)] > 0.0 && k.determinant() >= 0.0) else {
+                    return self.straight(chord, &e, StraightReason::BadBeam);
+                };
+                let stiffness = frame * k2 * frame.transpose();
+                let e1_a = e1 * span.cos() + e2 * span.sin();
+                let e2_a = e1 * span.sin() - e2 * span.cos();
+                let frame_a = nalgebra::Matrix3x2::from_columns(&[e1_a, e2_a]);
+                let release = if self.params.tangential_load {
+                    frame_a * sym * frame_a.transpose()
+                } else {
+                    e1_a * e1_a.transpose() * sym[(0, 0)]
+                };
+                return BeamReport {
+                    kind: BeamKind::Circular,
+                    straight_reason: StraightReason::Regular,
+                    chord,
+                    radius: b,
+                    span,
+                    centre: c,
+                    stiffness,
+                    release_compliance: release,
+                };
+            }
+        }
+        self.straight(chord, &e, StraightReason::NoArc)
+    }
+}
+
+/// The bridge to `beam::{straight, curved}`: the only place the beam kernel is called.
+mod beam_models {
+    use crate::beam::{
+        CurvedBeam, CurvedBeamParameters, CurvedModel, Material, Section, StraightBeam,
+        StraightBeamParameters,
+    };
+    use crate::math::{Mat2, Mat3, Real, UnitVec3};
+
+    /// World-frame stiffness at P [N/m] of a straight bending-only cantilever clamped at the
+    /// anchor, rectangular section `width x depth` (`I = depth width^3 / 12`), along `axis`;
+    /// `None` if the beam kernel rejects the geometry.
+    pub(super) fn straight_stiffness(
+        material: &Material,
+        width: Real,
+        depth: Real,
+        length: Real,
+        axis: &UnitVec3,
+    ) -> Option<Mat3> {
+        let area = width * depth;
+        let params = StraightBeamParameters {
+            length,
+            section: Section::General {
+                area,
+                second_moment: depth * width * width * width / 12.0,
+                shear_area: 2.0 / 3.0 * area,
+            },
+            material: *material,
+            shear: false,
+            axial: false,
+        };
+        StraightBeam::new(&params)
+            .ok()
+            .map(|b| b.end_stiffness(axis))
+    }
+
+    /// Physical P-end compliance [m/N] in (e1 = e_r, e2 = e_theta towards the clamp), i.e. the
+    /// displacement per force along +e1, +e2 (the beam kernel's work-conjugate compliance,
+    /// whose basis (-e_r, -e_theta) gives the same matrix), of a circular cantilever of outer
+    /// radius `b`, width `width`, out-of-plane depth `depth` and span `span`, the tangential
+    /// load on the outer fibre; `None` if the kernel rejects the geometry.
+    pub(super) fn curved_compliance(
+        material: &Material,
+        model: CurvedModel,
+        b: Real,
+        width: Real,
+        depth: Real,
+        span: Real,
+    ) -> Option<Mat2> {
+        let mut params = CurvedBeamParameters::new(b - 0.5 * width, width, span, depth, *material);
+        params.model = model;
+        CurvedBeam::new(&params)
+            .ok()
+            .map(|beam| beam.conjugate_compliance())
+            .filter(|c| c.iter().all(|x| x.is_finite()))
+    }
+}

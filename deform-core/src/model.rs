@@ -1,0 +1,567 @@
+//! The beam-skeleton model: contact -> force -> skeleton -> anchor displacements, for several
+//! tools and several contact regions, one allocation-free [`BeamSkeletonModel::step`] per haptic
+//! tick (beam-skeleton.md §3.1-3.8, §3.10; issue 3 items 4-8 and 10).
+//!
+//! # Model
+//!
+//! Per tick, with the tools' poses (see [`contact`](crate::contact) for detection, P, n_c, d, a_c):
+//!
+//! ```text
+//! 1. detect and track the contact regions; they stay in formation order k = 1..K
+//! 2. for k in formation order:
+//!      A_j^(k) = A_j^0 + sum_{m<k} dU_j^(m)                   (§3.8, [paper])
+//!      on creation: freeze the force law of region k (Hertz-calibrated, force module)
+//!          kappa_e = mean curvature at the deepest vertex, kappa_r = probe curvature
+//!          D = depth_range or 0.3 t_min (object with a hole) / 0.1 bbox diagonal (solid)
+//!      (re)build skeleton k at P_k with f = -n_c when the region is new, or when P_k or some
+//!          A_j^(k) moved more than rebuild_tolerance since the last build   (linearity, item 10)
+//!      |F_k| = law_k(d_k)
+//!      F_k^j  = |F_k| g_j^(k)                               (anchor force, sums to F_k = |F_k| f_k)
+//!      dU_j^(k) = d_k h_j^(k) (rule A) or |F_k| h_j^(k) (rule C)
+//! 3. U_j = sum_k dU_j^(k);  anchor force_j = sum_k F_k^j
+//!    force on tool t = -sum_{k of tool t} F_k = sum |F_k| n_c,k  (what the user feels)
+//! ```
+//!
+//! A released region simply drops out of the sum (the material is elastic) [our choice, §3.1].
+//! The force direction `f_k` is frozen with the skeleton, so the anchor forces of region k sum
+//! to `F_k` exactly; the rebuild tolerance bounds how far it lags the current normal.
+//!
+//! # Faults
+//!
+//! `step` never panics and never writes a non-finite number: a non-finite tool pose, or a
+//! non-finite result, gives zero tool forces, holds the last valid anchor state, and sets a
+//! flag in [`StepFaults`]. Capacity overflows (more regions than `max_contacts`, more tools
+//! than `max_tools`) drop the excess and set a flag.
+//!
+//! # Units
+//!
+//! SI: [m], [N], [Pa].
+//!
+//! # Reference
+//!
+//! beam-skeleton.md §3 (pipeline) and DESIGN.md "The servo tick" (allocation-free, linearity).
+
+use crate::anchors::{AnchorParameters, AnchorSelectError, AnchorSet};
+use crate::contact::{ContactTracker, ContactTrackerBuildError, ToolState};
+use crate::force::{
+    ForceCalibrateError, ForceLaw, ForceLawKind, HertzCalibration, effective_modulus,
+};
+use crate::math::{Point3, Real, UnitVec3, Vec3};
+use crate::mesh::ElasticObject;
+use crate::skeleton::{
+    AnchorRule, Distribution, Skeleton, SkeletonBuildError, SkeletonBuilder, SkeletonInput,
+    SkeletonParameters,
+};
+
+/// Which anchors the model uses.
+#[derive(Debug, Clone, PartialEq)]
+pub enum AnchorChoice {
+    /// Select anchors with the anchor module's rule.
+    Select(AnchorParameters),
+    /// Use these vertices as anchors (validated by the anchor module).
+    Explicit(Vec<u32>),
+}
+
+impl Default for AnchorChoice {
+    /// The anchor module's default selection.
+    fn default() -> Self {
+        Self::Select(AnchorParameters::default())
+    }
+}
+
+/// Every knob of the model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelParameters {
+    /// The anchors. Default: the anchor module's default selection.
+    pub anchors: AnchorChoice,
+    /// Young's modulus `E` [Pa] of the object. Default 3e6 (Table I).
+    pub youngs_modulus: Real,
+    /// Poisson's ratio `mu`. Default 0.47 (Table I).
+    pub poisson_ratio: Real,
+    /// The force law's shape. Default [`ForceLawKind::Duffing`].
+    pub force_law: ForceLawKind,
+    /// Working-depth range `D` of the Hertz fit [m]; `None` = 0.3 x minimum wall thickness for
+    /// an object with a hole, 0.1 x bbox diagonal for a solid (§3.3). Default `None`.
+    pub depth_range: Option<Real>,
+    /// Rebuild a region's skeleton when P or an anchor moved more than this [m] since the last
+    /// build. Default 1 mm (a knob of the accuracy study; 0 rebuilds every tick).
+    pub rebuild_tolerance: Real,
+    /// `epsilon` of `b = 1/|rho_min| + epsilon` [m]. Default 1 mm (Table I, ring).
+    pub epsilon: Real,
+    /// Beam width as a fraction of the minimum wall thickness. Default 0.2.
+    pub beam_width_fraction: Real,
+    /// Circular beams where P-A leaves the object. Default true.
+    pub circular_beams: bool,
+    /// Tangential load on circular beams. Default true.
+    pub tangential_load: bool,
+    /// The force split. Default [`Distribution::Compatible`].
+    pub distribution: Distribution,
+    /// The anchor-motion rule. Default rule (A) with `gamma = 1`.
+    pub anchor_rule: AnchorRule,
+    /// Anchor exclusion `L_min = max(3 a_c, fraction x bbox diagonal)`. Default 0.1.
+    pub min_length_fraction: Real,
+    /// Most simultaneous contact regions. Default 8.
+    pub max_contacts: usize,
+    /// Most tools. Default 5 (a hand).
+    pub max_tools: usize,
+}
+
+impl Default for ModelParameters {
+    fn default() -> Self {
+        let s = SkeletonParameters::default();
+        Self {
+            anchors: AnchorChoice::default(),
+            youngs_modulus: s.youngs_modulus,
+            poisson_ratio: s.poisson_ratio,
+            force_law: ForceLawKind::Duffing,
+            depth_range: None,
+            rebuild_tolerance: 1.0e-3,
+            epsilon: s.epsilon,
+            beam_width_fraction: s.width_fraction,
+            circular_beams: s.circular_beams,
+            tangential_load: s.tangential_load,
+            distribution: s.distribution,
+            anchor_rule: s.anchor_rule,
+            min_length_fraction: s.min_length_fraction,
+            max_contacts: 8,
+            max_tools: 5,
+        }
+    }
+}
+
+impl ModelParameters {
+    /// The skeleton parameters these model parameters imply.
+    #[must_use]
+    pub fn skeleton(&self) -> SkeletonParameters {
+        SkeletonParameters {
+            youngs_modulus: self.youngs_modulus,
+            poisson_ratio: self.poisson_ratio,
+            epsilon: self.epsilon,
+            width_fraction: self.beam_width_fraction,
+            circular_beams: self.circular_beams,
+            tangential_load: self.tangential_load,
+            distribution: self.distribution,
+            anchor_rule: self.anchor_rule,
+            min_length_fraction: self.min_length_fraction,
+            ..SkeletonParameters::default()
+        }
+    }
+}
+
+/// Why a model could not be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ModelBuildError {
+    /// The anchors could not be selected or validated. Fix: see the inner error.
+    #[error("anchors: {0}")]
+    Anchors(#[from] AnchorSelectError),
+    /// A skeleton parameter is out of range. Fix: see the inner error.
+    #[error("skeleton: {0}")]
+    Skeleton(#[from] SkeletonBuildError),
+    /// The contact tracker rejected the mesh or the capacity. Fix: see the inner error.
+    #[error("contact: {0}")]
+    Contact(#[from] ContactTrackerBuildError),
+    /// The force law cannot be calibrated with these parameters. Fix: see the inner error.
+    #[error("force law: {0}")]
+    Force(#[from] ForceCalibrateError),
+    /// A model parameter is out of range; the payload names it. Fix: `rebuild_tolerance >= 0`
+    /// and finite, `max_tools` in 1..=65535, `depth_range > 0`.
+    #[error("model parameter `{0}` is out of range")]
+    BadParameter(&'static str),
+}
+
+/// Fault flags of one step (all false on a clean tick).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct StepFaults {
+    /// A tool pose or probe was not finite; that tool was ignored.
+    pub non_finite_input: bool,
+    /// A computed value was not finite: the tick output zero tool force and held the last
+    /// valid anchor state.
+    pub non_finite_output: bool,
+    /// More contact regions than `max_contacts`: the excess was dropped.
+    pub contacts_exceeded: bool,
+    /// More tools than `max_tools` (or than `StepOutput` holds): the excess was ignored.
+    pub tools_exceeded: bool,
+    /// A region's skeleton could not be built (no admissible anchor, contact off the surface):
+    /// its force is rendered but it moves no anchor.
+    pub skeleton_failed: bool,
+    /// A `StepOutput` sized for another model was passed: nothing was written.
+    pub output_mismatch: bool,
+}
+
+impl StepFaults {
+    /// Whether any flag is set.
+    #[must_use]
+    pub fn any(&self) -> bool {
+        self.non_finite_input
+            || self.non_finite_output
+            || self.contacts_exceeded
+            || self.tools_exceeded
+            || self.skeleton_failed
+            || self.output_mismatch
+    }
+}
+
+/// One active contact region as reported by a step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RegionReport {
+    /// Region identity (stable while the region lives).
+    pub id: u32,
+    /// Index of the tool making the contact.
+    pub tool: u16,
+    /// Equivalent contact point P [m] (rest surface).
+    pub point: Point3,
+    /// Outward region normal `n_c`.
+    pub normal: UnitVec3,
+    /// Depth `d` [m].
+    pub depth: Real,
+    /// Contact area [m^2].
+    pub area: Real,
+    /// Equivalent contact radius `a_c` [m].
+    pub radius: Real,
+    /// Force applied BY THE TOOL TO THE OBJECT at P [N] (the tool feels `-force`).
+    pub force: Vec3,
+    /// Whether this step (re)built the region's skeleton.
+    pub rebuilt: bool,
+}
+
+/// The output of one step, allocated once by [`StepOutput::new`] and rewritten every step.
+#[derive(Debug, Clone)]
+pub struct StepOutput {
+    /// Force ON each tool [N] (what the user feels), one per tool.
+    pub tool_forces: Vec<Vec3>,
+    /// Total displacement of each anchor [m].
+    pub anchor_displacements: Vec<Vec3>,
+    /// Beam force at each anchor, summed over regions [N].
+    pub anchor_forces: Vec<Vec3>,
+    /// Active regions in formation order (cleared and refilled within capacity).
+    pub regions: Vec<RegionReport>,
+    /// Fault flags of the step.
+    pub faults: StepFaults,
+}
+
+impl StepOutput {
+    /// Output buffers for `model` and `n_tools` tools.
+    #[must_use]
+    pub fn new(model: &BeamSkeletonModel, n_tools: usize) -> Self {
+        let n = model.anchors.len();
+        Self {
+            tool_forces: vec![Vec3::zeros(); n_tools],
+            anchor_displacements: vec![Vec3::zeros(); n],
+            anchor_forces: vec![Vec3::zeros(); n],
+            regions: Vec::with_capacity(model.params.max_contacts),
+            faults: StepFaults::default(),
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+struct RegionState {
+    id: u32,
+    law: ForceLaw,
+    skeleton: Skeleton,
+    built_offsets: Vec<Vec3>,
+}
+
+/// The beam-skeleton deformation model of one elastic object.
+#[derive(Debug, Clone)]
+pub struct BeamSkeletonModel {
+    object: ElasticObject,
+    anchors: AnchorSet,
+    params: ModelParameters,
+    rest_anchors: Vec<Point3>,
+    anchor_normals: Vec<UnitVec3>,
+    tracker: ContactTracker,
+    builder: SkeletonBuilder,
+    slots: Vec<RegionState>,
+    e_star: Real,
+    depth_range: Real,
+    flat_radius: Real,
+    // scratch
+    anchor_pos: Vec<Point3>,
+    cumulative: Vec<Vec3>,
+    forces: Vec<Vec3>,
+    last_valid: Vec<Vec3>,
+    last_valid_forces: Vec<Vec3>,
+}
+
+impl BeamSkeletonModel {
+    /// Builds the model and sizes every buffer that [`step`](Self::step) uses.
+    ///
+    /// # Errors
+    ///
+    /// [`ModelBuildError`] for bad anchors, out-of-range parameters or an unusable mesh.
+    pub fn new(object: ElasticObject, params: &ModelParameters) -> Result<Self, ModelBuildError> {
+        let anchors = match &params.anchors {
+            AnchorChoice::Select(p) => AnchorSet::select(&object, p)?,
+            AnchorChoice::Explicit(v) => AnchorSet::from_vertices(&object, v)?,
+        };
+        Self::with_anchors(object, anchors, params)
+    }
+
+    /// Builds the model with a given anchor set (`params.anchors` is ignored).
+    ///
+    /// # Errors
+    ///
+    /// As [`new`](Self::new).
+    pub fn with_anchors(
+        object: ElasticObject,
+        anchors: AnchorSet,
+        params: &ModelParameters,
+    ) -> Result<Self, ModelBuildError> {
+        if !(params.rebuild_tolerance.is_finite() && params.rebuild_tolerance >= 0.0) {
+            return Err(ModelBuildError::BadParameter("rebuild_tolerance"));
+        }
+        if params.max_tools == 0 || params.max_tools > u16::MAX as usize {
+            return Err(ModelBuildError::BadParameter("max_tools"));
+        }
+        let builder = SkeletonBuilder::new(&object, anchors.len(), &params.skeleton())?;
+        let tracker = ContactTracker::new(
+            object.positions(),
+            object.mesh().triangles(),
+            object.normals(),
+            object.vertex_areas(),
+            params.max_contacts,
+        )?;
+        let depth_range = match params.depth_range {
+            Some(d) if d.is_finite() && d > 0.0 => d,
+            Some(_) => return Err(ModelBuildError::BadParameter("depth_range")),
+            None if object.has_hole() => 0.3 * object.min_wall_thickness(),
+            None => 0.1 * object.bbox_diagonal(),
+        };
+        let e_star = effective_modulus(params.youngs_modulus, params.poisson_ratio);
+        let flat_radius = 1.0e3 * object.bbox_diagonal();
+        // Check that a calibration succeeds at all (catches a bad modulus or depth range).
+        let _probe = ForceLaw::calibrate(
+            params.force_law,
+            &HertzCalibration {
+                effective_modulus: e_star,
+                object_curvature: 0.0,
+                probe_curvature: 1.0 / object.bbox_diagonal(),
+                depth_range,
+                contact_radius: object.mean_edge_length(),
+                flat_radius,
+            },
+        )?;
+        let n = anchors.len();
+        let rest_anchors: Vec<Point3> = anchors.as_slice().iter().map(|a| a.position).collect();
+        let anchor_normals: Vec<UnitVec3> = anchors.as_slice().iter().map(|a| a.normal).collect();
+        let slots = (0..params.max_contacts)
+            .map(|_| RegionState {
+                id: u32::MAX,
+                law: ForceLaw::Linear { k1: 0.0 },
+                skeleton: Skeleton::new(n),
+                built_offsets: vec![Vec3::zeros(); n],
+            })
+            .collect();
+        Ok(Self {
+            object,
+            anchors,
+            params: params.clone(),
+            rest_anchors,
+            anchor_normals,
+            tracker,
+            builder,
+            slots,
+            e_star,
+            depth_range,
+            flat_radius,
+            anchor_pos: vec![Point3::origin(); n],
+            cumulative: vec![Vec3::zeros(); n],
+            forces: vec![Vec3::zeros(); n],
+            last_valid: vec![Vec3::zeros(); n],
+            last_valid_forces: vec![Vec3::zeros(); n],
+        })
+    }
+
+    /// The elastic object.
+    #[must_use]
+    pub fn object(&self) -> &ElasticObject {
+        &self.object
+    }
+
+    /// The anchors.
+    #[must_use]
+    pub fn anchors(&self) -> &AnchorSet {
+        &self.anchors
+    }
+
+    /// The parameters.
+    #[must_use]
+    pub fn parameters(&self) -> &ModelParameters {
+        &self.params
+    }
+
+    /// The working-depth range `D` of the force calibration [m].
+    #[must_use]
+    pub fn depth_range(&self) -> Real {
+        self.depth_range
+    }
+
+    /// The skeleton of the active region with identity `id`, if any.
+    #[must_use]
+    pub fn skeleton_of(&self, id: u32) -> Option<&Skeleton> {
+        self.tracker
+            .regions()
+            .iter()
+            .find(|r| r.id == id)
+            .map(|r| &self.slots[r.slot as usize].skeleton)
+    }
+
+    /// The frozen force law of the active region with identity `id`, if any.
+    #[must_use]
+    pub fn force_law_of(&self, id: u32) -> Option<ForceLaw> {
+        self.tracker
+            .regions()
+            .iter()
+            .find(|r| r.id == id)
+            .map(|r| self.slots[r.slot as usize].law)
+    }
+
+    /// Forgets every contact region and zeroes the held state.
+    pub fn reset(&mut self) {
+        self.tracker.clear();
+        self.last_valid.iter_mut().for_each(|u| *u = Vec3::zeros());
+        self.last_valid_forces
+            .iter_mut()
+            .for_each(|u| *u = Vec3::zeros());
+    }
+
+    /// One haptic tick (module docs). Allocation-free, infallible, never writes a non-finite
+    /// number into `out`.
+    pub fn step(&mut self, tools: &[ToolState], out: &mut StepOutput) {
+        let n = self.anchors.len();
+        out.faults = StepFaults::default();
+        out.regions.clear();
+        if out.anchor_displacements.len() != n || out.anchor_forces.len() != n {
+            out.faults.output_mismatch = true;
+            out.tool_forces.iter_mut().for_each(|f| *f = Vec3::zeros());
+            return;
+        }
+        out.tool_forces.iter_mut().for_each(|f| *f = Vec3::zeros());
+        let usable = tools
+            .len()
+            .min(self.params.max_tools)
+            .min(out.tool_forces.len());
+        if usable < tools.len() {
+            out.faults.tools_exceeded = true;
+        }
+        let tools = &tools[..usable];
+        out.faults.non_finite_input = tools.iter().any(|t| !tool_is_finite(t));
+        let events = self.tracker.update(tools);
+        out.faults.contacts_exceeded = events.dropped > 0;
+
+        self.cumulative.iter_mut().for_each(|u| *u = Vec3::zeros());
+        self.forces.iter_mut().for_each(|u| *u = Vec3::zeros());
+        let tol = self.params.rebuild_tolerance;
+        for r in 0..self.tracker.regions().len() {
+            let region = self.tracker.regions()[r];
+            let slot = &mut self.slots[region.slot as usize];
+            let mut rebuilt = false;
+            if region.created || slot.id != region.id {
+                slot.id = region.id;
+                let cal = HertzCalibration {
+                    effective_modulus: self.e_star,
+                    object_curvature: self
+                        .object
+                        .mean_curvature()
+                        .get(region.deepest_vertex as usize)
+                        .copied()
+                        .unwrap_or(0.0),
+                    probe_curvature: region.probe_curvature,
+                    depth_range: self.depth_range,
+                    contact_radius: region.radius,
+                    flat_radius: self.flat_radius,
+                };
+                slot.law = ForceLaw::calibrate(self.params.force_law, &cal)
+                    .unwrap_or(ForceLaw::Linear { k1: 0.0 });
+                slot.skeleton.clear();
+                rebuilt = true;
+            }
+            let moved = !slot.skeleton.is_valid()
+                || (slot.skeleton.point() - region.point).norm() > tol
+                || slot
+                    .built_offsets
+                    .iter()
+                    .zip(self.cumulative.iter())
+                    .any(|(a, b)| (a - b).norm() > tol);
+            if rebuilt || moved {
+                for j in 0..n {
+                    self.anchor_pos[j] = self.rest_anchors[j] + self.cumulative[j];
+                    slot.built_offsets[j] = self.cumulative[j];
+                }
+                let input = SkeletonInput {
+                    point: region.point,
+                    normal: region.normal,
+                    direction: UnitVec3::new_unchecked(-region.normal.into_inner()),
+                    radius: region.radius,
+                };
+                let built = self.builder.build(
+                    &self.object,
+                    &self.anchor_pos,
+                    &self.anchor_normals,
+                    &input,
+                    &mut slot.skeleton,
+                );
+                if built.is_err() {
+                    out.faults.skeleton_failed = true;
+                }
+                rebuilt = true;
+            }
+            let magnitude = slot.law.magnitude(region.depth);
+            let direction = if slot.skeleton.is_valid() {
+                slot.skeleton.direction()
+            } else {
+                -region.normal.into_inner()
+            };
+            let force = direction * magnitude;
+            for j in 0..n {
+                self.forces[j] += slot.skeleton.force_gains()[j] * magnitude;
+                self.cumulative[j] += slot
+                    .skeleton
+                    .anchor_displacement(j, magnitude, region.depth);
+            }
+            if let Some(f) = out.tool_forces.get_mut(region.tool as usize) {
+                *f -= force;
+            }
+            if out.regions.len() < out.regions.capacity() {
+                out.regions.push(RegionReport {
+                    id: region.id,
+                    tool: region.tool,
+                    point: region.point,
+                    normal: region.normal,
+                    depth: region.depth,
+                    area: region.area,
+                    radius: region.radius,
+                    force,
+                    rebuilt,
+                });
+            }
+        }
+        let finite = self
+            .cumulative
+            .iter()
+            .chain(self.forces.iter())
+            .chain(out.tool_forces.iter())
+            .all(|v| v.iter().all(|x| x.is_finite()));
+        if finite {
+            self.last_valid.copy_from_slice(&self.cumulative);
+            self.last_valid_forces.copy_from_slice(&self.forces);
+        } else {
+            out.faults.non_finite_output = true;
+            out.tool_forces.iter_mut().for_each(|f| *f = Vec3::zeros());
+            out.regions.clear();
+        }
+        out.anchor_displacements.copy_from_slice(&self.last_valid);
+        out.anchor_forces.copy_from_slice(&self.last_valid_forces);
+    }
+}
+
+fn tool_is_finite(t: &ToolState) -> bool {
+    t.world_t_tool
+        .translation
+        .vector
+        .iter()
+        .chain(t.world_t_tool.rotation.coords.iter())
+        .all(|x| x.is_finite())
+        && t.probe.is_valid()
+}
