@@ -1,1 +1,5 @@
 //! Beam kernel tests: curved (exact and thin) and straight cantilevers.
+mod common;
+mod curved_field;
+mod curved_oracle;
+mod oracle;
