@@ -1,0 +1,186 @@
+//! Command-line types (clap). One struct per subcommand; the logic lives in `command/`.
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand, ValueEnum};
+
+/// The operator's tool for the beam-skeleton haptic deformation system.
+///
+/// Every quantity is SI: metres, newtons, pascals, radians. Errors go to stderr as one line
+/// and exit with code 2; results go to stdout.
+#[derive(Debug, Parser)]
+#[command(name = "deform", version, about, long_about = None, propagate_version = true)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Evaluate one circular cantilever beam: free-end displacement and end compliance.
+    #[command(
+        allow_negative_numbers = true,
+        long_about = "Evaluate one circular cantilever beam (the circular beam of Cui, Xiao & Song, with the \
+    corrections of curved-beam.md).\n\n\
+    Geometry: give either --inner-radius and --outer-radius, or --mid-radius and --width (use the \
+    second form for very large radii, where a and b as floating-point numbers no longer carry the width).\n\n\
+    Conventions: the loaded (free) end is at theta = 0, the clamped end at theta = span. u is the radial \
+    displacement (positive away from the centre of curvature), v the tangential one (positive towards the \
+    clamp), both at mid radius r0 = (a+b)/2 of the free end. F1 > 0 pushes the tip towards the centre; \
+    F2 > 0 acts along -e_theta (away from the clamp); the couple M is counter-clockwise on the free face.\n\n\
+    Loads are in newtons (couple in N m) carried by the out-of-plane thickness (default 1 m, so by default \
+    loads are per unit thickness).\n\n\
+    Output: u and v [m], the 2x2 end compliance [m/N] mapping (F1, F2) to (u, v) for the chosen tangential \
+    arm, and the model used. --json prints one JSON object with the keys u, v, compliance (row-major), \
+    model, plane, clamp.\n\n\
+    Example: deform beam --inner-radius 0.045 --outer-radius 0.055 --span-rad 1.5707963 --youngs 3e6 \
+    --poisson 0.47 --radial 1"
+    )]
+    Beam(BeamArgs),
+}
+
+/// `deform beam`: one circular (curved) cantilever, clamped at theta = span, loaded at theta = 0.
+#[derive(Debug, clap::Args)]
+pub struct BeamArgs {
+    /// Inner radius a [m] (with --outer-radius).
+    #[arg(long, value_name = "A")]
+    pub inner_radius: Option<f64>,
+    /// Outer radius b [m] (with --inner-radius).
+    #[arg(long, value_name = "B")]
+    pub outer_radius: Option<f64>,
+    /// Mid radius r0 = (a+b)/2 [m] (with --width).
+    #[arg(long, value_name = "R")]
+    pub mid_radius: Option<f64>,
+    /// Radial width h = b - a [m] (with --mid-radius).
+    #[arg(long, value_name = "H")]
+    pub width: Option<f64>,
+    /// Span angle between the loaded and the clamped end [rad], in (0, 2 pi).
+    #[arg(long, value_name = "T")]
+    pub span_rad: f64,
+    /// Young's modulus E [Pa], > 0.
+    #[arg(long, value_name = "E")]
+    pub youngs: f64,
+    /// Poisson's ratio, in (-1, 0.5).
+    #[arg(long, value_name = "MU")]
+    pub poisson: f64,
+    /// Out-of-plane thickness [m] that carries the loads.
+    #[arg(long, value_name = "TZ", default_value_t = 1.0)]
+    pub thickness: f64,
+    /// Radial end load F1 [N]; positive pushes the tip towards the centre.
+    #[arg(
+        long,
+        value_name = "F1",
+        default_value_t = 0.0,
+        allow_negative_numbers = true
+    )]
+    pub radial: f64,
+    /// Tangential end load F2 [N]; positive acts along -e_theta (away from the clamp).
+    #[arg(
+        long,
+        value_name = "F2",
+        default_value_t = 0.0,
+        allow_negative_numbers = true
+    )]
+    pub tangential: f64,
+    /// Where the tangential load acts: through the centre of curvature (the paper's field), at mid
+    /// radius, or at the outer fibre where the contact point sits. The difference is an end couple.
+    #[arg(long, value_enum, default_value_t = ArmArg::Outer)]
+    pub tangential_arm: ArmArg,
+    /// Extra end couple M [N m], counter-clockwise on the free face.
+    #[arg(
+        long,
+        value_name = "M",
+        default_value_t = 0.0,
+        allow_negative_numbers = true
+    )]
+    pub couple: f64,
+    /// Plane stress (thin plate) or plane strain (long prism).
+    #[arg(long, value_enum, default_value_t = PlaneArg::Stress)]
+    pub plane: PlaneArg,
+    /// Clamp condition at mid radius of the fixed end: radial (u = v = dv/dr = 0, recommended),
+    /// axial (du/dtheta = 0) or mean (mean rotation zero).
+    #[arg(long, value_enum, default_value_t = ClampArg::Radial)]
+    pub clamp: ClampArg,
+    /// Exact plane-elasticity solution or the thin curved-beam (Castigliano) approximation.
+    #[arg(long, value_enum, default_value_t = ModelArg::Exact)]
+    pub model: ModelArg,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `--tangential-arm`.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum ArmArg {
+    /// Line of action through the centre of curvature.
+    Centre,
+    /// At mid radius r0.
+    Mid,
+    /// At the outer fibre b.
+    Outer,
+}
+
+/// `--plane`.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum PlaneArg {
+    /// Plane stress.
+    Stress,
+    /// Plane strain.
+    Strain,
+}
+
+/// `--clamp`.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum ClampArg {
+    /// u = v = dv/dr = 0 at (r0, span).
+    Radial,
+    /// u = v = du/dtheta = 0 at (r0, span).
+    Axial,
+    /// u = v = 0 and zero mean rotation at (r0, span).
+    Mean,
+}
+
+/// `--model`.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum ModelArg {
+    /// Exact plane elasticity.
+    Exact,
+    /// Thin curved beam (Castigliano, bending energy only).
+    Thin,
+}
+
+/// Parses the command line. `--help` and `--version` print and exit 0; any other parse error
+/// prints one line on stderr and exits 2.
+pub fn parse() -> Result<Cli, ExitCode> {
+    match Cli::try_parse() {
+        Ok(cli) => Ok(cli),
+        Err(e) => {
+            use clap::error::ErrorKind;
+            match e.kind() {
+                ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => {
+                    let _ = e.print();
+                    Err(ExitCode::SUCCESS)
+                }
+                ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+                    let _ = e.print();
+                    Err(ExitCode::from(2))
+                }
+                _ => {
+                    // clap's message runs up to the first blank line (a list of missing
+                    // arguments continues on indented lines); fold it into one line.
+                    let text = e.render().to_string();
+                    let message: Vec<&str> = text
+                        .lines()
+                        .take_while(|l| !l.trim().is_empty())
+                        .map(str::trim)
+                        .collect();
+                    let message = message.join(" ");
+                    let message = message.strip_prefix("error: ").unwrap_or(&message);
+                    eprintln!("deform: {message} (see `deform --help`)");
+                    Err(ExitCode::from(2))
+                }
+            }
+        }
+    }
+}

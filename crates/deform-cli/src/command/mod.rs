@@ -1,0 +1,26 @@
+//! One file per subcommand.
+use crate::cli::{Cli, Command};
+
+mod beam;
+
+/// An error caused by the user's input (bad argument, value outside the model's domain, bad
+/// file): exit code 2. Every other error exits with 1.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct InputError(pub String);
+
+/// Runs the parsed command.
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Beam(args) => beam::run(&args),
+    }
+}
+
+/// The process exit code for an error: 2 for input errors, 1 otherwise.
+pub fn exit_code(e: &anyhow::Error) -> u8 {
+    if e.chain().any(|c| c.downcast_ref::<InputError>().is_some()) {
+        2
+    } else {
+        1
+    }
+}

@@ -1,0 +1,490 @@
+//! `deform` end to end: the real binary, its stdout, stderr and exit code.
+use std::process::{Command, Output};
+
+fn deform(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_deform"))
+        .args(args)
+        .output()
+        .expect("run deform")
+}
+
+fn json(out: &Output) -> serde_json::Value {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout.clone()).unwrap();
+    assert_eq!(text.lines().count(), 1, "exactly one JSON line: {text}");
+    serde_json::from_str(&text).unwrap()
+}
+
+const QUARTER: &[&str] = &[
+    "beam",
+    "--inner-radius",
+    "0.05",
+    "--outer-radius",
+    "0.06",
+    "--span-rad",
+    "1.5707963267948966",
+    "--youngs",
+    "3e6",
+    "--poisson",
+    "0.47",
+];
+
+#[test]
+fn beam_json_has_exactly_the_documented_keys() {
+    let mut args = QUARTER.to_vec();
+    args.extend(["--radial", "1", "--json"]);
+    let v = json(&deform(&args));
+    let mut keys: Vec<&str> = v.as_object().unwrap().keys().map(|k| k.as_str()).collect();
+    keys.sort();
+    assert_eq!(keys, ["clamp", "compliance", "model", "plane", "u", "v"]);
+    assert_eq!(v["model"], "exact");
+    assert_eq!(v["plane"], "stress");
+    assert_eq!(v["clamp"], "radial");
+    let c = v["compliance"].as_array().unwrap();
+    assert_eq!(c.len(), 2);
+    assert!(c.iter().all(|row| row.as_array().unwrap().len() == 2));
+}
+
+/// curved-beam.md (b): quarter ring under F1: u = -pi F1 (a^2+b^2)/(E N), independent of mu
+/// and of the clamp; per unit thickness (default thickness 1 m).
+#[test]
+fn beam_quarter_ring_matches_the_classical_result() {
+    let (a, b, e) = (0.05f64, 0.06f64, 3e6f64);
+    let n = a * a - b * b + (a * a + b * b) * (b / a).ln();
+    let classical = -std::f64::consts::PI * (a * a + b * b) / (e * n);
+    for clamp in ["radial", "axial", "mean"] {
+        let mut args = QUARTER.to_vec();
+        args.extend(["--radial", "1", "--clamp", clamp, "--json"]);
+        let v = json(&deform(&args));
+        let u = v["u"].as_f64().unwrap();
+        assert!(
+            (u - classical).abs() < 1e-9 * classical.abs(),
+            "{clamp}: {u} vs {classical}"
+        );
+        assert_eq!(v["compliance"][0][0].as_f64().unwrap(), u);
+    }
+}
+
+#[test]
+fn beam_loads_scale_with_thickness_and_superpose() {
+    let run = |extra: &[&str]| {
+        let mut args = QUARTER.to_vec();
+        args.extend(extra);
+        args.push("--json");
+        let v = json(&deform(&args));
+        (v["u"].as_f64().unwrap(), v["v"].as_f64().unwrap())
+    };
+    let (u1, v1) = run(&["--radial", "2"]);
+    let (u2, v2) = run(&["--tangential", "3"]);
+    let (u3, v3) = run(&["--radial", "2", "--tangential", "3"]);
+    assert!((u1 + u2 - u3).abs() <= 1e-12 * u3.abs().max(1e-30));
+    assert!((v1 + v2 - v3).abs() <= 1e-12 * v3.abs().max(1e-30));
+    // 2 N over 0.5 m of thickness is 4 N/m: twice the per-unit-thickness displacement.
+    let (u4, _) = run(&["--radial", "2", "--thickness", "0.5"]);
+    assert!((u4 - 2.0 * u1).abs() <= 1e-12 * u4.abs());
+}
+
+#[test]
+fn beam_mid_radius_form_equals_radii_form() {
+    let a = json(&deform(&[
+        "beam",
+        "--inner-radius",
+        "0.05",
+        "--outer-radius",
+        "0.06",
+        "--span-rad",
+        "2",
+        "--youngs",
+        "1e6",
+        "--poisson",
+        "0.3",
+        "--tangential",
+        "1",
+        "--json",
+    ]));
+    let b = json(&deform(&[
+        "beam",
+        "--mid-radius",
+        "0.055",
+        "--width",
+        "0.01",
+        "--span-rad",
+        "2",
+        "--youngs",
+        "1e6",
+        "--poisson",
+        "0.3",
+        "--tangential",
+        "1",
+        "--json",
+    ]));
+    for k in ["u", "v"] {
+        let (x, y) = (a[k].as_f64().unwrap(), b[k].as_f64().unwrap());
+        assert!((x - y).abs() <= 1e-12 * x.abs(), "{k}: {x} vs {y}");
+    }
+}
+
+/// curved-beam.md (e)3: L = 1, h = 0.1, F1 = 1, E = 3e6, mu = 0.47; as R grows the radial clamp
+/// tends to -FL^3/(3EI) - 3F(1+mu)L/(Eh) = -1.3480333e-3 and the axial clamp to exactly
+/// Euler-Bernoulli -1.3333333e-3. At R = 1e10 only the (R, h) form keeps the width.
+#[test]
+fn beam_large_radius_tends_to_the_straight_cantilever() {
+    let (l, h, e, mu) = (1.0f64, 0.1f64, 3e6f64, 0.47f64);
+    let eb = -l.powi(3) / (3.0 * e * h.powi(3) / 12.0);
+    let shear = -3.0 * (1.0 + mu) * l / (e * h);
+    for (clamp, want) in [("radial", eb + shear), ("axial", eb)] {
+        let r = "1e10";
+        let span = format!("{}", l / 1e10);
+        let v = json(&deform(&[
+            "beam",
+            "--mid-radius",
+            r,
+            "--width",
+            "0.1",
+            "--span-rad",
+            &span,
+            "--youngs",
+            "3e6",
+            "--poisson",
+            "0.47",
+            "--radial",
+            "1",
+            "--clamp",
+            clamp,
+            "--json",
+        ]));
+        let u = v["u"].as_f64().unwrap();
+        assert!(
+            (u - want).abs() < 1e-6 * want.abs(),
+            "{clamp}: {u} vs {want}"
+        );
+    }
+}
+
+#[test]
+fn beam_thin_model_approaches_exact_for_a_thin_bar() {
+    let run = |model: &str| {
+        json(&deform(&[
+            "beam",
+            "--mid-radius",
+            "0.1",
+            "--width",
+            "0.001",
+            "--span-rad",
+            "1.5",
+            "--youngs",
+            "3e6",
+            "--poisson",
+            "0.47",
+            "--radial",
+            "1",
+            "--model",
+            model,
+            "--json",
+        ]))["u"]
+            .as_f64()
+            .unwrap()
+    };
+    let (exact, thin) = (run("exact"), run("thin"));
+    // h/R = 0.01: the exact/thin ratio differs from 1 by O((h/R)^2) (curved-beam.md (d)).
+    assert!((exact / thin - 1.0).abs() < 1e-3, "{exact} vs {thin}");
+}
+
+#[test]
+fn beam_bad_input_is_one_line_on_stderr_exit_2_nothing_on_stdout() {
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &[
+                "beam",
+                "--inner-radius",
+                "0.06",
+                "--outer-radius",
+                "0.05",
+                "--span-rad",
+                "1",
+                "--youngs",
+                "1",
+                "--poisson",
+                "0.3",
+            ],
+            "outer-radius",
+        ),
+        (
+            &[
+                "beam",
+                "--inner-radius",
+                "-1",
+                "--outer-radius",
+                "0.05",
+                "--span-rad",
+                "1",
+                "--youngs",
+                "1",
+                "--poisson",
+                "0.3",
+            ],
+            "inner-radius",
+        ),
+        (
+            &[
+                "beam",
+                "--mid-radius",
+                "1",
+                "--width",
+                "0.1",
+                "--span-rad",
+                "7",
+                "--youngs",
+                "1",
+                "--poisson",
+                "0.3",
+            ],
+            "span-rad",
+        ),
+        (
+            &[
+                "beam",
+                "--mid-radius",
+                "1",
+                "--width",
+                "0.1",
+                "--span-rad",
+                "0",
+                "--youngs",
+                "1",
+                "--poisson",
+                "0.3",
+            ],
+            "span-rad",
+        ),
+        (
+            &[
+                "beam",
+                "--mid-radius",
+                "1",
+                "--width",
+                "0.1",
+                "--span-rad",
+                "1",
+                "--youngs",
+                "1",
+                "--poisson",
+                "0.5",
+            ],
+            "poisson",
+        ),
+        (
+            &[
+                "beam",
+                "--mid-radius",
+                "1",
+                "--width",
+                "0.1",
+                "--span-rad",
+                "1",
+                "--youngs",
+                "1",
+                "--poisson",
+                "-1",
+            ],
+            "poisson",
+        ),
+        (
+            &[
+                "beam",
+                "--mid-radius",
+                "1",
+                "--width",
+                "0.1",
+                "--span-rad",
+                "1",
+                "--youngs",
+                "nan",
+                "--poisson",
+                "0.3",
+            ],
+            "youngs",
+        ),
+        (
+            &[
+                "beam",
+                "--mid-radius",
+                "1",
+                "--width",
+                "0.1",
+                "--span-rad",
+                "1",
+                "--youngs",
+                "0",
+                "--poisson",
+                "0.3",
+            ],
+            "youngs",
+        ),
+        (
+            &[
+                "beam",
+                "--mid-radius",
+                "1",
+                "--width",
+                "2",
+                "--span-rad",
+                "1",
+                "--youngs",
+                "1",
+                "--poisson",
+                "0.3",
+            ],
+            "width",
+        ),
+        (
+            &[
+                "beam",
+                "--mid-radius",
+                "1",
+                "--width",
+                "0.1",
+                "--span-rad",
+                "1",
+                "--youngs",
+                "1",
+                "--poisson",
+                "0.3",
+                "--thickness",
+                "0",
+            ],
+            "thickness",
+        ),
+        (
+            &[
+                "beam",
+                "--mid-radius",
+                "1",
+                "--width",
+                "0.1",
+                "--span-rad",
+                "1",
+                "--youngs",
+                "1",
+                "--poisson",
+                "0.3",
+                "--radial",
+                "inf",
+            ],
+            "radial",
+        ),
+        (
+            &[
+                "beam",
+                "--mid-radius",
+                "1",
+                "--span-rad",
+                "1",
+                "--youngs",
+                "1",
+                "--poisson",
+                "0.3",
+            ],
+            "width",
+        ),
+        (
+            &[
+                "beam",
+                "--mid-radius",
+                "1",
+                "--width",
+                "0.1",
+                "--inner-radius",
+                "1",
+                "--outer-radius",
+                "2",
+                "--span-rad",
+                "1",
+                "--youngs",
+                "1",
+                "--poisson",
+                "0.3",
+            ],
+            "one way only",
+        ),
+        (
+            &[
+                "beam",
+                "--mid-radius",
+                "1",
+                "--width",
+                "0.1",
+                "--span-rad",
+                "x",
+                "--youngs",
+                "1",
+                "--poisson",
+                "0.3",
+            ],
+            "span-rad",
+        ),
+        (
+            &[
+                "beam",
+                "--mid-radius",
+                "1",
+                "--width",
+                "0.1",
+                "--span-rad",
+                "1",
+                "--youngs",
+                "1",
+                "--poisson",
+                "0.3",
+                "--clamp",
+                "glued",
+            ],
+            "clamp",
+        ),
+        (
+            &[
+                "beam",
+                "--mid-radius",
+                "1",
+                "--width",
+                "0.1",
+                "--youngs",
+                "1",
+                "--poisson",
+                "0.3",
+            ],
+            "span-rad",
+        ),
+    ];
+    for (args, names) in cases {
+        let out = deform(args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(out.stdout.is_empty(), "{args:?}: stdout not empty");
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+        assert!(
+            err.contains(names),
+            "{args:?}: `{err}` does not name {names}"
+        );
+    }
+}
+
+#[test]
+fn help_answers_the_conventions() {
+    let out = deform(&["beam", "--help"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    for needle in [
+        "theta = 0",
+        "towards the clamp",
+        "per unit thickness",
+        "--tangential-arm",
+        "--json",
+    ] {
+        assert!(text.contains(needle), "help lacks `{needle}`");
+    }
+}
