@@ -1,0 +1,111 @@
+//! `BeamSkeletonModel::step` allocates nothing after `new` (DESIGN.md "The servo tick"; issue 3
+//! item 10): 10 000 steps of press-slide-hold-release on the paper's ring, twice over, with region
+//! creation, skeleton rebuilds and release, counted by a global allocator.
+//!
+//! This is its own test binary because a global allocator is per binary.
+
+#![allow(unsafe_code)]
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use deform_core::contact::{Probe, ToolState};
+use deform_core::math::{Iso3, Vec3};
+use deform_core::mesh::generators;
+use deform_core::model::{BeamSkeletonModel, ModelParameters, StepOutput};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+}
+
+fn count() {
+    if COUNTING.with(Cell::get) {
+        let _ = ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+    }
+}
+
+// SAFETY: every method forwards to the system allocator unchanged; counting touches only an
+// atomic and a const-initialised thread-local (neither allocates).
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        count();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Probe centre for tick `i` of a 5000-tick cycle: press 1500, slide and hold 2000, release 1500.
+fn tool_at(i: usize) -> ToolState {
+    let (top, radius, max_depth) = (0.140, 0.010, 3.0e-3);
+    let k = i % 5000;
+    let (depth, slide) = if k < 1500 {
+        (max_depth * k as f64 / 1500.0 - 2e-4, 0.0)
+    } else if k < 3500 {
+        // Slide 8 mm along the ring and back: P moves, skeletons rebuild.
+        let s = (k - 1500) as f64 / 2000.0;
+        (max_depth, 0.008 * (std::f64::consts::PI * s).sin())
+    } else {
+        (max_depth * (1.0 - (k - 3500) as f64 / 1500.0) - 2e-4, 0.0)
+    };
+    ToolState {
+        world_t_tool: Iso3::translation(slide, 0.0, top + radius - depth),
+        probe: Probe::Sphere { radius },
+        velocity: Vec3::zeros(),
+    }
+}
+
+#[test]
+fn ten_thousand_steps_of_press_hold_release_allocate_nothing() {
+    let ring = generators::ring(&Default::default()).unwrap();
+    let mut model = BeamSkeletonModel::new(ring, &ModelParameters::default()).unwrap();
+    let mut out = StepOutput::new(&model, 2);
+    let far = ToolState {
+        world_t_tool: Iso3::translation(0.0, 0.0, 1.0),
+        ..tool_at(0)
+    };
+    let mut rebuilds = 0usize;
+    let mut max_force: f64 = 0.0;
+    let mut faults = 0usize;
+    // The counter counts: one deliberate allocation is seen, then the counter is reset.
+    COUNTING.with(|c| c.set(true));
+    let probe = std::hint::black_box(Box::new(1u64));
+    drop(probe);
+    assert_eq!(ALLOCATIONS.swap(0, Ordering::Relaxed), 1);
+    for i in 0..10_000 {
+        let tools = [tool_at(i), far];
+        model.step(&tools, &mut out);
+        rebuilds += out.regions.iter().filter(|r| r.rebuilt).count();
+        max_force = max_force.max(out.tool_forces[0].norm());
+        faults += usize::from(out.faults.any());
+    }
+    COUNTING.with(|c| c.set(false));
+    let allocations = ALLOCATIONS.load(Ordering::Relaxed);
+    // The run exercised what it claims to: contact, rebuilds while sliding, release.
+    assert!(max_force > 1.0, "the probe never pressed: {max_force} N");
+    assert!(rebuilds > 4, "only {rebuilds} skeleton builds");
+    assert!(out.regions.is_empty(), "released at the end");
+    assert_eq!(faults, 0);
+    assert_eq!(allocations, 0, "step allocated {allocations} times");
+}
