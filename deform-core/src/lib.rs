@@ -16,6 +16,7 @@ pub mod anchors;
 pub mod beam;
 pub mod contact;
 pub mod force;
+pub mod interp;
 pub mod math;
 pub mod mesh;
 pub mod model;

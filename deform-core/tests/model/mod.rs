@@ -4,3 +4,4 @@ mod contact;
 mod force;
 mod skeleton;
 mod anchors;
+mod interp;
