@@ -1,4 +1,4 @@
-//! Presses one of the paper's objects at its top with a sphere probe in 20 depth steps and
+//! Presses one of the paper's objects at its top (the holed cylinder: its outer wall) with a sphere probe in 20 depth steps and
 //! prints the data of the paper's Fig. 8 as CSV on stdout: the contact force and the force
 //! carried by each anchor, anchors ordered from the nearest to the contact point to the
 //! farthest.
@@ -64,15 +64,23 @@ fn parse() -> Result<Args, String> {
     Ok(args)
 }
 
-fn build(name: &str) -> Result<(ElasticObject, ModelParameters, Real), String> {
+/// The object, its parameters and the outward direction of the press (the probe moves along
+/// its opposite).
+fn build(name: &str) -> Result<(ElasticObject, ModelParameters, Vec3), String> {
     let mut params = ModelParameters::default();
+    let mut outward = Vec3::z();
     let (object, epsilon) = match name {
         "ring" => (generators::ring(&Default::default()), 1.0e-3),
         "shell" => {
             params.anchors = AnchorChoice::Select(AnchorParameters::half_shell());
             (generators::half_ellipse_shell(&Default::default()), 0.5e-3)
         }
-        "cylinder" => (generators::holed_cylinder(&Default::default()), 0.5e-3),
+        "cylinder" => {
+            // The top of a holed cylinder is an annulus around empty space: press the outer
+            // wall at mid height instead (a fingertip of the paper's Fig. 10 grasp).
+            outward = Vec3::x();
+            (generators::holed_cylinder(&Default::default()), 0.5e-3)
+        }
         "ellipsoid" => (generators::ellipsoid(&Default::default()), 0.5e-3),
         other => {
             return Err(format!(
@@ -82,8 +90,7 @@ fn build(name: &str) -> Result<(ElasticObject, ModelParameters, Real), String> {
     };
     params.epsilon = epsilon;
     let object = object.map_err(|e| format!("cannot generate the {name}: {e}"))?;
-    let (_, hi) = object.bbox();
-    Ok((object, params, hi.z))
+    Ok((object, params, outward))
 }
 
 fn main() -> ExitCode {
@@ -98,15 +105,24 @@ fn main() -> ExitCode {
 
 fn run() -> Result<(), String> {
     let args = parse()?;
-    let (object, params, top) = build(&args.object)?;
+    let (object, params, outward) = build(&args.object)?;
+    // The contact point: the surface point nearest to a far point along `outward` from the
+    // bounding-box centre (the top of the ring, shell and ellipsoid; the cylinder's side).
+    let (lo, hi) = object.bbox();
+    let centre = nalgebra::center(&lo, &hi);
+    let p_top = object
+        .closest_point(&(centre + outward * (10.0 * object.bbox_diagonal())))
+        .point
+        .coords;
     let model = BeamSkeletonModel::new(object, &params).map_err(|e| format!("model: {e}"))?;
-    // The contact point: the top of the object (on the z axis for every generator).
-    let p_top = Vec3::new(0.0, 0.0, top);
     let mut order: Vec<usize> = (0..model.anchors().len()).collect();
     let dist = |j: usize| (model.anchors().as_slice()[j].position.coords - p_top).norm();
     order.sort_by(|&a, &b| dist(a).total_cmp(&dist(b)));
     let radius = 0.010;
-    let max_depth = args.max_depth.unwrap_or(model.depth_range());
+    // Default: the force law's working range, at most half the probe radius.
+    let max_depth = args
+        .max_depth
+        .unwrap_or(model.depth_range().min(0.5 * radius));
     let mut model = model;
     let mut out = StepOutput::new(&model, 1);
     let mut header = String::from("depth_m,force_n");
@@ -116,7 +132,7 @@ fn run() -> Result<(), String> {
     println!("{header}");
     for step in 1..=args.steps {
         let depth = max_depth * step as Real / args.steps as Real;
-        let c = p_top + Vec3::z() * (radius - depth);
+        let c = p_top + outward * (radius - depth);
         let tool = ToolState {
             world_t_tool: Iso3::translation(c.x, c.y, c.z),
             probe: Probe::Sphere { radius },

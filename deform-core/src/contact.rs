@@ -26,7 +26,10 @@
 //! A_c = sum w_v                                   contact area [m^2]
 //! a_c = max( sqrt(A_c / pi), mean edge length )   equivalent radius [m]
 //! n_c = normalize( sum w_v n_v )                  region normal (outward)
-//! d   = max_v p_v (n_v . n_c)                     depth [m]  (d <= 0: the region is released)
+//! d   = max( max_v p_v (n_v . n_c),  reach of the probe from P along -n_c )     depth [m]
+//!       (d <= 0: the region is released; the reach - the penetration of the rigid object
+//!        along -n_c at P - stays right when the probe sinks deeper than its radius, where the
+//!        vertex penetrations saturate)
 //! P   = point of the rest surface nearest to the centroid sum w_v x_v / A_c, searched over the
 //!       triangles incident to the region's vertices (exact for a region smaller than the
 //!       local radius of curvature)
@@ -104,6 +107,67 @@ impl Probe {
                 radius.is_finite() && radius > 0.0 && half_length.is_finite() && half_length >= 0.0
             }
         }
+    }
+
+    /// How far the probe reaches from `p` along the unit direction `dir` [m]: the largest
+    /// `s >= 0` with `p + s dir` inside the probe (0 if the line misses it). For a contact point
+    /// P on the rest surface and `dir = -n_c` this is the indentation depth of the probe
+    /// below P. Found by a golden-section search for the deepest point of the (convex) SDF along
+    /// the line, then bisection for the far boundary; allocation-free, 64 + 64 SDF evaluations.
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use deform_core::contact::Probe;
+    /// use deform_core::math::{Iso3, Point3, Vec3};
+    /// let probe = Probe::Sphere { radius: 0.01 };
+    /// let pose = Iso3::translation(0.0, 0.0, 0.008); // 2 mm below the plane z = 0
+    /// let reach = probe.reach(&pose, &Point3::origin(), &-Vec3::z());
+    /// assert!((reach - 0.018).abs() < 1e-12);
+    /// assert_eq!(probe.reach(&pose, &Point3::new(1.0, 0.0, 0.0), &-Vec3::z()), 0.0);
+    /// ```
+    #[must_use]
+    pub fn reach(&self, world_t_tool: &Iso3, p: &Point3, dir: &Vec3) -> Real {
+        let phi = |s: Real| self.distance(world_t_tool, &(p + dir * s)).distance;
+        let c = Point3::from(world_t_tool.translation.vector);
+        let extent = match *self {
+            Self::Sphere { radius } => radius,
+            Self::Capsule {
+                radius,
+                half_length,
+            } => radius + half_length,
+        };
+        let hi = (p - c).norm() + extent;
+        if !hi.is_finite() {
+            return 0.0;
+        }
+        // Golden-section search for the minimum of the convex phi on [0, hi].
+        let g = 0.5 * (5.0f64.sqrt() - 1.0);
+        let (mut a, mut b) = (0.0, hi);
+        for _ in 0..64 {
+            let x1 = b - g * (b - a);
+            let x2 = a + g * (b - a);
+            if phi(x1) < phi(x2) {
+                b = x2;
+            } else {
+                a = x1;
+            }
+        }
+        let s_min = 0.5 * (a + b);
+        if phi(s_min) >= 0.0 {
+            return 0.0;
+        }
+        // Bisection for the far root on [s_min, hi] (phi(hi) >= 0 by the extent bound).
+        let (mut lo, mut up) = (s_min, hi);
+        for _ in 0..64 {
+            let mid = 0.5 * (lo + up);
+            if phi(mid) < 0.0 {
+                lo = mid;
+            } else {
+                up = mid;
+            }
+        }
+        lo
     }
 
     /// Signed distance from `p` (world) to the probe at `world_t_tool`, and the probe curvature.
@@ -514,7 +578,8 @@ impl ContactTracker {
         std::mem::swap(&mut self.regions, &mut self.next_regions);
         let mut r = 0;
         while r < self.regions.len() {
-            if self.measure(r) {
+            let tool = tools.get(self.regions[r].tool as usize);
+            if self.measure(r, tool) {
                 r += 1;
             } else {
                 let region = self.regions.remove(r);
@@ -540,7 +605,7 @@ impl ContactTracker {
     }
 
     /// Computes P, n_c, d, A_c, a_c of region `r`; false when the depth is not positive.
-    fn measure(&mut self, r: usize) -> bool {
+    fn measure(&mut self, r: usize, tool: Option<&ToolState>) -> bool {
         let region = &mut self.regions[r];
         let (first, len) = (region.first as usize, region.len as usize);
         let verts = &self.members[first..first + len];
@@ -570,9 +635,6 @@ impl ContactTracker {
                 deepest = v;
             }
         }
-        if depth.is_nan() || depth <= 0.0 {
-            return false;
-        }
         // Nearest rest-surface point to the centroid over the incident triangles.
         let mut best = self.positions[deepest as usize];
         let mut best_d2 = Real::INFINITY;
@@ -595,6 +657,14 @@ impl ContactTracker {
                     best = q;
                 }
             }
+        }
+        // The probe's reach below P along -n_c (valid also deeper than the probe radius, where
+        // the vertex penetrations saturate).
+        if let Some(t) = tool {
+            depth = depth.max(t.probe.reach(&t.world_t_tool, &best, &(-n_c.into_inner())));
+        }
+        if depth.is_nan() || depth <= 0.0 {
+            return false;
         }
         region.point = best;
         region.normal = n_c;

@@ -224,6 +224,19 @@ pub struct RegionReport {
     pub rebuilt: bool,
 }
 
+impl RegionReport {
+    /// The region as a contact influence for the surface interpolation: the dent
+    /// `-d n_c` [m] at P with radius `a_c`.
+    #[must_use]
+    pub fn influence(&self) -> crate::interp::ContactInfluence {
+        crate::interp::ContactInfluence {
+            point: self.point,
+            displacement: -self.normal.into_inner() * self.depth,
+            radius: self.radius,
+        }
+    }
+}
+
 /// The output of one step, allocated once by [`StepOutput::new`] and rewritten every step.
 #[derive(Debug, Clone)]
 pub struct StepOutput {
