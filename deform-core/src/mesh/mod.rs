@@ -41,6 +41,8 @@ mod query;
 pub mod section;
 mod trimesh;
 
+pub use generators::GenerateError;
+pub use io::MeshLoadError;
 pub use query::SurfacePoint;
 pub use section::{Section, SectionLoop, SectionWorkspace};
 pub use trimesh::{MeshBuildError, TriMesh};
