@@ -673,10 +673,8 @@ impl CurvedBeam {
         let tz = self.params.thickness;
         // R³/EI with EI = E' t_z h³/12, h = 2Rz.
         let k = 3.0 / (2.0 * e * tz * z * z * z);
-        let s2 = {
-            let s = (0.5 * alpha).sin();
-            s * s
-        };
+        let (sh, ch) = (0.5 * alpha).sin_cos();
+        let s2 = sh * sh;
         let f_a = x_minus_sin(alpha);
         let i_ss = 0.25 * x_minus_sin(2.0 * alpha);
         let i_cc = one_minus_cos_squared_integral(alpha);
@@ -688,9 +686,15 @@ impl CurvedBeam {
             TangentialArm::Mid => 0.0,
             TangentialArm::Outer => -z,
         };
+        // u per F2 = (R³/EI) 2 S₂ (arm_factor − S₂); for the centre arm arm_factor − S₂ is
+        // cos²(α/2), taken directly so that u_F2 keeps its relative accuracy near α = π.
+        let arm_minus_s2 = match arm {
+            TangentialArm::Centre => ch * ch,
+            _ => arm_factor - s2,
+        };
         let c = Mat2::new(
             -k * i_ss,
-            -2.0 * k * s2 * s2 + arm_factor * big_r * um,
+            2.0 * k * s2 * arm_minus_s2,
             -2.0 * k * s2 * s2,
             -k * i_cc + arm_factor * big_r * vm,
         );

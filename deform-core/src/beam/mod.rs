@@ -1,13 +1,126 @@
 //! The elasticity kernel: circular (curved) and straight cantilevers.
 //!
-//! (Preliminary docs; completed with measured error bounds below.)
+//! Each beam of the skeleton is a cantilever clamped at an anchor A and loaded at the contact
+//! point P. This module gives its end compliance (displacement per end load) and stiffness;
+//! the skeleton (elsewhere) rotates them into the world frame and distributes the force.
 //!
-//! - [`curved`]: the exact plane-elasticity circular cantilever and its thin counterpart.
-//! - [`straight`]: the Euler-Bernoulli / Timoshenko straight cantilever.
+//! - [`curved`]: the exact plane-elasticity circular cantilever (Cui, Xiao & Song §III, the
+//!   Timoshenko & Goodier / Golovin solution, corrected and completed in
+//!   `refs/curved-beam.md`) and the thin curved beam (Castigliano, bending only) with the
+//!   same conventions ([`CurvedModel`]). [paper + classical]
+//! - [`straight`]: the Euler-Bernoulli cantilever with optional Timoshenko shear and axial
+//!   terms (Luo & Xiao 2007, beam-skeleton.md §5). [L&X via paper + classical]
+//!
+//! # Model and equations
+//!
+//! Linear elastic, isotropic ([`Material`]: E, μ, plane stress or strain), small strain and
+//! small displacement. Curved bar a ≤ r ≤ b, 0 ≤ θ ≤ α, loaded end θ = 0, clamp θ = α,
+//! parametrised by R = r0 = (a+b)/2 and h = b − a (never by (a, b)), z = h/(2R):
 //!
 //! ```text
-//! see curved and straight
+//! tip (r0, 0):  (u, v) = C (F1, F2) + c_M M            C [m/N], c_M [m/(N·m)]
+//! exact:  N = 4R² n(z), n(z) = (1+z²) atanh z − z;  N' = 16 R⁴ m1(z) m2(z)
+//!         e.g. F1: E' u t_z = F1/(4n) · [ −(2α − sin2α) Y − 2(1−κ) α s ]
+//! thin:   C from the bending energy ∫ m²/(2EI) R dφ,  EI = E' t_z h³/12
+//! arm:    tangential force at radius ρ = F2 field (line through O) + couple M = −ρ F2
+//! straight: K = (1/c_t)(I − e eᵀ) [+ (EA/L) e eᵀ],  c_t = L³/(3EI) [+ L/(κGA)]
 //! ```
+//!
+//! The full equation sets are in the [`curved`] and [`straight`] module docs.
+//!
+//! # Units and sign conventions
+//!
+//! SI: m, N, Pa, rad. Curved (curved-beam.md (a)): u radial, positive away from the centre O;
+//! v tangential, positive towards the clamp; F1 > 0 pushes the tip towards O (end resultant
+//! −F1 e_r); F2 > 0 acts along −e_θ; M counter-clockwise on the θ = 0 face. Loads are in N
+//! over the out-of-plane thickness t_z (the 2D solution uses F/t_z). The work-conjugate
+//! compliance for forces along (−e_r, −e_θ) is −C ([`CurvedBeam::conjugate_compliance`]).
+//! The tip displacement reported is that of the mid-radius point (r0, 0), for both models.
+//!
+//! # Typos of the paper corrected (curved-beam.md (c))
+//!
+//! 1. ε_r1 carries (1−μ)D1/r, not D1/(r(1−μ)).
+//! 2. The printed F2 strains need an overall minus sign to match the printed F2 stresses.
+//! 3. Eqs. (3), (5) (u2, v2) are the displacements of −σ_2; used here with the sign that
+//!    matches σ_2 (F2 > 0 along −e_θ).
+//! 4. Full polar kinematics ε_θ = (u + ∂v/∂θ)/r, γ = (1/r)∂u/∂θ + ∂v/∂r − v/r (the paper
+//!    prints ε_θ = ∂v/∂θ and no shear relation).
+//! 5. The shear stresses τ_rθ1, τ_rθ2 (missing in the paper) are included.
+//! 6. F2 of the paper acts through O; a tangential force at the contact point adds the couple
+//!    −b F2 ([`TangentialArm::Outer`], the default). Without it the 2x2 map is singular at a
+//!    small span (≈ 8.7° for t = 0.2; tested).
+//! 7. K, L, H depend on the span α, r0 and the clamp, not on the running θ; given here.
+//! 8. [u_j, v_j] is the (radial, tangential) displacement caused by F_j (mislabelled).
+//! 9. (u_p, v_p) is kept as a vector, never summed to a "depth".
+//! 10. The reported radius is r0 (the paper evaluates r = d = b).
+//! 11. Plane stress and per-unit-thickness loads are made explicit.
+//!
+//! # Clamp choice
+//!
+//! [`Clamp::Radial`] (default): u = v = ∂v/∂r = 0 at (r0, α). It reproduces the exact
+//! straight elasticity cantilever with the cross-section element fixed (shear term
+//! 3FL/(2Gh); tested at R = 1e4 … 1e10) and has the smallest worst-case error against a fully
+//! clamped FEM. [`Clamp::Axial`] (∂u/∂θ = 0, Euler-Bernoulli in the straight limit) and
+//! [`Clamp::Mean`] differ by a rigid rotation δω = γ_rθ(r0, α) resp. γ/2 about the clamp.
+//! The thin model has no shear and ignores the clamp variant.
+//!
+//! # Accuracy of the f64 evaluation (measured)
+//!
+//! Tip formulas: cancellation-free forms (series for n, m1, w, q at z < 0.5 and for α − sin α,
+//! ∫(1−cos)² at arguments < 1; z-polynomials; log1p; (R, h) parametrisation). Against a 256-bit
+//! evaluation of the textbook formulas over z ∈ [1e-7, 0.9], α ∈ [1e-4, 2π − 1e-3],
+//! μ ∈ [−0.99, 0.4999], E ∈ [1e-3, 1e12] Pa, R ∈ [1e-6, 1e8] m, t_z ∈ [1e-6, 1e3] m, plane
+//! stress and strain, every clamp and arm, 20 000 random cases
+//! (`BEAM_MEASURE=20000 cargo test -p deform-core --release --test lib worst_case -- --nocapture`):
+//!
+//! | quantity | worst relative error (norm-wise) |
+//! |---|---|
+//! | exact 2x2 compliance C | 8.5e-12 (at α = 1.1e-4, arm Mid) |
+//! | exact couple column c_M | 2.2e-14 |
+//! | thin C | 1.0e-15 |
+//! | thin c_M | 8.2e-16 |
+//!
+//! The CI suite asserts < 1e-9. The error is norm-wise: max_ij |ΔC_ij| / max_ij |C_ij|. Single
+//! entries may be near zero (u_F2 at α = π; v_F1 where bending and shear balance), and the
+//! tangential column with an arm is the F2 field plus the couple −ρF2, whose O(α²) leading
+//! terms cancel (a tangential force at the centroid of a short bar is nearly axial): that
+//! column is resolved to ≈ ε/α of the largest entry, which is where the 8.5e-12 comes from.
+//! For nearly flat bars outside the tested span range (R = 1e10 m with L = 1 m, α = 1e-10)
+//! the F1 column and the couple column stay at full precision (tested: the straight limits to
+//! 1e-9), while the arm column carries an absolute error of ≈ ε/α ≈ 2e-6 of max|C|.
+//!
+//! Displacement field u(r, θ), v(r, θ): the textbook form with ℓ = ln(r/r0), the stable N and
+//! N', and (R, z) internally. Its rigid-motion terms are O(F/(nE)) and cancel to the
+//! displacement, so its relative error grows like ε·(1/α² + 1); it equals the stable tip at
+//! (r0, 0) to < 1e-10 on the tested bars (z ∈ [0.005, 0.2], α ∈ [0.6, 4]). Stresses use the
+//! factored profiles (r−a)(r+a)(r−b)(r+b)/r³ and the ζ-polynomial of the hoop profile; the
+//! pure-bending stresses lose ≈ (R/h)² ε.
+//!
+//! # Accuracy of the model (against a fully clamped FEM, curved-beam.md FEM table)
+//!
+//! The closed form represents a point clamp. Against scikit-fem Q2 meshes with every dof of
+//! the face θ = α fixed, the radial clamp is within 1.08 % (median 0.17 %) for L/h ≥ 4 and
+//! 3.5 % median, 16 % worst for L/h < 4; the FEM table rows are reproduced by the tests to the
+//! printed digits. Flag bars with [`CurvedBeam::slenderness`] below about 4. The thin model
+//! deviates from the exact one by ≈ (3/20)(h/R)² for long bars, more for short arcs
+//! (curved-beam.md (d), reproduced by the tests).
+//!
+//! Reciprocity: the work-conjugate compliance with the arm at r0 ([`TangentialArm::Mid`]) is
+//! exactly symmetric for the thin model and nearly symmetric for the exact one (the point
+//! clamp is not a reciprocal support): measured |C12 − C21|/√|C11 C22| ≤ …(see below).
+//! Its symmetric part is positive definite for every span in (0, 2π) for the exact model
+//! with arm Mid or Outer and the thin model with arm Mid. The thin model with arm Outer is
+//! not work-conjugate (load at b, displacement at r0, no axial flexibility) and is
+//! indefinite for short thin bars (e.g. h/R = 1e-3, α = 0.03): use the exact model or arm
+//! Mid where a stiffness is needed.
+//!
+//! # Range of validity
+//!
+//! Linear, small strain, small displacement. With rubber (E = 3 MPa) and thin beams,
+//! plausible haptic forces give tip displacements far beyond h (curved-beam.md (e)9: a quarter
+//! ring, h = 2.5 mm, 1 N on 10 mm gives u ≈ 2.7 m): use the results as stiffness ratios, and
+//! flag displacements comparable to h. A point contact's local indentation is not modelled
+//! (the beam gives the centroid motion of the tip section).
 
 mod error;
 mod material;

@@ -2,4 +2,7 @@
 mod common;
 mod curved_field;
 mod curved_oracle;
+mod curved_tip;
 mod oracle;
+mod straight;
+mod validation;
