@@ -19,7 +19,7 @@
 //!   end couple M = −ρ F2 ([`TangentialArm`] picks ρ: 0, r0 or b).
 //! * M is a counter-clockwise couple on the θ = 0 face.
 //! * Loads are in N (couple N·m) over the out-of-plane `thickness` t_z; the 2D solution uses
-//!   the per-unit-thickness loads F/t_z [N/m]. Stresses in Pa, displacements in m.
+//!   the per-unit-thickness loads F/t_z \[N/m\]. Stresses in Pa, displacements in m.
 //! * The reported tip displacement is that of the mid-radius point (r0, 0), r0 = (a+b)/2
 //!   (not of the outer fibre where the paper's contact point sits, curved-beam.md (c)10).
 //!
@@ -130,33 +130,33 @@ pub enum CurvedModel {
 /// A load on the free end θ = 0, in the conventions of the module docs.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct EndLoad {
-    /// F1 [N]: positive pushes the tip towards the centre O (resultant −F1 e_r).
+    /// F1 \[N\]: positive pushes the tip towards the centre O (resultant −F1 e_r).
     pub radial: Real,
-    /// F2 [N]: positive along −e_θ, applied at the beam's configured [`TangentialArm`].
+    /// F2 \[N\]: positive along −e_θ, applied at the beam's configured [`TangentialArm`].
     pub tangential: Real,
-    /// M [N·m]: counter-clockwise couple on the θ = 0 face, in addition to the arm's couple.
+    /// M \[N·m\]: counter-clockwise couple on the θ = 0 face, in addition to the arm's couple.
     pub couple: Real,
 }
 
-/// Polar stress components [Pa].
+/// Polar stress components \[Pa\].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PolarStress {
-    /// σ_r, radial normal stress [Pa].
+    /// σ_r, radial normal stress \[Pa\].
     pub sigma_r: Real,
-    /// σ_θ, hoop (bending) normal stress [Pa].
+    /// σ_θ, hoop (bending) normal stress \[Pa\].
     pub sigma_theta: Real,
-    /// τ_rθ, shear stress [Pa].
+    /// τ_rθ, shear stress \[Pa\].
     pub tau: Real,
 }
 
-/// Polar strain components [-] (engineering shear strain).
+/// Polar strain components \[-\] (engineering shear strain).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PolarStrain {
-    /// ε_r = ∂u/∂r [-].
+    /// ε_r = ∂u/∂r \[-\].
     pub eps_r: Real,
-    /// ε_θ = (u + ∂v/∂θ)/r [-].
+    /// ε_θ = (u + ∂v/∂θ)/r \[-\].
     pub eps_theta: Real,
-    /// γ_rθ = (1/r)∂u/∂θ + ∂v/∂r − v/r [-].
+    /// γ_rθ = (1/r)∂u/∂θ + ∂v/∂r − v/r \[-\].
     pub gamma: Real,
 }
 
@@ -164,14 +164,14 @@ pub struct PolarStrain {
 /// nearly flat bar (R = 1e10 m) keeps every digit of its width.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CurvedBeamParameters {
-    /// Mid radius r0 = (a+b)/2 [m] (`mid-radius`), > 0.
+    /// Mid radius r0 = (a+b)/2 \[m\] (`mid-radius`), > 0.
     pub mid_radius: Real,
-    /// Radial width h = b − a [m] (`width`), in (0, 2 r0).
+    /// Radial width h = b − a \[m\] (`width`), in (0, 2 r0).
     pub width: Real,
-    /// Span α [rad] (`span-rad`), the unwrapped angle from the loaded end to the clamp, in
+    /// Span α \[rad\] (`span-rad`), the unwrapped angle from the loaded end to the clamp, in
     /// (0, 2π). Never reduce it mod 2π (curved-beam.md (e)5).
     pub span: Real,
-    /// Out-of-plane thickness t_z [m] (`thickness`), > 0. Loads are divided by it.
+    /// Out-of-plane thickness t_z \[m\] (`thickness`), > 0. Loads are divided by it.
     pub thickness: Real,
     /// The material and its 2D reduction.
     pub material: Material,
@@ -205,7 +205,7 @@ impl CurvedBeamParameters {
         }
     }
 
-    /// A parameter bag from the inner radius a [m] and outer radius b [m].
+    /// A parameter bag from the inner radius a \[m\] and outer radius b \[m\].
     ///
     /// # Errors
     ///
@@ -242,9 +242,9 @@ impl CurvedBeamParameters {
 struct Field {
     /// 1/n(z).
     inv_n: Real,
-    /// D for a unit force [-]: −(1+z²)/(2n).
+    /// D for a unit force \[-\]: −(1+z²)/(2n).
     d: Real,
-    /// (K, L, H) of the F1 field [m, m, -].
+    /// (K, L, H) of the F1 field \[m, m, -\].
     k1: Real,
     l1: Real,
     h1: Real,
@@ -252,7 +252,7 @@ struct Field {
     k2: Real,
     l2: Real,
     h2: Real,
-    /// Pure-bending constants per unit M: A_m [-], B_m [1/m²], C_m [1/m²].
+    /// Pure-bending constants per unit M: A_m \[-\], B_m \[1/m²\], C_m \[1/m²\].
     am: Real,
     bm: Real,
     cm: Real,
@@ -260,10 +260,10 @@ struct Field {
     km: Real,
     lm: Real,
     hm: Real,
-    /// γ_rθ(r0, α) per unit F1 and per unit F2 [1/(N/m)].
+    /// γ_rθ(r0, α) per unit F1 and per unit F2 \[1/(N/m)\].
     gamma1: Real,
     gamma2: Real,
-    /// 1/(4 R⁴ m1 m2) · R², the M-stress prefactor [1/m²].
+    /// 1/(4 R⁴ m1 m2) · R², the M-stress prefactor \[1/m²\].
     m_stress: Real,
     /// atanh z.
     atanh_z: Real,
@@ -299,12 +299,12 @@ pub struct CurvedBeam {
     params: CurvedBeamParameters,
     /// z = h/(2R).
     z: Real,
-    /// Effective E' [Pa] and μ' [-].
+    /// Effective E' \[Pa\] and μ' \[-\].
     e: Real,
     mu: Real,
-    /// Tip compliance of the configured model, clamp and arm [m/N].
+    /// Tip compliance of the configured model, clamp and arm \[m/N\].
     compliance: Mat2,
-    /// Tip displacement per unit couple [m/(N·m)] of the configured model.
+    /// Tip displacement per unit couple \[m/(N·m)\] of the configured model.
     couple: Vec2,
     /// Exact-field constants.
     field: Field,
@@ -385,53 +385,53 @@ impl CurvedBeam {
         &self.params
     }
 
-    /// Inner radius a = r0 − h/2 [m].
+    /// Inner radius a = r0 − h/2 \[m\].
     pub fn inner_radius(&self) -> Real {
         self.params.mid_radius - 0.5 * self.params.width
     }
 
-    /// Outer radius b = r0 + h/2 [m].
+    /// Outer radius b = r0 + h/2 \[m\].
     pub fn outer_radius(&self) -> Real {
         self.params.mid_radius + 0.5 * self.params.width
     }
 
-    /// Mid radius r0 [m].
+    /// Mid radius r0 \[m\].
     pub fn mid_radius(&self) -> Real {
         self.params.mid_radius
     }
 
-    /// Radial width h = b − a [m].
+    /// Radial width h = b − a \[m\].
     pub fn width(&self) -> Real {
         self.params.width
     }
 
-    /// Span α [rad].
+    /// Span α \[rad\].
     pub fn span(&self) -> Real {
         self.params.span
     }
 
-    /// Out-of-plane thickness t_z [m].
+    /// Out-of-plane thickness t_z \[m\].
     pub fn thickness(&self) -> Real {
         self.params.thickness
     }
 
-    /// z = h/(2 r0) = (b−a)/(b+a) [-], the thinness parameter of the formulas.
+    /// z = h/(2 r0) = (b−a)/(b+a) \[-\], the thinness parameter of the formulas.
     pub fn thinness(&self) -> Real {
         self.z
     }
 
-    /// Arc length of the centre line L = r0 α [m].
+    /// Arc length of the centre line L = r0 α \[m\].
     pub fn arc_length(&self) -> Real {
         self.params.mid_radius * self.params.span
     }
 
-    /// Slenderness L/h [-]. The closed form is within about 1 % of a fully clamped FEM for
+    /// Slenderness L/h \[-\]. The closed form is within about 1 % of a fully clamped FEM for
     /// L/h ≥ 4 and 3-16 % off below (curved-beam.md, FEM summary): callers should flag short bars.
     pub fn slenderness(&self) -> Real {
         self.arc_length() / self.params.width
     }
 
-    /// The radius ρ [m] of the tangential load's line of action (0, r0 or b).
+    /// The radius ρ \[m\] of the tangential load's line of action (0, r0 or b).
     pub fn arm_radius(&self) -> Real {
         match self.params.arm {
             TangentialArm::Centre => 0.0,
@@ -440,7 +440,7 @@ impl CurvedBeam {
         }
     }
 
-    /// The 2x2 end compliance [m/N]: (u, v) at (r0, 0) per end load (F1, F2) in N, with F2 at
+    /// The 2x2 end compliance \[m/N\]: (u, v) at (r0, 0) per end load (F1, F2) in N, with F2 at
     /// the configured arm, for the configured model and clamp. Column j is the displacement
     /// per unit load j.
     ///
@@ -463,12 +463,12 @@ impl CurvedBeam {
         self.compliance
     }
 
-    /// The tip displacement per unit end couple M [m/(N·m)] of the configured model.
+    /// The tip displacement per unit end couple M \[m/(N·m)\] of the configured model.
     pub fn couple_compliance(&self) -> Vec2 {
         self.couple
     }
 
-    /// The work-conjugate compliance −C [m/N]: displacement along (−e_r, −e_θ) per force along
+    /// The work-conjugate compliance −C \[m/N\]: displacement along (−e_r, −e_θ) per force along
     /// (−e_r, −e_θ). Symmetric for the thin model; nearly symmetric for the exact one with arm
     /// [`TangentialArm::Mid`] or [`TangentialArm::Outer`] (see the module docs of
     /// [`crate::beam`]); its symmetric part is positive definite.
@@ -476,7 +476,7 @@ impl CurvedBeam {
         -self.compliance
     }
 
-    /// The end stiffness C⁻¹ [N/m]: (F1, F2) per unit (u, v). `None` if C is singular (for
+    /// The end stiffness C⁻¹ \[N/m\]: (F1, F2) per unit (u, v). `None` if C is singular (for
     /// example the exact model with [`TangentialArm::Centre`] at its critical span).
     pub fn end_stiffness(&self) -> Option<Mat2> {
         self.compliance
@@ -484,7 +484,7 @@ impl CurvedBeam {
             .filter(|k| k.iter().all(|x| x.is_finite()))
     }
 
-    /// The tip displacement (u, v) [m] at (r0, 0) under `load`.
+    /// The tip displacement (u, v) \[m\] at (r0, 0) under `load`.
     ///
     /// # Example
     ///
@@ -503,7 +503,7 @@ impl CurvedBeam {
         self.compliance * Vec2::new(load.radial, load.tangential) + self.couple * load.couple
     }
 
-    /// The exact displacement field (u, v) [m] at (r, θ), a ≤ r ≤ b, 0 ≤ θ ≤ α (θ unwrapped,
+    /// The exact displacement field (u, v) \[m\] at (r, θ), a ≤ r ≤ b, 0 ≤ θ ≤ α (θ unwrapped,
     /// never reduced mod 2π), under `load` with the configured clamp and arm. This is always
     /// the plane-elasticity field, whatever the configured [`CurvedModel`]; at (r0, 0) it equals
     /// the exact [`Self::tip_displacement`] to the accuracy stated in [`crate::beam`].
@@ -550,7 +550,7 @@ impl CurvedBeam {
         Vec2::new(u, v)
     }
 
-    /// The exact stress field [Pa] at (r, θ) under `load` (independent of E, μ and of the
+    /// The exact stress field \[Pa\] at (r, θ) under `load` (independent of E, μ and of the
     /// clamp: the domain is simply connected with traction boundary conditions).
     pub fn stress(&self, r: Real, theta: Real, load: &EndLoad) -> PolarStress {
         let (f1, f2, m) = self.per_unit_thickness(load);
@@ -582,7 +582,7 @@ impl CurvedBeam {
         }
     }
 
-    /// The strains [-] at (r, θ) under `load`, from [`Self::stress`] by Hooke's law with the
+    /// The strains \[-\] at (r, θ) under `load`, from [`Self::stress`] by Hooke's law with the
     /// effective constants of the configured [`Plane`].
     pub fn strain(&self, r: Real, theta: Real, load: &EndLoad) -> PolarStrain {
         let st = self.stress(r, theta, load);

@@ -1,6 +1,6 @@
 //! Linear elastic, isotropic material ([`Material`]) and the 2D reduction ([`Plane`]).
 //!
-//! Model: Hooke's law with Young's modulus E [Pa] and Poisson's ratio μ [-].
+//! Model: Hooke's law with Young's modulus E \[Pa\] and Poisson's ratio μ \[-\].
 //!
 //! ```text
 //! plane stress (thin plate, σ_z = 0):   E' = E,           μ' = μ
@@ -11,8 +11,8 @@
 //! ```
 //!
 //! The 2D substitution is the classical one (Timoshenko & Goodier, §16; `refs/curved-beam.md`
-//! (a)) [classical]. Valid domain: E > 0, −1 < μ < 0.5 (the open interval; 0.5 itself is an
-//! incompressible limit that the plane-strain substitution would turn into μ' = 1) [our choice].
+//! (a)) \[classical\]. Valid domain: E > 0, −1 < μ < 0.5 (the open interval; 0.5 itself is an
+//! incompressible limit that the plane-strain substitution would turn into μ' = 1) \[our choice\].
 //! The 3D straight beam uses E and G only; [`Plane`] matters for the 2D curved beam.
 
 use super::error::{BeamBuildError, finite, positive};
@@ -52,7 +52,7 @@ pub struct Material {
 }
 
 impl Material {
-    /// A material with Young's modulus `youngs` [Pa], Poisson's ratio `poisson` [-] and the 2D
+    /// A material with Young's modulus `youngs` \[Pa\], Poisson's ratio `poisson` \[-\] and the 2D
     /// reduction `plane` (used by the curved beam only).
     ///
     /// # Errors
@@ -76,12 +76,12 @@ impl Material {
         })
     }
 
-    /// Young's modulus E [Pa].
+    /// Young's modulus E \[Pa\].
     pub fn youngs(&self) -> Real {
         self.youngs
     }
 
-    /// Poisson's ratio μ [-].
+    /// Poisson's ratio μ \[-\].
     pub fn poisson(&self) -> Real {
         self.poisson
     }
@@ -91,7 +91,7 @@ impl Material {
         self.plane
     }
 
-    /// The effective in-plane constants (E' [Pa], μ' [-]) of the 2D reduction.
+    /// The effective in-plane constants (E' \[Pa\], μ' \[-\]) of the 2D reduction.
     pub fn effective(&self) -> (Real, Real) {
         match self.plane {
             Plane::Stress => (self.youngs, self.poisson),
@@ -102,7 +102,7 @@ impl Material {
         }
     }
 
-    /// The shear modulus G = E / (2(1 + μ)) [Pa] (the same in both 2D reductions).
+    /// The shear modulus G = E / (2(1 + μ)) \[Pa\] (the same in both 2D reductions).
     pub fn shear_modulus(&self) -> Real {
         self.youngs / (2.0 * (1.0 + self.poisson))
     }

@@ -7,9 +7,9 @@
 //! - [`curved`]: the exact plane-elasticity circular cantilever (Cui, Xiao & Song §III, the
 //!   Timoshenko & Goodier / Golovin solution, corrected and completed in
 //!   `refs/curved-beam.md`) and the thin curved beam (Castigliano, bending only) with the
-//!   same conventions ([`CurvedModel`]). [paper + classical]
+//!   same conventions ([`CurvedModel`]). \[paper + classical\]
 //! - [`straight`]: the Euler-Bernoulli cantilever with optional Timoshenko shear and axial
-//!   terms (Luo & Xiao 2007, beam-skeleton.md §5). [L&X via paper + classical]
+//!   terms (Luo & Xiao 2007, beam-skeleton.md §5). \[L&X via paper + classical\]
 //!
 //! # Model and equations
 //!
@@ -50,7 +50,7 @@
 //!    −b F2 ([`TangentialArm::Outer`], the default). Without it the 2x2 map is singular at a
 //!    small span (≈ 8.7° for t = 0.2; tested).
 //! 7. K, L, H depend on the span α, r0 and the clamp, not on the running θ; given here.
-//! 8. [u_j, v_j] is the (radial, tangential) displacement caused by F_j (mislabelled).
+//! 8. \[u_j, v_j\] is the (radial, tangential) displacement caused by F_j (mislabelled).
 //! 9. (u_p, v_p) is kept as a vector, never summed to a "depth".
 //! 10. The reported radius is r0 (the paper evaluates r = d = b).
 //! 11. Plane stress and per-unit-thickness loads are made explicit.
@@ -68,8 +68,8 @@
 //!
 //! Tip formulas: cancellation-free forms (series for n, m1, w, q at z < 0.5 and for α − sin α,
 //! ∫(1−cos)² at arguments < 1; z-polynomials; log1p; (R, h) parametrisation). Against a 256-bit
-//! evaluation of the textbook formulas over z ∈ [1e-7, 0.9], α ∈ [1e-4, 2π − 1e-3],
-//! μ ∈ [−0.99, 0.4999], E ∈ [1e-3, 1e12] Pa, R ∈ [1e-6, 1e8] m, t_z ∈ [1e-6, 1e3] m, plane
+//! evaluation of the textbook formulas over z ∈ \[1e-7, 0.9\], α ∈ \[1e-4, 2π − 1e-3\],
+//! μ ∈ \[−0.99, 0.4999\], E ∈ \[1e-3, 1e12\] Pa, R ∈ \[1e-6, 1e8\] m, t_z ∈ \[1e-6, 1e3\] m, plane
 //! stress and strain, every clamp and arm, 20 000 random cases
 //! (`BEAM_MEASURE=20000 cargo test -p deform-core --release --test lib worst_case -- --nocapture`):
 //!
@@ -91,8 +91,10 @@
 //!
 //! Displacement field u(r, θ), v(r, θ): the textbook form with ℓ = ln(r/r0), the stable N and
 //! N', and (R, z) internally. Its rigid-motion terms are O(F/(nE)) and cancel to the
-//! displacement, so its relative error grows like ε·(1/α² + 1); it equals the stable tip at
-//! (r0, 0) to < 1e-10 on the tested bars (z ∈ [0.005, 0.2], α ∈ [0.6, 4]). Stresses use the
+//! displacement of a short arc, so its error grows like ε/α⁴, nearly independent of z.
+//! Measured at (r0, 0) against the stable tip, worst over z ∈ \[1e-6, 0.5\], every clamp and
+//! arm: 3.6e-4 at α = 1e-3, 3.5e-8 at 1e-2, 7.1e-12 at 0.1, 2.4e-15 at 1, 3.7e-16 at 3 and 6
+//! (tested to 10x these). Use [`CurvedBeam::tip_displacement`] for the tip. Stresses use the
 //! factored profiles (r−a)(r+a)(r−b)(r+b)/r³ and the ζ-polynomial of the hoop profile; the
 //! pure-bending stresses lose ≈ (R/h)² ε.
 //!
@@ -107,7 +109,9 @@
 //!
 //! Reciprocity: the work-conjugate compliance with the arm at r0 ([`TangentialArm::Mid`]) is
 //! exactly symmetric for the thin model and nearly symmetric for the exact one (the point
-//! clamp is not a reciprocal support): measured |C12 − C21|/√|C11 C22| ≤ …(see below).
+//! clamp is not a reciprocal support): measured max over 205 spans in (0, 2π) of
+//! |C12 − C21|/√|C11 C22| = 3.68 % at t = (b−a)/a = 0.5, 2.03 % at 0.2, 1.18 % at 0.1,
+//! 0.141 % at 0.01 (reference: ≤ 3.7 % for t ≤ 0.5). Symmetrise before inverting.
 //! Its symmetric part is positive definite for every span in (0, 2π) for the exact model
 //! with arm Mid or Outer and the thin model with arm Mid. The thin model with arm Outer is
 //! not work-conjugate (load at b, displacement at r0, no axial flexibility) and is

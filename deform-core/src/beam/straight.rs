@@ -4,9 +4,9 @@
 //!
 //! A straight prismatic beam of length L along the unit axis e, clamped at the anchor and
 //! loaded at the free tip by a point force F in any direction, the tip free to rotate (no end
-//! moment) [L&X via paper: "the fixed end of the beam, i.e., at the anchor point"]. Linear
+//! moment) \[L&X via paper: "the fixed end of the beam, i.e., at the anchor point"\]. Linear
 //! elastic, small deflection. The section is circular of radius r_b by default
-//! (beam-skeleton.md §3.5 [our choice]) or general (A, I, shear area κA).
+//! (beam-skeleton.md §3.5 \[our choice\]) or general (A, I, shear area κA).
 //!
 //! ```text
 //! transverse tip compliance  c_t = L³/(3 E I)  [+ L/(κ G A) with shear]      [m/N]
@@ -25,8 +25,8 @@
 //!
 //! Units: SI (m, N, Pa). Reference: Timoshenko & Gere, *Mechanics of Materials* (cantilever
 //! PL³/3EI); Cowper, "The shear coefficient in Timoshenko's beam theory", J. Appl. Mech. 33
-//! (1966), for κ of the solid circle; beam-skeleton.md §5 [classical]. The shear and axial
-//! switches are [our choice]; both default off, matching the paper's bending-only beams.
+//! (1966), for κ of the solid circle; beam-skeleton.md §5 \[classical\]. The shear and axial
+//! switches are \[our choice\]; both default off, matching the paper's bending-only beams.
 
 use super::error::{BeamBuildError, positive};
 use super::material::Material;
@@ -36,20 +36,20 @@ use std::f64::consts::PI;
 /// A beam cross-section.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Section {
-    /// A solid circle of radius `radius` [m] (`section-radius`): A = π r², I = π r⁴/4,
+    /// A solid circle of radius `radius` \[m\] (`section-radius`): A = π r², I = π r⁴/4,
     /// shear area κA with Cowper's κ = 6(1+μ)/(7+6μ) (≈ 0.886 at μ = 0.3).
     Circular {
-        /// Radius r_b [m], > 0.
+        /// Radius r_b \[m\], > 0.
         radius: Real,
     },
     /// A general section.
     General {
-        /// Area A [m²] (`area`), > 0 (used by the axial term).
+        /// Area A \[m²\] (`area`), > 0 (used by the axial term).
         area: Real,
-        /// Second moment of area I [m⁴] (`second-moment`), > 0, about any transverse axis
+        /// Second moment of area I \[m⁴\] (`second-moment`), > 0, about any transverse axis
         /// (the section is assumed to have equal principal moments).
         second_moment: Real,
-        /// Shear area κA [m²] (`shear-area`), > 0 (used by the shear term). For the 2D
+        /// Shear area κA \[m²\] (`shear-area`), > 0 (used by the shear term). For the 2D
         /// elasticity cantilever with the centroid element fixed, κ = 2/3.
         shear_area: Real,
     },
@@ -58,7 +58,7 @@ pub enum Section {
 /// The parameter bag of a [`StraightBeam`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StraightBeamParameters {
-    /// Length L [m] (`length`), > 0: |A − P|.
+    /// Length L \[m\] (`length`), > 0: |A − P|.
     pub length: Real,
     /// The cross-section.
     pub section: Section,
@@ -166,37 +166,37 @@ impl StraightBeam {
         &self.params
     }
 
-    /// Length L [m].
+    /// Length L \[m\].
     pub fn length(&self) -> Real {
         self.params.length
     }
 
-    /// Section area A [m²].
+    /// Section area A \[m²\].
     pub fn area(&self) -> Real {
         self.area
     }
 
-    /// Second moment of area I [m⁴].
+    /// Second moment of area I \[m⁴\].
     pub fn second_moment(&self) -> Real {
         self.second_moment
     }
 
-    /// Shear area κA [m²].
+    /// Shear area κA \[m²\].
     pub fn shear_area(&self) -> Real {
         self.shear_area
     }
 
-    /// Transverse tip compliance c_t = L³/(3EI) [+ L/(κGA)] [m/N].
+    /// Transverse tip compliance c_t = L³/(3EI) \[+ L/(κGA)\] \[m/N\].
     pub fn transverse_compliance(&self) -> Real {
         self.transverse
     }
 
-    /// Axial tip compliance L/(EA) [m/N], `None` when the axial term is off.
+    /// Axial tip compliance L/(EA) \[m/N\], `None` when the axial term is off.
     pub fn axial_compliance(&self) -> Option<Real> {
         self.axial
     }
 
-    /// The 3x3 end compliance [m/N] for the beam axis `axis` (from P towards the anchor, or
+    /// The 3x3 end compliance \[m/N\] for the beam axis `axis` (from P towards the anchor, or
     /// the reverse: the result is even in e).
     pub fn end_compliance(&self, axis: &UnitVec3) -> Mat3 {
         let eet = axis.as_ref() * axis.transpose();
@@ -207,8 +207,8 @@ impl StraightBeam {
         }
     }
 
-    /// The 3x3 end stiffness [N/m] for the axis `axis`:
-    /// (1/c_t)(I − e eᵀ) [+ (EA/L) e eᵀ].
+    /// The 3x3 end stiffness \[N/m\] for the axis `axis`:
+    /// (1/c_t)(I − e eᵀ) \[+ (EA/L) e eᵀ\].
     ///
     /// # Example
     ///
@@ -232,13 +232,13 @@ impl StraightBeam {
         }
     }
 
-    /// The tip deflection [m] under the tip force `force` [N] for the axis `axis`: C F.
+    /// The tip deflection \[m\] under the tip force `force` \[N\] for the axis `axis`: C F.
     pub fn tip_deflection(&self, axis: &UnitVec3, force: &Vec3) -> Vec3 {
         self.end_compliance(axis) * force
     }
 
-    /// The transverse deflection profile y(x) = F x² (3L − x)/(6EI) [m] per unit transverse
-    /// tip force [N] at distance `x` [m] from the clamp (bending part only), for sampling
+    /// The transverse deflection profile y(x) = F x² (3L − x)/(6EI) \[m\] per unit transverse
+    /// tip force \[N\] at distance `x` \[m\] from the clamp (bending part only), for sampling
     /// along the beam.
     pub fn bending_profile(&self, x: Real) -> Real {
         let e = self.params.material.youngs();

@@ -321,3 +321,36 @@ fn quarter_ring_radial_load_matches_the_classical_result_for_every_clamp() {
         );
     }
 }
+
+/// The textbook-form field loses ≈ ε/α⁴ relative at the tip through its rigid-motion terms
+/// (documented in `deform_core::beam`). Measured worst over z ∈ {1e-6, 1e-4, 1e-2, 0.1, 0.5},
+/// every clamp and arm, unit F1, F2, M: α = 1e-3: 3.6e-4; 1e-2: 3.5e-8; 0.1: 7.1e-12;
+/// 1: 2.4e-15; 3 and 6: 3.7e-16. The bounds below are about 10x those.
+#[test]
+fn field_at_the_tip_accuracy_follows_the_documented_span_law() {
+    use super::common::curved_rh;
+    let bounds = [
+        (1e-3, 4e-3),
+        (1e-2, 4e-7),
+        (0.1, 1e-10),
+        (1.0, 3e-14),
+        (3.0, 4e-15),
+        (6.0, 4e-15),
+    ];
+    for &z in &[1e-6, 1e-4, 1e-2, 0.1, 0.5] {
+        for &(al, bound) in &bounds {
+            let mut worst: f64 = 0.0;
+            for clamp in CLAMPS {
+                for arm in ARMS {
+                    let b = curved_rh(1.0, 2.0 * z, al, clamp, arm, CurvedModel::Exact);
+                    for load in &LOADS[..3] {
+                        let f = b.displacement(1.0, 0.0, load);
+                        let t = b.tip_displacement(load);
+                        worst = worst.max((f - t).abs().max() / t.abs().max());
+                    }
+                }
+            }
+            assert!(worst < bound, "z {z:e} α {al:e}: {worst:e} ≥ {bound:e}");
+        }
+    }
+}

@@ -28,10 +28,12 @@ fn build(inp: &Input, model: CurvedModel) -> CurvedBeam {
     };
     let mat = Material::new(inp.youngs, inp.poisson, plane).expect("valid material");
     let mut p = CurvedBeamParameters::new(inp.mid_radius, inp.width, inp.span, inp.thickness, mat);
-    p.clamp = match inp.kappa {
-        k if k == 0.0 => Clamp::Radial,
-        k if k == 1.0 => Clamp::Axial,
-        _ => Clamp::Mean,
+    p.clamp = if inp.kappa == 0.0 {
+        Clamp::Radial
+    } else if inp.kappa == 1.0 {
+        Clamp::Axial
+    } else {
+        Clamp::Mean
     };
     p.arm = match inp.arm {
         0 => TangentialArm::Centre,

@@ -242,8 +242,11 @@ fn curved_bar_tends_to_the_straight_beam_with_shear() {
     assert!(rel(k[(0, 0)], -1.0 / radial[(0, 0)]) < 1e-5);
 }
 
-/// curved-beam.md FEM table: (span, t, load 1|2, u_cf, v_cf, u_fem, v_fem, Δ radial, axial, mean).
-const FEM: [(f64, f64, u8, f64, f64, f64, f64, f64, f64, f64); 24] = [
+/// One FEM table row: (span, t, load 1|2, u_cf, v_cf, u_fem, v_fem, Δ% radial, axial, mean).
+type FemRow = (f64, f64, u8, f64, f64, f64, f64, f64, f64, f64);
+
+/// curved-beam.md FEM table, every row.
+const FEM: [FemRow; 24] = [
     (
         FRAC_PI_6, 0.05, 1, -1.5744e-3, -3.1352e-4, -1.5662e-3, -3.1113e-4, 0.53, 0.31, 0.11,
     ),
@@ -441,9 +444,10 @@ fn thin_conjugate_compliance_at_the_centroid_is_exactly_symmetric() {
 #[test]
 fn exact_conjugate_compliance_at_the_centroid_is_nearly_symmetric() {
     // curved-beam.md (e)6: with F2 at r0, |C12 − C21|/sqrt|C11 C22| ≤ 3.7 % for t ≤ 0.5.
-    // Measured here over this grid: ≤ 3.6 % (t = 0.5), ≤ 0.26 % (t = 0.1).
+    // Measured on this grid (205 spans): 3.68 % (t = 0.5), 2.03 % (0.2), 1.18 % (0.1),
+    // 0.141 % (0.01): roughly linear in t.
     let a = 1.0;
-    for (t, bound) in [(0.5, 0.037), (0.2, 0.037), (0.1, 0.037), (0.01, 0.037)] {
+    for (t, bound) in [(0.5, 0.037), (0.2, 0.021), (0.1, 0.012), (0.01, 0.0015)] {
         let mut worst: f64 = 0.0;
         for span in span_grid() {
             let c =
