@@ -34,8 +34,11 @@
 //! out-of-range number or a contradictory combination is a [`SceneLoadError`] that names the
 //! file, the line and column, the key, and what would be valid. Units are SI and every key that
 //! carries a dimension says it in its suffix (`_m`, `_s`, `_hz`, `_pa`).
+mod build;
 mod parse;
 mod types;
+
+pub use build::{HeadlessRun, SceneBuildError};
 
 pub use parse::{MAX_SCENE_ANCHORS, MAX_SCENE_TOOLS, SceneLoadError, SceneProblem};
 pub use types::*;

@@ -152,12 +152,77 @@ fn motions_are_continuous_and_repeat() {
         let p = m.position(i as f64 * 1e-3);
         let d =
             ((p[0] - prev[0]).powi(2) + (p[1] - prev[1]).powi(2) + (p[2] - prev[2]).powi(2)).sqrt();
-        assert!(d <= 0.003 / 1.0 * 1e-3 + 1e-12, "jump {d} at step {i}");
+        assert!(d <= 0.0024 / 1.0 * 1e-3 + 1e-12, "jump {d} at step {i}");
         prev = p;
     }
     // the cycle is 3.5 s: it repeats
     for t in [0.3, 1.2, 2.4, 3.1] {
         let (a, b) = (m.position(t), m.position(t + 3.5));
         assert!((a[2] - b[2]).abs() < 1e-12);
+    }
+}
+
+/// Every shipped scene runs headless through its scripted press (3 s at 200 Hz) with finite,
+/// bounded forces and displacements, and actually touches the object.
+#[test]
+fn every_shipped_scene_runs_headless() {
+    use deform_core::scene::HeadlessRun;
+    let dir = workspace().join("scenes");
+    for f in toml_files(&dir) {
+        let scene = Scene::load(&f).unwrap();
+        let mut run =
+            HeadlessRun::new(&scene, &dir).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+        let size = {
+            let p = run.model().object().mesh().positions();
+            let (mut lo, mut hi) = (p[0], p[0]);
+            for q in p {
+                lo = lo.inf(q);
+                hi = hi.sup(q);
+            }
+            (hi - lo).norm()
+        };
+        let (mut max_force, mut max_disp, mut touched) = (0.0f64, 0.0f64, false);
+        for i in 1..=600 {
+            run.step_to(i as f64 / 200.0);
+            let out = run.output();
+            touched |= !out.regions.is_empty();
+            for f in &out.tool_forces {
+                assert!(
+                    f.iter().all(|x| x.is_finite()),
+                    "{}: non-finite force",
+                    scene.name
+                );
+                max_force = max_force.max(f.norm());
+            }
+            if i % 50 == 0 {
+                for d in run.interpolate() {
+                    assert!(
+                        d.iter().all(|x| x.is_finite()),
+                        "{}: non-finite displacement",
+                        scene.name
+                    );
+                    max_disp = max_disp.max(d.norm());
+                }
+            }
+        }
+        eprintln!(
+            "{}: max tool force {max_force:.3} N, max vertex displacement {max_disp:.3e} m",
+            scene.name
+        );
+        assert!(
+            touched,
+            "{}: the scripted motion never touches the object",
+            scene.name
+        );
+        assert!(
+            max_force > 0.0 && max_force < 1e3,
+            "{}: max force {max_force} N",
+            scene.name
+        );
+        assert!(
+            max_disp > 0.0 && max_disp < 0.1 * size,
+            "{}: max displacement {max_disp} m",
+            scene.name
+        );
     }
 }

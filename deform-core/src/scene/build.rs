@@ -1,0 +1,345 @@
+//! From a validated [`Scene`] to the things that run: the elastic object, the model's and the
+//! interpolator's parameters, the tools, and a headless run that plays the scripted motions.
+use std::path::Path;
+
+use super::types::*;
+use crate::anchors::AnchorParameters;
+use crate::contact::{Probe, ToolState};
+use crate::force::ForceLawKind;
+use crate::interp::{
+    ContactInfluence, Falloff, InterpBuildError, InterpParameters, SurfaceInterpolator,
+};
+use crate::math::{Iso3, Point3, Real, Vec3};
+use crate::mesh::generators::{
+    self, EllipsoidParameters, GenerateError, HalfShellParameters, HoledCylinderParameters,
+    RingParameters,
+};
+use crate::mesh::io::{self, MeshLoadError};
+use crate::mesh::{ElasticObject, ObjectBuildError, SurfaceKind};
+use crate::model::{AnchorChoice, BeamSkeletonModel, ModelBuildError, ModelParameters, StepOutput};
+use crate::skeleton::AnchorRule;
+
+/// Why a valid scene could not be turned into a running model.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneBuildError {
+    /// The object generator refused its dimensions. Fix: see the message.
+    #[error("object: {0}")]
+    Generate(#[from] GenerateError),
+    /// The mesh file could not be loaded. Fix: see the message.
+    #[error("object mesh: {0}")]
+    MeshLoad(#[from] MeshLoadError),
+    /// The loaded mesh and its tags do not form a valid object. Fix: see the message.
+    #[error("object: {0}")]
+    Object(#[from] ObjectBuildError),
+    /// The model could not be built (anchors, skeleton parameters). Fix: see the message.
+    #[error("model: {0}")]
+    Model(#[from] ModelBuildError),
+    /// The interpolation weights could not be built. Fix: see the message.
+    #[error("interpolation: {0}")]
+    Interp(#[from] InterpBuildError),
+}
+
+impl Scene {
+    /// Builds the elastic object: the generator with the scene's dimensions, or the mesh file
+    /// (relative paths resolved against `base_dir`, normally the scene file's folder).
+    ///
+    /// Mesh files: every vertex is `Outer` unless `has_hole`, in which case vertices whose
+    /// normal points towards the mesh's vertical axis (through the centroid) are `Hole`
+    /// [our choice]; support = vertices within `support.bottom_height_m` of the lowest point.
+    ///
+    /// # Errors
+    /// [`SceneBuildError`] when the generator, the file or the object validation fails.
+    pub fn build_object(&self, base_dir: &Path) -> Result<ElasticObject, SceneBuildError> {
+        let h = self.support.bottom_height_m;
+        Ok(match &self.object {
+            ObjectSpec::Ring {
+                major_radius_m,
+                tube_radius_m,
+            } => generators::ring(&RingParameters {
+                major_radius: *major_radius_m,
+                tube_radius: *tube_radius_m,
+                support_height: h,
+                ..RingParameters::default()
+            })?,
+            ObjectSpec::HalfEllipseShell {
+                semi_axis_xy_m,
+                semi_axis_z_m,
+                wall_m,
+            } => generators::half_ellipse_shell(&HalfShellParameters {
+                outer_semi_axis_xy: *semi_axis_xy_m,
+                outer_semi_axis_z: *semi_axis_z_m,
+                wall: *wall_m,
+                ..HalfShellParameters::default()
+            })?,
+            ObjectSpec::HoledCylinder {
+                outer_radius_m,
+                inner_radius_m,
+                height_m,
+            } => generators::holed_cylinder(&HoledCylinderParameters {
+                outer_radius: *outer_radius_m,
+                inner_radius: *inner_radius_m,
+                height: *height_m,
+                ..HoledCylinderParameters::default()
+            })?,
+            ObjectSpec::Ellipsoid { semi_axes_m } => generators::ellipsoid(&EllipsoidParameters {
+                semi_axis_x: semi_axes_m[0],
+                semi_axis_y: semi_axes_m[1],
+                semi_axis_z: semi_axes_m[2],
+                support_height: h,
+                ..EllipsoidParameters::default()
+            })?,
+            ObjectSpec::Mesh { path, has_hole } => {
+                let full = base_dir.join(path);
+                let mesh = if path.to_ascii_lowercase().ends_with(".stl") {
+                    io::load_stl(&full)?
+                } else {
+                    io::load_obj(&full)?
+                };
+                let pos = mesh.positions();
+                let n = pos.len().max(1) as Real;
+                let centroid = pos.iter().fold(Vec3::zeros(), |s, p| s + p.coords) / n;
+                let zmin = pos.iter().map(|p| p.z).fold(Real::INFINITY, Real::min);
+                let support: Vec<bool> = pos.iter().map(|p| p.z <= zmin + h).collect();
+                // Area-weighted vertex normals, only to tag the hole side.
+                let mut normals = vec![Vec3::zeros(); pos.len()];
+                for t in mesh.triangles() {
+                    let [a, b, c] = t.map(|i| pos[i as usize]);
+                    let nrm = (b - a).cross(&(c - a));
+                    for &i in t {
+                        normals[i as usize] += nrm;
+                    }
+                }
+                let surface = pos
+                    .iter()
+                    .zip(&normals)
+                    .map(|(p, nrm)| {
+                        let radial = Vec3::new(p.x - centroid.x, p.y - centroid.y, 0.0);
+                        if *has_hole && nrm.dot(&radial) < 0.0 {
+                            SurfaceKind::Hole
+                        } else {
+                            SurfaceKind::Outer
+                        }
+                    })
+                    .collect();
+                ElasticObject::new("mesh", mesh, surface, support)?
+            }
+        })
+    }
+
+    /// The model's parameters for `object` (explicit anchor points are snapped to the nearest
+    /// vertex of `object`).
+    pub fn model_parameters(&self, object: &ElasticObject) -> ModelParameters {
+        let anchors = match (&self.anchors.points, &self.object) {
+            (Some(points), _) => AnchorChoice::Explicit(
+                points
+                    .iter()
+                    .map(|p| nearest_vertex(object, &Point3::new(p[0], p[1], p[2])))
+                    .collect(),
+            ),
+            (None, ObjectSpec::HalfEllipseShell { .. })
+                if self.anchors.outer == Some(5) && self.anchors.inner == Some(5) =>
+            {
+                AnchorChoice::Select(AnchorParameters::half_shell())
+            }
+            (None, _) => {
+                let defaults = AnchorParameters::default();
+                AnchorChoice::Select(AnchorParameters::spread(
+                    self.anchors.outer.unwrap_or(0) as usize,
+                    self.anchors.inner.unwrap_or(0) as usize,
+                    defaults.dedup_fraction,
+                ))
+            }
+        };
+        let fx = &self.effects;
+        ModelParameters {
+            anchors,
+            youngs_modulus: self.material.youngs_pa,
+            poisson_ratio: self.material.poisson,
+            force_law: match fx.contact_force {
+                ContactForceLaw::Linear => ForceLawKind::Linear,
+                ContactForceLaw::Duffing => ForceLawKind::Duffing,
+            },
+            rebuild_tolerance: self.model.rebuild_tolerance_m,
+            epsilon: self.model.epsilon_m,
+            beam_width_fraction: self.model.beam_width_fraction,
+            circular_beams: fx.circular_beams,
+            tangential_load: fx.tangential_load,
+            anchor_rule: match self.model.anchor_motion {
+                AnchorMotion::DepthShare => AnchorRule::DepthShare {
+                    gamma: self.model.depth_share_gamma,
+                },
+                AnchorMotion::ReleasedEnd => AnchorRule::ReleasedEnd,
+            },
+            max_contacts: if fx.multi_contact {
+                2 * self.tools.len()
+            } else {
+                1
+            },
+            max_tools: self.tools.len(),
+            ..ModelParameters::default()
+        }
+    }
+
+    /// The interpolator's parameters: the `log_falloff` effect picks the falloff once, here.
+    pub fn interp_parameters(&self) -> InterpParameters {
+        InterpParameters {
+            falloff: if self.effects.log_falloff {
+                Falloff::Logarithmic
+            } else {
+                Falloff::Linear
+            },
+            max_contacts: if self.effects.multi_contact {
+                2 * self.tools.len()
+            } else {
+                1
+            },
+            ..InterpParameters::default()
+        }
+    }
+
+    /// Each tool's probe shape.
+    pub fn probes(&self) -> Vec<Probe> {
+        self.tools
+            .iter()
+            .map(|t| match t.shape {
+                ToolShape::Sphere => Probe::Sphere { radius: t.radius_m },
+                ToolShape::Capsule => Probe::Capsule {
+                    radius: t.radius_m,
+                    half_length: t.half_length_m.unwrap_or(0.0),
+                },
+            })
+            .collect()
+    }
+
+    /// The scripted position [m] of tool `i` at time `t` [s]: its own motion, or the device's
+    /// for a device-driven tool (`None` when the device plays no script, e.g. a real PHANTOM).
+    pub fn scripted_tool_position(&self, i: usize, t: Real) -> Option<[Real; 3]> {
+        let tool = self.tools.get(i)?;
+        match tool.driven_by {
+            DrivenBy::Script => tool.motion.as_ref().map(|m| m.position(t)),
+            DrivenBy::Device => self.device.motion.as_ref().map(|m| m.position(t)),
+        }
+    }
+}
+
+fn nearest_vertex(object: &ElasticObject, p: &Point3) -> u32 {
+    let mut best = (Real::INFINITY, 0u32);
+    for (i, q) in object.mesh().positions().iter().enumerate() {
+        let d = (q - p).norm_squared();
+        if d < best.0 {
+            best = (d, i as u32);
+        }
+    }
+    best.1
+}
+
+/// A scene played headless: every tool follows its script, the model steps, and the mesh is
+/// interpolated on demand. What the figures, the scene tests and the benchmarks run; the
+/// haptic server runs the same model on its servo thread with a real or simulated device.
+pub struct HeadlessRun {
+    scene: Scene,
+    model: BeamSkeletonModel,
+    interp: SurfaceInterpolator,
+    out: StepOutput,
+    tools: Vec<ToolState>,
+    contacts: Vec<ContactInfluence>,
+    displacements: Vec<Vec3>,
+    time: Real,
+}
+
+impl HeadlessRun {
+    /// Builds the object, the model and the interpolator of `scene`.
+    ///
+    /// # Errors
+    /// [`SceneBuildError`] when any of them cannot be built.
+    pub fn new(scene: &Scene, base_dir: &Path) -> Result<Self, SceneBuildError> {
+        let object = scene.build_object(base_dir)?;
+        let params = scene.model_parameters(&object);
+        let model = BeamSkeletonModel::new(object, &params)?;
+        let interp =
+            SurfaceInterpolator::new(model.object(), model.anchors(), &scene.interp_parameters())?;
+        let out = StepOutput::new(&model, scene.tools.len());
+        let tools = scene
+            .probes()
+            .into_iter()
+            .map(|probe| ToolState {
+                world_t_tool: Iso3::identity(),
+                probe,
+                velocity: Vec3::zeros(),
+            })
+            .collect();
+        let n = model.object().mesh().positions().len();
+        Ok(Self {
+            scene: scene.clone(),
+            model,
+            interp,
+            out,
+            tools,
+            contacts: Vec::with_capacity(2 * scene.tools.len()),
+            displacements: vec![Vec3::zeros(); n],
+            time: 0.0,
+        })
+    }
+
+    /// Moves every tool to its scripted position at time `t` [s] and steps the model once.
+    /// Tools without a script (a device-driven tool on a real device) stay where they are.
+    pub fn step_to(&mut self, t: Real) {
+        let dt = t - self.time;
+        for (i, tool) in self.tools.iter_mut().enumerate() {
+            if let Some(p) = self.scene.scripted_tool_position(i, t) {
+                let p = Vec3::new(p[0], p[1], p[2]);
+                let old = tool.world_t_tool.translation.vector;
+                tool.velocity = if dt > 0.0 {
+                    (p - old) / dt
+                } else {
+                    Vec3::zeros()
+                };
+                tool.world_t_tool = Iso3::translation(p.x, p.y, p.z);
+            }
+        }
+        self.time = t;
+        self.model.step(&self.tools, &mut self.out);
+    }
+
+    /// Interpolates the whole mesh from the latest step; the vertex displacements [m].
+    pub fn interpolate(&mut self) -> &[Vec3] {
+        self.contacts.clear();
+        self.contacts
+            .extend(self.out.regions.iter().map(|r| ContactInfluence {
+                point: r.point,
+                displacement: -r.depth * r.normal.into_inner(),
+                radius: r.radius,
+            }));
+        self.interp.apply(
+            &self.out.anchor_displacements,
+            &self.contacts,
+            &mut self.displacements,
+        );
+        &self.displacements
+    }
+
+    /// The latest step's output (forces, anchor displacements, regions, faults).
+    pub fn output(&self) -> &StepOutput {
+        &self.out
+    }
+
+    /// The model.
+    pub fn model(&self) -> &BeamSkeletonModel {
+        &self.model
+    }
+
+    /// The tools' current states.
+    pub fn tools(&self) -> &[ToolState] {
+        &self.tools
+    }
+
+    /// The scene time of the latest step [s].
+    pub fn time(&self) -> Real {
+        self.time
+    }
+
+    /// The scene.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+}
