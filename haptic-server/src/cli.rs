@@ -1,0 +1,59 @@
+//! Command-line types of the `haptic-server` binary (clap).
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand, ValueEnum};
+
+/// Hard-real-time haptic server: beam-skeleton global deformation at >= 1 kHz.
+#[derive(Debug, Parser)]
+#[command(name = "haptic-server", version, about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run the server alone (no mesh worker). Without --scene: the paper's ring, pressed by
+    /// the simulated device's scripted probe (press-hold-release, repeating).
+    Run(RunArgs),
+}
+
+/// Device drivers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum DeviceArg {
+    /// The simulated PHANTOM Premium 1.5/6DOF with a scripted motion.
+    Simulated,
+    /// A real PHANTOM through OpenHaptics (needs the `openhaptics` feature and the SDK).
+    Openhaptics,
+}
+
+/// `haptic-server run` arguments.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// Scene file (TOML). Not supported yet: the server rejects it; omit for the default ring.
+    #[arg(long)]
+    pub scene: Option<PathBuf>,
+    /// Device driver.
+    #[arg(long, value_enum, default_value_t = DeviceArg::Simulated)]
+    pub device: DeviceArg,
+    /// Servo rate [Hz], 1..=10000.
+    #[arg(long, default_value_t = 1000.0)]
+    pub rate_hz: f64,
+    /// Run for this many seconds, then stop cleanly; absent: until SIGINT/SIGTERM.
+    #[arg(long)]
+    pub duration_s: Option<f64>,
+    /// Ask for SCHED_FIFO 80, mlockall and pinning to the last CPU (refusals are reported).
+    #[arg(long)]
+    pub rt: bool,
+    /// Print the summary as one JSON object on the last line of stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Service-name prefix (namespace override, e.g. for tests).
+    #[arg(long, default_value = shm_protocol::names::DEFAULT_PREFIX)]
+    pub prefix: String,
+    /// Scene name (the namespace component after the prefix).
+    #[arg(long, default_value = "ring")]
+    pub scene_name: String,
+}

@@ -1,0 +1,463 @@
+//! The force limiter: the only path to [`HapticDevice::write`].
+//!
+//! ```text
+//! per write, with gain g in [0, 1] and dt = t - t_prev:
+//!   non-finite command          -> rejected: treated as a fault (ramp to zero), counted
+//!   F <- F * min(1, F_max / |F|)      magnitude clamp, direction kept   (F_max = min(limit, info.max_force))
+//!   T <- T * min(1, T_max / |T|)      torque likewise (0 on 3-output devices)
+//!   F <- F_prev + clamp(F - F_prev, slew * dt)   slew-rate limit [N/s] (per component-free, on the vector)
+//!   g <- g + dt / ramp_in   while enabled and healthy      (ramp in over ramp_in_s)
+//!   g <- g - dt / ramp_out  while faulted or stopping      (ramp out over ramp_out_s, holding the
+//!                                                          direction of the last good force)
+//!   written = g * F
+//! ```
+//!
+//! Units: [N], [N·m], [s]. The written force is always finite and never above `F_max`.
+use super::{
+    DeviceCalibrateError, DeviceFault, DeviceOpenError, DeviceState, ForceCommand, HapticDevice,
+};
+use crate::math::{Real, Vec3};
+
+/// Limiter knobs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LimiterParameters {
+    /// Force cap [N]; the effective cap is `min(this, info.max_force_n)`. Default infinity
+    /// (= the device's peak force).
+    pub max_force_n: Real,
+    /// Time for the gain to go 0 -> 1 after enabling [s]. Default 0.5 s: a user holding the
+    /// stylus inside the object at start-up is not kicked.
+    pub ramp_in_s: Real,
+    /// Time for the gain to go 1 -> 0 on a fault or stop [s]. Default 0.05 s: fast, but not a
+    /// step the hand feels as a jolt.
+    pub ramp_out_s: Real,
+    /// Maximum rate of change of the force vector [N/s]. Default 5000 N/s (full 8.5 N in
+    /// 1.7 ms, so a hard contact still feels hard at 1 kHz).
+    pub slew_n_per_s: Real,
+}
+
+impl Default for LimiterParameters {
+    fn default() -> Self {
+        Self {
+            max_force_n: Real::INFINITY,
+            ramp_in_s: 0.5,
+            ramp_out_s: 0.05,
+            slew_n_per_s: 5000.0,
+        }
+    }
+}
+
+/// What one limited write did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LimiterReport {
+    /// The command actually written (device frame) [N], [N·m].
+    pub written: ForceCommand,
+    /// The magnitude clamp or slew limit changed the command.
+    pub clamped: bool,
+    /// The command was non-finite and was rejected.
+    pub rejected: bool,
+    /// The ramp gain in [0, 1].
+    pub gain: Real,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mode {
+    Disabled,
+    Running,
+    RampingOut,
+}
+
+/// Wraps a device so that every write is clamped, checked and ramped.
+#[derive(Debug)]
+pub struct ForceLimiter<D: HapticDevice> {
+    device: D,
+    params: LimiterParameters,
+    max_force: Real,
+    max_torque: Real,
+    gain: Real,
+    mode: Mode,
+    last_t_ns: Option<u64>,
+    last_good: ForceCommand,
+    last_written: ForceCommand,
+    rejected: u64,
+    clamped: u64,
+}
+
+impl<D: HapticDevice> ForceLimiter<D> {
+    /// Wraps `device`.
+    pub fn new(device: D, params: LimiterParameters) -> Self {
+        let info = device.info();
+        let max_force = if params.max_force_n.is_finite() && params.max_force_n >= 0.0 {
+            params.max_force_n.min(info.max_force_n)
+        } else {
+            info.max_force_n
+        };
+        let max_torque = if info.dof_out >= 6 {
+            info.max_torque_nm
+        } else {
+            0.0
+        };
+        Self {
+            device,
+            params,
+            max_force: max_force.max(0.0),
+            max_torque: max_torque.max(0.0),
+            gain: 0.0,
+            mode: Mode::Disabled,
+            last_t_ns: None,
+            last_good: ForceCommand::zero(),
+            last_written: ForceCommand::zero(),
+            rejected: 0,
+            clamped: 0,
+        }
+    }
+
+    /// The device (read-only: writes go through [`ForceLimiter::write`]).
+    pub fn device(&self) -> &D {
+        &self.device
+    }
+
+    /// The effective force cap [N].
+    pub fn max_force(&self) -> Real {
+        self.max_force
+    }
+
+    /// Opens and calibrates the device.
+    ///
+    /// # Errors
+    ///
+    /// [`DeviceOpenError`], or a calibration failure mapped into
+    /// [`DeviceOpenError::InvalidParameters`] with the reason.
+    pub fn open(&mut self) -> Result<(), DeviceOpenError> {
+        self.device.open()?;
+        self.device.calibrate().map_err(|e: DeviceCalibrateError| {
+            self.device.close();
+            DeviceOpenError::InvalidParameters(format!("calibration failed: {e}"))
+        })
+    }
+
+    /// Enables force output; the gain ramps in from zero.
+    ///
+    /// # Errors
+    ///
+    /// The device's [`DeviceFault`].
+    pub fn enable(&mut self) -> Result<(), DeviceFault> {
+        self.device.enable_forces(true)?;
+        self.gain = 0.0;
+        self.mode = Mode::Running;
+        self.last_t_ns = None;
+        Ok(())
+    }
+
+    /// Starts ramping to zero (fault, stale scene, shutdown); [`ForceLimiter::write`] keeps
+    /// the last good direction while the gain falls.
+    pub fn ramp_out(&mut self) {
+        if self.mode == Mode::Running {
+            self.mode = Mode::RampingOut;
+        }
+    }
+
+    /// Leaves a ramp-out (the fault cleared); the gain ramps back in.
+    pub fn resume(&mut self) {
+        if self.mode == Mode::RampingOut {
+            self.mode = Mode::Running;
+        }
+    }
+
+    /// Whether the output has reached zero after a ramp-out (or was never enabled).
+    pub fn is_quiet(&self) -> bool {
+        self.mode == Mode::Disabled || (self.mode == Mode::RampingOut && self.gain <= 0.0)
+    }
+
+    /// The current gain in [0, 1].
+    pub fn gain(&self) -> Real {
+        self.gain
+    }
+
+    /// Commands rejected as non-finite since construction.
+    pub fn rejected_count(&self) -> u64 {
+        self.rejected
+    }
+
+    /// Commands changed by the clamp or slew limit since construction.
+    pub fn clamped_count(&self) -> u64 {
+        self.clamped
+    }
+
+    /// The last command written.
+    pub fn last_written(&self) -> ForceCommand {
+        self.last_written
+    }
+
+    /// Reads the device (pass-through).
+    ///
+    /// # Errors
+    ///
+    /// The device's [`DeviceFault`].
+    pub fn read(&mut self, t_ns: u64, state: &mut DeviceState) -> Result<(), DeviceFault> {
+        self.device.read(t_ns, state)
+    }
+
+    /// Waits for the device's next frame (device-clocked drivers; pass-through).
+    ///
+    /// # Errors
+    ///
+    /// The device's [`DeviceFault`].
+    pub fn wait_frame(&mut self, timeout_ns: u64) -> Result<u64, DeviceFault> {
+        self.device.wait_frame(timeout_ns)
+    }
+
+    /// Limits `command` (see the module docs) and writes it at time `t_ns`. Allocation-free.
+    ///
+    /// # Errors
+    ///
+    /// The device's [`DeviceFault`] (the report is then not written).
+    pub fn write(
+        &mut self,
+        t_ns: u64,
+        command: &ForceCommand,
+    ) -> Result<LimiterReport, DeviceFault> {
+        let dt = match self.last_t_ns {
+            Some(t0) if t_ns > t0 => (t_ns - t0) as Real * 1e-9,
+            _ => 0.0,
+        };
+        self.last_t_ns = Some(t_ns);
+        let finite = command
+            .force
+            .iter()
+            .chain(command.torque.iter())
+            .all(|x| x.is_finite());
+        let mut rejected = false;
+        if !finite {
+            rejected = true;
+            self.rejected += 1;
+            self.ramp_out();
+        }
+        let mut clamped = false;
+        let (target, mode_gain_up) = match self.mode {
+            Mode::Disabled => (ForceCommand::zero(), false),
+            Mode::Running => {
+                let mut f = clamp_norm(command.force, self.max_force, &mut clamped);
+                let t = clamp_norm(command.torque, self.max_torque, &mut clamped);
+                f = slew(
+                    self.last_good.force,
+                    f,
+                    self.params.slew_n_per_s * dt,
+                    &mut clamped,
+                );
+                let c = ForceCommand {
+                    force: f,
+                    torque: t,
+                };
+                self.last_good = c;
+                (c, true)
+            }
+            Mode::RampingOut => (self.last_good, false),
+        };
+        if clamped {
+            self.clamped += 1;
+        }
+        self.gain = match self.mode {
+            Mode::Disabled => 0.0,
+            _ if mode_gain_up => step_gain(self.gain, dt, self.params.ramp_in_s, 1.0),
+            _ => step_gain(self.gain, dt, self.params.ramp_out_s, -1.0),
+        };
+        let written = ForceCommand {
+            force: target.force * self.gain,
+            torque: target.torque * self.gain,
+        };
+        // Belt and braces: the product of finite clamped values and a gain in [0, 1] is finite
+        // and within the cap; keep it so even if a parameter was NaN.
+        let written = if written
+            .force
+            .iter()
+            .chain(written.torque.iter())
+            .all(|x| x.is_finite())
+        {
+            written
+        } else {
+            ForceCommand::zero()
+        };
+        self.device.write(&written)?;
+        self.last_written = written;
+        Ok(LimiterReport {
+            written,
+            clamped,
+            rejected,
+            gain: self.gain,
+        })
+    }
+
+    /// Writes zero, disables force output and closes the device. Idempotent.
+    pub fn shutdown(&mut self) {
+        if self.device.forces_enabled() {
+            let _ = self.device.write(&ForceCommand::zero());
+            let _ = self.device.enable_forces(false);
+        }
+        self.last_written = ForceCommand::zero();
+        self.mode = Mode::Disabled;
+        self.gain = 0.0;
+        self.device.close();
+    }
+
+    /// Gives the device back (after [`ForceLimiter::shutdown`]).
+    pub fn into_inner(self) -> D {
+        self.device
+    }
+}
+
+fn clamp_norm(v: Vec3, max: Real, clamped: &mut bool) -> Vec3 {
+    let n = v.norm();
+    if n > max {
+        *clamped = true;
+        if n > 0.0 && max > 0.0 {
+            v * (max / n)
+        } else {
+            Vec3::zeros()
+        }
+    } else {
+        v
+    }
+}
+
+fn slew(prev: Vec3, next: Vec3, max_step: Real, clamped: &mut bool) -> Vec3 {
+    if !(max_step.is_finite()) || max_step <= 0.0 {
+        // first write after enable (dt = 0) or an unlimited slew: no history to limit against
+        return next;
+    }
+    let d = next - prev;
+    let n = d.norm();
+    if n > max_step {
+        *clamped = true;
+        prev + d * (max_step / n)
+    } else {
+        next
+    }
+}
+
+fn step_gain(g: Real, dt: Real, ramp_s: Real, dir: Real) -> Real {
+    let step = if ramp_s > 0.0 && ramp_s.is_finite() {
+        dt / ramp_s
+    } else {
+        1.0
+    };
+    (g + dir * step).clamp(0.0, 1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::device::simulated::{Script, SimulatedDevice, SimulatedParameters};
+    use crate::math::Point3;
+
+    fn limiter(params: LimiterParameters) -> ForceLimiter<SimulatedDevice> {
+        let dev = SimulatedDevice::new(SimulatedParameters {
+            script: Script::Hold(Point3::origin()),
+            ..SimulatedParameters::default()
+        })
+        .unwrap();
+        let mut l = ForceLimiter::new(dev, params);
+        l.open().unwrap();
+        l.enable().unwrap();
+        l
+    }
+
+    fn cmd(f: Vec3) -> ForceCommand {
+        ForceCommand {
+            force: f,
+            torque: Vec3::zeros(),
+        }
+    }
+
+    const MS: u64 = 1_000_000;
+
+    #[test]
+    fn limiter_clamps_to_max_force() {
+        let mut l = limiter(LimiterParameters {
+            ramp_in_s: 0.0,
+            slew_n_per_s: Real::INFINITY,
+            ..Default::default()
+        });
+        let r = l.write(0, &cmd(Vec3::new(0.0, 30.0, 40.0))).unwrap();
+        // cap = 8.5 N (PHANTOM Premium 1.5 peak), direction (0, 0.6, 0.8) kept
+        assert!((r.written.force.norm() - 8.5).abs() < 1e-12);
+        assert!((r.written.force.y - 8.5 * 0.6).abs() < 1e-12);
+        assert!(r.clamped);
+        assert!(l.device().last_force().norm() <= 8.5 + 1e-12);
+    }
+
+    #[test]
+    fn limiter_rejects_nan_and_ramps_to_zero() {
+        let mut l = limiter(LimiterParameters {
+            ramp_in_s: 0.0,
+            ramp_out_s: 0.01,
+            slew_n_per_s: Real::INFINITY,
+            ..Default::default()
+        });
+        let _ = l.write(0, &cmd(Vec3::new(2.0, 0.0, 0.0))).unwrap();
+        let _ = l.write(MS, &cmd(Vec3::new(2.0, 0.0, 0.0))).unwrap();
+        let r = l
+            .write(2 * MS, &cmd(Vec3::new(Real::NAN, 0.0, 0.0)))
+            .unwrap();
+        assert!(r.rejected);
+        assert!(r.written.force.iter().all(|x| x.is_finite()));
+        // one ms of a 10 ms ramp-out: 0.9 of the last good force
+        assert!((r.written.force.x - 1.8).abs() < 1e-9, "{:?}", r.written);
+        let mut t = 3 * MS;
+        let mut last = r.written.force.x;
+        while !l.is_quiet() {
+            let r = l.write(t, &cmd(Vec3::new(5.0, 0.0, 0.0))).unwrap();
+            assert!(r.written.force.x <= last + 1e-12, "ramp-out must not rise");
+            last = r.written.force.x;
+            t += MS;
+            assert!(t < 100 * MS, "ramp-out did not finish");
+        }
+        assert_eq!(l.last_written().force, Vec3::zeros());
+        assert_eq!(l.rejected_count(), 1);
+    }
+
+    #[test]
+    fn limiter_ramps_in_after_enable() {
+        let mut l = limiter(LimiterParameters {
+            ramp_in_s: 0.1,
+            slew_n_per_s: Real::INFINITY,
+            ..Default::default()
+        });
+        let f = cmd(Vec3::new(0.0, 0.0, 4.0));
+        let r0 = l.write(0, &f).unwrap();
+        assert_eq!(r0.written.force.z, 0.0, "gain starts at 0");
+        let r1 = l.write(10 * MS, &f).unwrap();
+        assert!(
+            (r1.written.force.z - 0.4).abs() < 1e-9,
+            "10 ms of 100 ms = 10 %"
+        );
+        let mut t = 20 * MS;
+        while t <= 200 * MS {
+            let _ = l.write(t, &f).unwrap();
+            t += 10 * MS;
+        }
+        assert!((l.last_written().force.z - 4.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn limiter_slew_limits_steps() {
+        let mut l = limiter(LimiterParameters {
+            ramp_in_s: 0.0,
+            slew_n_per_s: 1000.0,
+            ..Default::default()
+        });
+        let _ = l.write(0, &cmd(Vec3::zeros())).unwrap();
+        let r = l.write(MS, &cmd(Vec3::new(5.0, 0.0, 0.0))).unwrap();
+        // 1000 N/s for 1 ms = 1 N
+        assert!((r.written.force.x - 1.0).abs() < 1e-9);
+        assert!(r.clamped);
+    }
+
+    #[test]
+    fn disabled_limiter_writes_zero() {
+        let dev = SimulatedDevice::new(SimulatedParameters::default()).unwrap();
+        let mut l = ForceLimiter::new(dev, LimiterParameters::default());
+        l.open().unwrap();
+        let r = l.write(0, &cmd(Vec3::new(1.0, 1.0, 1.0))).unwrap();
+        assert_eq!(r.written.force, Vec3::zeros());
+    }
+}

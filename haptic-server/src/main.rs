@@ -1,0 +1,24 @@
+//! `haptic-server`: parse, build, run (STYLE.md: main stays thin).
+use clap::Parser;
+use haptic_server::cli::{Cli, Command};
+use haptic_server::command;
+
+fn main() -> anyhow::Result<()> {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Run(args) => match command::run::execute(&args) {
+            Ok(_) => Ok(()),
+            Err(e) => {
+                eprintln!("error: {e}");
+                std::process::exit(if e.is_bad_input() { 2 } else { 1 });
+            }
+        },
+    }
+}

@@ -1,0 +1,447 @@
+//! The servo tick (DESIGN.md, The servo tick): one call does
+//!
+//! ```text
+//! read device -> tool pose (world) -> stage: contact, force, skeleton, anchors
+//!   -> limit -> write device (once) -> publish anchors + device -> count
+//! ```
+//!
+//! Lifecycle (STYLE.md §5.1): `Servo::new(config, ...)` sizes every buffer; `start` opens,
+//! calibrates and enables the device; `tick` runs allocation-free, lock-free and log-free;
+//! `begin_stop` ramps the force to zero; `stop` releases the device.
+//!
+//! Frames: the device reports in its own frame; `world_T_device` maps it into the world
+//! (the object's frame). Forces are computed in the world and rotated back for the device.
+//! Wire frames carry world-frame values.
+//!
+//! Faults (STYLE.md §4): a fault in reading (not open, NaN, out of workspace) or a fatal stage
+//! fault ramps the force to zero through the limiter and is counted; the tick carries on and
+//! the force ramps back in once the fault clears. Nothing non-finite reaches the device or
+//! the wire.
+use std::sync::Arc;
+use std::sync::atomic::Ordering;
+
+use deform_core::contact::{Probe, ToolState};
+use shm_protocol::{AnchorFrame, DeviceFrame, Header, MAX_ANCHORS, MAX_CONTACTS, WirePayload};
+
+use super::clock::Clock;
+use super::stats::ServoStats;
+use crate::device::{
+    Clocking, DeviceFault, DeviceOpenError, DeviceState, ForceCommand, ForceLimiter, HapticDevice,
+    LimiterParameters, VelocityEstimator,
+};
+use crate::ipc::TickSink;
+use crate::math::{Iso3, Real, Vec3};
+use crate::skeleton::{ForceStage, STAGE_FATAL, StageOutput};
+
+/// Servo fault bit: publishing a frame failed.
+pub const SERVO_PUBLISH_FAILED: u32 = 1 << 16;
+/// Servo fault bit: writing the device failed.
+pub const SERVO_WRITE_FAILED: u32 = 1 << 17;
+/// Servo fault bit: the limiter rejected a non-finite command.
+pub const SERVO_COMMAND_REJECTED: u32 = 1 << 18;
+
+/// Servo configuration (everything `new` needs besides device, stage and sink).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ServoConfig {
+    /// Tick rate [Hz], 1..=10 000. Default 1000.
+    pub rate_hz: Real,
+    /// Maps device coordinates into the world (object) frame. Default identity.
+    pub world_t_device: Iso3,
+    /// The tool's probe. Default: a 10 mm sphere (the paper's S1/S2 probe).
+    pub probe: Probe,
+    /// Scene hash stamped on every frame. Default 0.
+    pub scene_hash: u64,
+    /// Force limiter knobs.
+    pub limiter: LimiterParameters,
+    /// Velocity estimator window [samples]. Default 8 (8 ms at 1 kHz).
+    pub velocity_window: usize,
+}
+
+impl Default for ServoConfig {
+    fn default() -> Self {
+        Self {
+            rate_hz: 1000.0,
+            world_t_device: Iso3::identity(),
+            probe: Probe::Sphere { radius: 0.010 },
+            scene_hash: 0,
+            limiter: LimiterParameters::default(),
+            velocity_window: 8,
+        }
+    }
+}
+
+/// Why a servo could not be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ServoBuildError {
+    /// The rate is not in 1..=10 000 Hz. Fix: `--rate-hz` in that range.
+    #[error("rate {0} Hz is out of range; use 1..=10000 Hz")]
+    BadRate(Real),
+    /// The stage has more anchors than the wire carries. Fix: fewer anchors (at most
+    /// `shm_protocol::MAX_ANCHORS`).
+    #[error("the model has {count} anchors but the wire carries at most {max}; use fewer anchors")]
+    TooManyAnchors {
+        /// The stage's anchors.
+        count: usize,
+        /// The wire's capacity.
+        max: usize,
+    },
+    /// The stage reports more regions than the wire carries. Fix: lower `max_contacts`.
+    #[error(
+        "the model reports up to {count} regions but the wire carries at most {max}; lower max_contacts"
+    )]
+    TooManyRegions {
+        /// The stage's capacity.
+        count: usize,
+        /// The wire's capacity.
+        max: usize,
+    },
+    /// The stage accepts no tool. Fix: size the stage for at least one tool.
+    #[error("the model accepts no tool; size it for at least one")]
+    NoTool,
+    /// The probe is not finite and positive. Fix: a positive radius.
+    #[error("probe shape is invalid: {0:?}; use a positive radius")]
+    BadProbe(Probe),
+    /// `world_t_device` is not finite. Fix: a finite transform.
+    #[error("world_T_device is not finite")]
+    BadTransform,
+}
+
+/// Why a servo could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum ServoStartError {
+    /// The device could not be opened or calibrated. Fix: see the inner error.
+    #[error("device: {0}")]
+    Open(#[from] DeviceOpenError),
+    /// Force output could not be enabled. Fix: check the device's amplifiers / e-stop.
+    #[error("enabling forces failed: {0}")]
+    Enable(DeviceFault),
+}
+
+/// What one tick did (for tests; the loop only counts).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TickReport {
+    /// Force written (device frame) [N].
+    pub force: Vec3,
+    /// Fault bits of this tick (device `DeviceFault::bit`, `STAGE_*`, `SERVO_*`).
+    pub faults: u32,
+}
+
+/// The assembled tick.
+pub struct Servo<D: HapticDevice, F: ForceStage, K: TickSink> {
+    config: ServoConfig,
+    period_ns: u64,
+    limiter: ForceLimiter<D>,
+    stage: F,
+    sink: K,
+    stats: Arc<ServoStats>,
+    state: DeviceState,
+    velocity: VelocityEstimator,
+    tools: [ToolState; 1],
+    out: StageOutput,
+    anchors: AnchorFrame,
+    device: DeviceFrame,
+    sequence: u64,
+    last_start_ns: Option<u64>,
+}
+
+impl<D: HapticDevice, F: ForceStage, K: TickSink> core::fmt::Debug for Servo<D, F, K> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Servo")
+            .field("rate_hz", &self.config.rate_hz)
+            .field("sequence", &self.sequence)
+            .finish_non_exhaustive()
+    }
+}
+
+impl<D: HapticDevice, F: ForceStage, K: TickSink> Servo<D, F, K> {
+    /// Assembles the tick and sizes every buffer.
+    ///
+    /// # Errors
+    ///
+    /// [`ServoBuildError`].
+    pub fn new(
+        config: ServoConfig,
+        device: D,
+        stage: F,
+        sink: K,
+        stats: Arc<ServoStats>,
+    ) -> Result<Self, ServoBuildError> {
+        if !(config.rate_hz.is_finite() && (1.0..=10_000.0).contains(&config.rate_hz)) {
+            return Err(ServoBuildError::BadRate(config.rate_hz));
+        }
+        if stage.anchor_count() > MAX_ANCHORS {
+            return Err(ServoBuildError::TooManyAnchors {
+                count: stage.anchor_count(),
+                max: MAX_ANCHORS,
+            });
+        }
+        if stage.max_regions() > MAX_CONTACTS {
+            return Err(ServoBuildError::TooManyRegions {
+                count: stage.max_regions(),
+                max: MAX_CONTACTS,
+            });
+        }
+        if stage.max_tools() == 0 {
+            return Err(ServoBuildError::NoTool);
+        }
+        if !config.probe.is_valid() {
+            return Err(ServoBuildError::BadProbe(config.probe));
+        }
+        let t = &config.world_t_device;
+        if !(t.translation.vector.iter().all(|x| x.is_finite())
+            && t.rotation.coords.iter().all(|x| x.is_finite()))
+        {
+            return Err(ServoBuildError::BadTransform);
+        }
+        let period_ns = (1e9 / config.rate_hz).round() as u64;
+        let out = StageOutput::new(1, stage.anchor_count(), stage.max_regions());
+        let mut anchors = AnchorFrame::default();
+        anchors.header = Header::for_payload::<AnchorFrame>(config.scene_hash);
+        anchors.anchor_count = stage.anchor_count() as u32;
+        let mut device_frame = DeviceFrame::default();
+        device_frame.header = Header::for_payload::<DeviceFrame>(config.scene_hash);
+        device_frame.tool_count = 1;
+        let tools = [ToolState {
+            world_t_tool: config.world_t_device,
+            probe: config.probe,
+            velocity: Vec3::zeros(),
+        }];
+        // A pause of 5 periods restarts the velocity estimate.
+        let velocity = VelocityEstimator::new(config.velocity_window, 5 * period_ns);
+        Ok(Self {
+            limiter: ForceLimiter::new(device, config.limiter),
+            period_ns,
+            config,
+            stage,
+            sink,
+            stats,
+            state: DeviceState::default(),
+            velocity,
+            tools,
+            out,
+            anchors,
+            device: device_frame,
+            sequence: 0,
+            last_start_ns: None,
+        })
+    }
+
+    /// Tick period [ns].
+    pub fn period_ns(&self) -> u64 {
+        self.period_ns
+    }
+
+    /// The device's clocking mode.
+    pub fn clocking(&self) -> Clocking {
+        self.limiter.device().info().clocking
+    }
+
+    /// The statistics this servo writes.
+    pub fn stats(&self) -> &Arc<ServoStats> {
+        &self.stats
+    }
+
+    /// The limiter (read-only).
+    pub fn limiter(&self) -> &ForceLimiter<D> {
+        &self.limiter
+    }
+
+    /// The last anchor frame built.
+    pub fn anchor_frame(&self) -> &AnchorFrame {
+        &self.anchors
+    }
+
+    /// Opens, calibrates and enables the device (force ramps in from zero).
+    ///
+    /// # Errors
+    ///
+    /// [`ServoStartError`].
+    pub fn start(&mut self) -> Result<(), ServoStartError> {
+        self.limiter.open()?;
+        self.limiter.enable().map_err(ServoStartError::Enable)?;
+        self.velocity.reset();
+        self.last_start_ns = None;
+        Ok(())
+    }
+
+    /// Device-clocked drivers: waits for the next device frame.
+    ///
+    /// # Errors
+    ///
+    /// The device's [`DeviceFault`].
+    pub fn wait_frame(&mut self, timeout_ns: u64) -> Result<u64, DeviceFault> {
+        self.limiter.wait_frame(timeout_ns)
+    }
+
+    /// Starts ramping the force to zero (shutdown).
+    pub fn begin_stop(&mut self) {
+        self.limiter.ramp_out();
+    }
+
+    /// Whether the force has reached zero after [`Servo::begin_stop`].
+    pub fn is_quiet(&self) -> bool {
+        self.limiter.is_quiet()
+    }
+
+    /// Writes zero, disables forces, closes the device and gives it back.
+    pub fn stop(mut self) -> D {
+        self.limiter.shutdown();
+        self.limiter.into_inner()
+    }
+
+    /// Like [`Servo::stop`], also giving back the sink.
+    pub fn stop_into_parts(mut self) -> (D, K) {
+        self.limiter.shutdown();
+        (self.limiter.into_inner(), self.sink)
+    }
+
+    /// One tick at deadline `deadline_ns`. Allocation-free, lock-free, log-free.
+    pub fn tick<C: Clock>(&mut self, clock: &C, deadline_ns: u64, stopping: bool) -> TickReport {
+        let t = clock.now_ns();
+        let stats_arc = Arc::clone(&self.stats);
+        let stats = &*stats_arc;
+        stats.lateness.record(t.saturating_sub(deadline_ns));
+        if let Some(t0) = self.last_start_ns {
+            stats.period.record(t.saturating_sub(t0));
+        } else if stats.ticks.load(Ordering::Relaxed) == 0 {
+            stats.first_tick_ns.store(t, Ordering::Relaxed);
+        }
+        self.last_start_ns = Some(t);
+
+        let mut faults = 0u32;
+        let mut healthy = true;
+
+        // 1. read
+        match self.limiter.read(t, &mut self.state) {
+            Ok(()) => {}
+            Err(f) => {
+                faults |= f.bit();
+                healthy = false;
+            }
+        }
+        let pose = self.state.device_t_tool;
+        let finite = pose.translation.vector.iter().all(|x| x.is_finite())
+            && pose.rotation.coords.iter().all(|x| x.is_finite());
+        if !finite {
+            faults |= DeviceFault::NonFiniteReading.bit();
+            healthy = false;
+        }
+
+        // 2. tool in the world, 3. stage
+        let mut world_force = Vec3::zeros();
+        if finite {
+            let v_dev = self.velocity.push(t, pose.translation.vector);
+            self.state.velocity = v_dev;
+            let w = &self.config.world_t_device;
+            self.tools[0].world_t_tool = w * pose;
+            self.tools[0].velocity = w.rotation * v_dev;
+            self.stage.step(&self.tools, &mut self.out);
+            faults |= self.out.faults;
+            if self.out.faults & STAGE_FATAL != 0 {
+                healthy = false;
+            }
+            world_force = self
+                .out
+                .tool_forces
+                .first()
+                .copied()
+                .unwrap_or_else(Vec3::zeros);
+            if !world_force.iter().all(|x| x.is_finite()) {
+                world_force = Vec3::zeros();
+                healthy = false;
+            }
+        }
+
+        // 4. limit, 5. write (once)
+        if stopping || !healthy {
+            self.limiter.ramp_out();
+        } else {
+            self.limiter.resume();
+        }
+        let device_force = self.config.world_t_device.rotation.inverse() * world_force;
+        let cmd = ForceCommand {
+            force: device_force,
+            torque: Vec3::zeros(),
+        };
+        let written = match self.limiter.write(t, &cmd) {
+            Ok(r) => {
+                if r.rejected {
+                    faults |= SERVO_COMMAND_REJECTED;
+                }
+                r.written
+            }
+            Err(f) => {
+                faults |= f.bit() | SERVO_WRITE_FAILED;
+                ForceCommand::zero()
+            }
+        };
+        stats.record_force(written.force.norm());
+
+        // 6. publish
+        self.fill_frames(faults, &written);
+        let now = clock.now_ns();
+        self.anchors.header.publish_time_ns = now;
+        self.device.header.publish_time_ns = now;
+        let _ = self.anchors.scrub();
+        let _ = self.device.scrub();
+        if !self.sink.publish(&self.anchors, &self.device) {
+            faults |= SERVO_PUBLISH_FAILED;
+            let _ = stats.publish_failures.fetch_add(1, Ordering::Relaxed);
+        }
+        self.sequence += 1;
+
+        // 7. count
+        if faults != 0 {
+            let _ = stats.fault_ticks.fetch_add(1, Ordering::Relaxed);
+            let _ = stats.fault_bits.fetch_or(faults, Ordering::Relaxed);
+        }
+        stats.last_tick_ns.store(t, Ordering::Relaxed);
+        let _ = stats.ticks.fetch_add(1, Ordering::Relaxed);
+        TickReport {
+            force: written.force,
+            faults,
+        }
+    }
+
+    fn fill_frames(&mut self, faults: u32, written: &ForceCommand) {
+        let a = &mut self.anchors;
+        a.header.flags = 0;
+        a.header.sequence = self.sequence;
+        a.header.device_time_ns = self.state.time_ns;
+        a.faults = faults;
+        for (dst, src) in a
+            .displacement
+            .iter_mut()
+            .zip(&self.out.anchor_displacements)
+        {
+            *dst = [src.x, src.y, src.z];
+        }
+        for (dst, src) in a.force.iter_mut().zip(&self.out.anchor_forces) {
+            *dst = [src.x, src.y, src.z];
+        }
+        let n = self.out.regions.len().min(MAX_CONTACTS);
+        a.contacts[..n].copy_from_slice(&self.out.regions[..n]);
+        a.contact_count = n as u32;
+
+        let d = &mut self.device;
+        let w = &self.config.world_t_device;
+        let world_tool = self.tools[0].world_t_tool;
+        d.header.flags = 0;
+        d.header.sequence = self.sequence;
+        d.header.device_time_ns = self.state.time_ns;
+        d.buttons = self.state.buttons;
+        d.forces_enabled = u32::from(self.limiter.device().forces_enabled());
+        d.faults = faults;
+        let p = world_tool.translation.vector;
+        d.position = [p.x, p.y, p.z];
+        let q = world_tool.rotation.coords;
+        d.orientation = [q.x, q.y, q.z, q.w];
+        let v = self.tools[0].velocity;
+        d.velocity = [v.x, v.y, v.z];
+        let f = w.rotation * written.force;
+        d.commanded_force = [f.x, f.y, f.z];
+        let tq = w.rotation * written.torque;
+        d.commanded_torque = [tq.x, tq.y, tq.z];
+        d.tool_positions[0] = d.position;
+    }
+}

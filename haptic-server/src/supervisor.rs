@@ -1,0 +1,537 @@
+//! The non-real-time side of `haptic-server run`.
+//!
+//! ```text
+//! main thread (supervisor)                      servo thread (RT)
+//!  build object + model, scene snapshot
+//!  create every service (anchors, device,
+//!    telemetry, scene, mesh); publish scene
+//!  spawn ------------------------------------->  RT setup (--rt), own node, open publishers,
+//!                                                 Servo::new, start (open device, ramp in)
+//!  <------------------------------- ready / setup error
+//!  report RT refusals once (tracing)
+//!  every 100 ms: node.wait (SIGINT/SIGTERM),     run_loop: sleep to deadline, tick, count
+//!    telemetry publish + log, duration check,
+//!    scene history for late joiners
+//!  stop request ------------------------------>  ramp force to zero, release device
+//!  join, final telemetry, summary
+//! ```
+//!
+//! Signals: iceoryx2's node installs its SIGINT/SIGTERM handler on the first `node.wait`,
+//! which the supervisor calls right after creating its node; a termination request then
+//! makes the servo ramp down and every iceoryx2 resource is dropped in order.
+use std::sync::Arc;
+use std::sync::atomic::Ordering;
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use deform_core::anchors::AnchorKind;
+use deform_core::mesh::SurfaceKind;
+use deform_core::mesh::generators::ring;
+use iceoryx2::node::{Node, NodeBuilder, NodeWaitFailure};
+use iceoryx2::port::update_connections::UpdateConnections;
+use iceoryx2::prelude::{LogLevel, ipc, set_log_level_from_env_or};
+use shm_protocol::scene::SNAPSHOT_VERSION;
+use shm_protocol::service::{self, ServiceCreateError};
+use shm_protocol::{
+    Header, SceneAnchor, SceneHeader, SceneSnapshot, ServiceNameError, ServiceNames,
+    TelemetryFrame, WirePayload,
+};
+
+use crate::config::{DeviceChoice, ServerConfig};
+use crate::device::{HapticDevice, SimulatedDevice};
+use crate::ipc::IpcSink;
+use crate::rt::setup::{self, RtGranted};
+use crate::rt::stats::ServoStats;
+use crate::rt::{LoopControl, LoopEnd, MonotonicClock, Servo, run_loop};
+use crate::skeleton::{ForceStage, ModelStage};
+
+/// Why `run` failed. Bad-input variants map to exit code 2 ([`RunError::is_bad_input`]).
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// Scene files are not supported by the server yet. Fix: omit `--scene` (the paper's ring
+    /// is served by default).
+    #[error("scene files are not supported yet ({0}); omit --scene to serve the paper's ring")]
+    SceneFileUnsupported(String),
+    /// The scene name or prefix cannot form service names. Fix: see the inner error.
+    #[error("bad service namespace: {0}")]
+    Names(#[from] ServiceNameError),
+    /// A configuration value is out of range. Fix: see the message.
+    #[error("bad configuration: {0}")]
+    BadConfig(String),
+    /// The device driver is not compiled in. Fix: rebuild with the feature.
+    #[error(
+        "the {0} driver is not compiled in; rebuild with `--features {0}` or use --device simulated"
+    )]
+    DriverMissing(&'static str),
+    /// The object or model could not be built. Fix: see the message.
+    #[error("building the model failed: {0}")]
+    Model(String),
+    /// A service could not be created. Fix: see the inner error.
+    #[error(transparent)]
+    Service(#[from] ServiceCreateError),
+    /// iceoryx2 could not create a node or a port. Fix: check /dev/shm and /tmp/iceoryx2.
+    #[error("shared memory setup failed: {0}; check that /dev/shm and /tmp/iceoryx2 are writable")]
+    Ipc(String),
+    /// The servo thread failed before its loop started (device open, publishers).
+    /// Fix: see the message.
+    #[error("servo start failed: {0}")]
+    ServoStart(String),
+    /// The servo thread panicked (a bug).
+    #[error("the servo thread panicked; this is a bug, please report it")]
+    ServoPanicked,
+}
+
+impl RunError {
+    /// Whether the error is the user's input (exit code 2) rather than the environment.
+    pub fn is_bad_input(&self) -> bool {
+        matches!(
+            self,
+            RunError::SceneFileUnsupported(_)
+                | RunError::Names(_)
+                | RunError::BadConfig(_)
+                | RunError::DriverMissing(_)
+                | RunError::Model(_)
+        )
+    }
+}
+
+/// The end-of-run summary.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct RunSummary {
+    /// Ticks run (including the ramp-down).
+    pub ticks: u64,
+    /// Achieved tick rate [Hz].
+    pub rate_hz: f64,
+    /// Configured tick rate [Hz].
+    pub configured_rate_hz: f64,
+    /// Lateness quantiles [us].
+    pub lateness_us: LatencySummary,
+    /// Period quantiles [us].
+    pub period_us: LatencySummary,
+    /// Ticks that started more than one period late.
+    pub overruns: u64,
+    /// Largest force written to the device [N].
+    pub max_force_n: f64,
+    /// Ticks with any fault bit.
+    pub faults: u64,
+    /// OR of the fault bits seen.
+    pub fault_bits: u32,
+    /// Whether the force ramped to zero before the device was released.
+    pub ramped_to_zero: bool,
+    /// Real-time refusals, one sentence each (empty without `--rt`).
+    pub rt_refusals: Vec<String>,
+    /// Wall time of the loop [s].
+    pub duration_s: f64,
+}
+
+/// p50 / p99 / p99.9 / max.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct LatencySummary {
+    /// Median.
+    pub p50: f64,
+    /// 99th percentile.
+    pub p99: f64,
+    /// 99.9th percentile.
+    pub p999: f64,
+    /// Maximum (exact).
+    pub max: f64,
+}
+
+impl LatencySummary {
+    fn from_ns(q: [u64; 4]) -> Self {
+        let us = |v: u64| v as f64 * 1e-3;
+        Self {
+            p50: us(q[0]),
+            p99: us(q[1]),
+            p999: us(q[2]),
+            max: us(q[3]),
+        }
+    }
+}
+
+impl RunSummary {
+    /// One human-readable line.
+    pub fn line(&self) -> String {
+        format!(
+            "ticks {} | rate {:.1} Hz (asked {:.0}) | lateness p50 {:.1} us, p99 {:.1} us, p99.9 {:.1} us, max {:.1} us | overruns {} | max force {:.3} N | fault ticks {}",
+            self.ticks,
+            self.rate_hz,
+            self.configured_rate_hz,
+            self.lateness_us.p50,
+            self.lateness_us.p99,
+            self.lateness_us.p999,
+            self.lateness_us.max,
+            self.overruns,
+            self.max_force_n,
+            self.faults
+        )
+    }
+}
+
+/// What the servo thread sends back once it is ready to loop (or why it is not).
+type Ready = Result<RtGranted, String>;
+
+/// Runs the server with `config` (blocking) and returns the summary.
+///
+/// # Errors
+///
+/// [`RunError`].
+pub fn run(config: &ServerConfig) -> Result<RunSummary, RunError> {
+    match &config.device {
+        DeviceChoice::Simulated(p) => {
+            let dev =
+                SimulatedDevice::new(p.clone()).map_err(|e| RunError::BadConfig(e.to_string()))?;
+            run_with_device(config, dev)
+        }
+        #[cfg(feature = "openhaptics")]
+        DeviceChoice::OpenHaptics(name) => {
+            let dev = crate::device::openhaptics::OpenHapticsDevice::new(name.clone());
+            run_with_device(config, dev)
+        }
+        #[cfg(not(feature = "openhaptics"))]
+        DeviceChoice::OpenHaptics(_) => Err(RunError::DriverMissing("openhaptics")),
+    }
+}
+
+/// Builds the scene snapshot of a model stage.
+pub fn snapshot_of(stage: &ModelStage, config: &ServerConfig) -> SceneSnapshot {
+    let model = stage.model();
+    let obj = model.object();
+    let mesh = obj.mesh();
+    SceneSnapshot {
+        snapshot_version: SNAPSHOT_VERSION,
+        name: config.scene_name.clone(),
+        positions: mesh.positions().iter().map(|p| [p.x, p.y, p.z]).collect(),
+        triangles: mesh.triangles().to_vec(),
+        surface: obj
+            .surface()
+            .iter()
+            .map(|s| match s {
+                SurfaceKind::Outer => 0,
+                SurfaceKind::Hole => 1,
+            })
+            .collect(),
+        support: obj.support().to_vec(),
+        anchors: model
+            .anchors()
+            .as_slice()
+            .iter()
+            .map(|a| SceneAnchor {
+                position: [a.position.x, a.position.y, a.position.z],
+                vertex: a.vertex,
+                kind: match a.kind {
+                    AnchorKind::Outer => 0,
+                    AnchorKind::Inner => 1,
+                },
+                normal: [a.normal.x, a.normal.y, a.normal.z],
+            })
+            .collect(),
+        effects: effects_of(config),
+        rate_hz: config.servo.rate_hz,
+        parameters: vec![
+            ("object".into(), "ring".into()),
+            (
+                "youngs_modulus_pa".into(),
+                config.model.youngs_modulus.to_string(),
+            ),
+            (
+                "poisson_ratio".into(),
+                config.model.poisson_ratio.to_string(),
+            ),
+            ("force_law".into(), format!("{:?}", config.model.force_law)),
+            ("probe".into(), format!("{:?}", config.servo.probe)),
+        ],
+    }
+}
+
+fn effects_of(config: &ServerConfig) -> Vec<String> {
+    let m = &config.model;
+    let mut v = vec!["contact_force".to_owned(), "straight_beams".to_owned()];
+    if m.circular_beams {
+        v.push("circular_beams".into());
+    }
+    if m.tangential_load {
+        v.push("tangential_load".into());
+    }
+    v
+}
+
+fn ipc_err(e: impl core::fmt::Debug) -> RunError {
+    RunError::Ipc(format!("{e:?}"))
+}
+
+/// [`run`] with an already constructed device.
+///
+/// # Errors
+///
+/// [`RunError`].
+pub fn run_with_device<D: HapticDevice + 'static>(
+    config: &ServerConfig,
+    device: D,
+) -> Result<RunSummary, RunError> {
+    if let Some(d) = config.duration_s
+        && !(d.is_finite() && d > 0.0)
+    {
+        return Err(RunError::BadConfig(format!(
+            "duration {d} s must be finite and > 0"
+        )));
+    }
+    let rate = config.servo.rate_hz;
+    if !(rate.is_finite() && (1.0..=10_000.0).contains(&rate)) {
+        return Err(RunError::BadConfig(format!(
+            "rate {rate} Hz is out of range; use 1..=10000"
+        )));
+    }
+    set_log_level_from_env_or(LogLevel::Warn);
+    let names = ServiceNames::new(&config.prefix, &config.scene_name)?;
+
+    // The object, the model and the scene snapshot (allocation is fine here).
+    let object = ring(&config.ring).map_err(|e| RunError::Model(e.to_string()))?;
+    let stage =
+        ModelStage::new(object, &config.model, 1).map_err(|e| RunError::Model(e.to_string()))?;
+    let snapshot = snapshot_of(&stage, config);
+    let (blob, scene_hash) = snapshot
+        .encode()
+        .map_err(|e| RunError::Model(e.to_string()))?;
+    tracing::info!(
+        scene = %config.scene_name,
+        vertices = snapshot.positions.len(),
+        triangles = snapshot.triangles.len(),
+        anchors = stage.anchor_count(),
+        scene_hash = format_args!("{scene_hash:#018x}"),
+        "model built"
+    );
+
+    // The supervisor's node: creates every service; its wait() catches SIGINT/SIGTERM.
+    let node: Node<ipc::Service> = NodeBuilder::new()
+        .name(&"haptic_server".try_into().map_err(ipc_err)?)
+        .create::<ipc::Service>()
+        .map_err(ipc_err)?;
+    let _ = node.wait(Duration::ZERO);
+    let anchors_svc = service::create::<_, shm_protocol::AnchorFrame>(&node, &names)?;
+    let device_svc = service::create::<_, shm_protocol::DeviceFrame>(&node, &names)?;
+    let telemetry_svc = service::create::<_, TelemetryFrame>(&node, &names)?;
+    let scene_svc = service::create_scene(&node, &names)?;
+    let mesh_svc = service::create_mesh(&node, &names)?;
+    let telemetry_pub = telemetry_svc
+        .publisher_builder()
+        .create()
+        .map_err(ipc_err)?;
+    let scene_pub = scene_svc
+        .publisher_builder()
+        .initial_max_slice_len(blob.len().max(1))
+        .create()
+        .map_err(ipc_err)?;
+    {
+        let mut s = scene_pub.loan_slice_uninit(blob.len()).map_err(ipc_err)?;
+        let mut header = Header::for_payload::<SceneHeader>(scene_hash);
+        header.publish_time_ns = crate::rt::sys::monotonic_now_ns();
+        *s.user_header_mut() = SceneHeader {
+            header,
+            blob_len: blob.len() as u64,
+        };
+        let _ = s.write_from_slice(&blob).send().map_err(ipc_err)?;
+    }
+    tracing::info!(prefix = %names.prefix(), scene = %names.scene(), "services created");
+
+    // The servo thread.
+    let stats = Arc::new(ServoStats::default());
+    let control = Arc::new(LoopControl::new(0));
+    let (ready_tx, ready_rx) = mpsc::channel::<Ready>();
+    let mut servo_config = config.servo.clone();
+    servo_config.scene_hash = scene_hash;
+    let rt_request = config.rt;
+    let thread_names = names.clone();
+    let thread_stats = Arc::clone(&stats);
+    let thread_control = Arc::clone(&control);
+    let handle = std::thread::Builder::new()
+        .name("servo".into())
+        .spawn(move || -> Option<LoopEnd> {
+            let granted = setup::apply(&rt_request);
+            let prepared = (|| -> Result<_, String> {
+                let node = NodeBuilder::new()
+                    .name(
+                        &"haptic_server_servo"
+                            .try_into()
+                            .map_err(|e| format!("{e:?}"))?,
+                    )
+                    .create::<ipc::Service>()
+                    .map_err(|e| format!("servo node: {e:?}"))?;
+                let sink = IpcSink::open(&node, &thread_names).map_err(|e| e.to_string())?;
+                let mut servo = Servo::new(servo_config, device, stage, sink, thread_stats)
+                    .map_err(|e| e.to_string())?;
+                servo.start().map_err(|e| e.to_string())?;
+                Ok((node, servo))
+            })();
+            let (node, mut servo) = match prepared {
+                Ok(v) => v,
+                Err(e) => {
+                    let _ = ready_tx.send(Err(e));
+                    if granted.locked {
+                        crate::rt::sys::unlock_memory();
+                    }
+                    return None;
+                }
+            };
+            let _ = ready_tx.send(Ok(granted));
+            drop(ready_tx);
+            let mut clock = MonotonicClock;
+            let end = run_loop(&mut servo, &mut clock, &thread_control);
+            let _device = servo.stop();
+            drop(node);
+            if granted.locked {
+                crate::rt::sys::unlock_memory();
+            }
+            Some(end)
+        })
+        .map_err(|e| RunError::ServoStart(e.to_string()))?;
+
+    let granted = match ready_rx.recv() {
+        Ok(Ok(g)) => g,
+        Ok(Err(e)) => {
+            let _ = handle.join();
+            return Err(RunError::ServoStart(e));
+        }
+        Err(_) => {
+            let _ = handle.join();
+            return Err(RunError::ServoPanicked);
+        }
+    };
+    let refusals = granted.refusals(&config.rt);
+    for r in &refusals {
+        tracing::warn!("{r}");
+    }
+    tracing::info!(rate_hz = rate, "servo loop running");
+
+    // Supervise at the telemetry rate.
+    let started = Instant::now();
+    let period = Duration::from_secs_f64(config.telemetry_period_s.clamp(0.01, 1.0));
+    let mut seq = 0u64;
+    let mut last_log = Instant::now();
+    loop {
+        match node.wait(period) {
+            Ok(()) => {}
+            Err(NodeWaitFailure::Interrupt) | Err(NodeWaitFailure::TerminationRequest) => {
+                tracing::info!("termination requested; ramping force to zero");
+                control.request_stop();
+            }
+        }
+        if let Some(d) = config.duration_s
+            && started.elapsed().as_secs_f64() >= d
+        {
+            control.request_stop();
+        }
+        let _ = scene_pub.update_connections();
+        publish_telemetry(
+            &telemetry_pub,
+            &stats,
+            rate,
+            granted.bits(),
+            scene_hash,
+            &mut seq,
+        );
+        if last_log.elapsed() >= Duration::from_secs(1) {
+            last_log = Instant::now();
+            let l = stats.lateness.snapshot().summary();
+            tracing::info!(
+                ticks = stats.ticks.load(Ordering::Relaxed),
+                rate_hz = format_args!("{:.1}", stats.achieved_rate_hz()),
+                lateness_p99_us = format_args!("{:.1}", l[1] as f64 * 1e-3),
+                lateness_max_us = format_args!("{:.1}", l[3] as f64 * 1e-3),
+                overruns = stats.overruns.load(Ordering::Relaxed),
+                max_force_n = format_args!("{:.3}", stats.max_force()),
+                "servo"
+            );
+        }
+        if handle.is_finished() || control.stop_requested() {
+            break;
+        }
+    }
+    let end = handle.join().map_err(|_| RunError::ServoPanicked)?;
+    publish_telemetry(
+        &telemetry_pub,
+        &stats,
+        rate,
+        granted.bits(),
+        scene_hash,
+        &mut seq,
+    );
+    let end = end.ok_or_else(|| RunError::ServoStart("servo thread ended early".into()))?;
+    drop((anchors_svc, device_svc, mesh_svc));
+    Ok(summary(
+        &stats,
+        rate,
+        &end,
+        refusals,
+        started.elapsed().as_secs_f64(),
+    ))
+}
+
+fn summary(
+    stats: &ServoStats,
+    rate: f64,
+    end: &LoopEnd,
+    rt_refusals: Vec<String>,
+    duration_s: f64,
+) -> RunSummary {
+    RunSummary {
+        ticks: stats.ticks.load(Ordering::Relaxed),
+        rate_hz: stats.achieved_rate_hz(),
+        configured_rate_hz: rate,
+        lateness_us: LatencySummary::from_ns(stats.lateness.snapshot().summary()),
+        period_us: LatencySummary::from_ns(stats.period.snapshot().summary()),
+        overruns: stats.overruns.load(Ordering::Relaxed),
+        max_force_n: stats.max_force(),
+        faults: stats.fault_ticks.load(Ordering::Relaxed),
+        fault_bits: stats.fault_bits.load(Ordering::Relaxed),
+        ramped_to_zero: end.ramped_to_zero,
+        rt_refusals,
+        duration_s,
+    }
+}
+
+/// Fills a telemetry frame from the shared statistics.
+pub fn telemetry_frame(
+    stats: &ServoStats,
+    rate_hz: f64,
+    rt_bits: u32,
+    scene_hash: u64,
+    seq: u64,
+) -> TelemetryFrame {
+    let lateness = stats.lateness.snapshot();
+    let period = stats.period.snapshot();
+    let mut f = TelemetryFrame {
+        header: Header::for_payload::<TelemetryFrame>(scene_hash),
+        ticks: stats.ticks.load(Ordering::Relaxed),
+        overruns: stats.overruns.load(Ordering::Relaxed),
+        fault_ticks: stats.fault_ticks.load(Ordering::Relaxed),
+        fault_bits: stats.fault_bits.load(Ordering::Relaxed),
+        rt_granted: rt_bits,
+        rate_hz,
+        achieved_rate_hz: stats.achieved_rate_hz(),
+        max_force_n: stats.max_force(),
+        lateness_ns: lateness.summary(),
+        period_ns: period.summary(),
+        lateness_buckets: lateness.buckets,
+    };
+    f.header.sequence = seq;
+    f.header.device_time_ns = stats.last_tick_ns.load(Ordering::Relaxed);
+    f.header.publish_time_ns = crate::rt::sys::monotonic_now_ns();
+    let _ = f.scrub();
+    f
+}
+
+fn publish_telemetry(
+    publisher: &iceoryx2::port::publisher::Publisher<ipc::Service, TelemetryFrame, ()>,
+    stats: &ServoStats,
+    rate_hz: f64,
+    rt_bits: u32,
+    scene_hash: u64,
+    seq: &mut u64,
+) {
+    let f = telemetry_frame(stats, rate_hz, rt_bits, scene_hash, *seq);
+    *seq += 1;
+    if let Err(e) = publisher.send_copy(f) {
+        tracing::warn!("telemetry publish failed: {e:?}");
+    }
+}
