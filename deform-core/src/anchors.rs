@@ -1,8 +1,8 @@
 //! Anchor points: the clamped ends of the skeleton's beams (beam-skeleton.md §3.4).
 //!
 //! Model: anchors are extremal points of the undeformed surface that capture its geometric
-//! character [L&X via paper]; they sit on the outer surface and on the hole surface
-//! [paper]; the half shell has 5 outer + 5 inner anchors (Figs. 5, 8) [paper]. Selection is
+//! character \[L&X via paper\]; they sit on the outer surface and on the hole surface
+//! \[paper\]; the half shell has 5 outer + 5 inner anchors (Figs. 5, 8) \[paper\]. Selection is
 //! by support-function extremes along a set of directions [our choice]:
 //!
 //! ```text
@@ -51,7 +51,7 @@ impl AnchorKind {
 /// One anchor: a rest-mesh vertex.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Anchor {
-    /// Rest position [m] (the vertex position).
+    /// Rest position \[m\] (the vertex position).
     pub position: Point3,
     /// The mesh vertex it sits on.
     pub vertex: u32,
@@ -80,9 +80,9 @@ pub enum DirectionSet {
         b: UnitVec3,
         /// Number of directions (>= 1).
         count: u32,
-        /// First angle [rad].
+        /// First angle \[rad\].
         start: Real,
-        /// Last angle [rad] (inclusive when `count > 1`).
+        /// Last angle \[rad\] (inclusive when `count > 1`).
         end: Real,
     },
 }
@@ -227,9 +227,9 @@ pub enum AnchorSelectError {
     TooFarFromSurface {
         /// Position in the explicit list.
         index: usize,
-        /// Distance to the nearest vertex [m].
+        /// Distance to the nearest vertex \[m\].
         distance: Real,
-        /// The allowed maximum [m].
+        /// The allowed maximum \[m\].
         max_distance: Real,
     },
 }
@@ -241,7 +241,7 @@ pub struct AnchorSet {
     outer: usize,
 }
 
-/// `L_min = max(3 a_c, 0.1 · bbox diagonal)` [m]: anchors nearer than this to a contact point
+/// `L_min = max(3 a_c, 0.1 · bbox diagonal)` \[m\]: anchors nearer than this to a contact point
 /// are excluded for that contact (§3.4 step 7).
 ///
 /// # Example
@@ -358,7 +358,7 @@ impl AnchorSet {
     }
 
     /// Anchors at the vertices nearest to the given points; each point must lie within
-    /// `max_distance` [m] of its vertex.
+    /// `max_distance` \[m\] of its vertex.
     ///
     /// # Errors
     /// As [`from_vertices`](Self::from_vertices), plus
@@ -397,7 +397,7 @@ impl AnchorSet {
                 .min_by(|a, b| a.1.total_cmp(&b.1))
                 .unwrap_or((0, Real::INFINITY));
             let distance = d2.sqrt();
-            if !(distance <= max_distance) {
+            if distance.is_nan() || distance > max_distance {
                 return Err(AnchorSelectError::TooFarFromSurface {
                     index,
                     distance,
@@ -434,7 +434,7 @@ impl AnchorSet {
         self.anchors.len() - self.outer
     }
 
-    /// Appends to `out` the indices of the anchors at least `l_min` [m] from `p` (the
+    /// Appends to `out` the indices of the anchors at least `l_min` \[m\] from `p` (the
     /// admissible anchors of a contact at `p`; see [`exclusion_radius`]). No allocation
     /// beyond what `out` does.
     pub fn admissible(&self, p: &Point3, l_min: Real, out: &mut impl Extend<usize>) {

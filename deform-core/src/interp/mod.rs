@@ -26,7 +26,7 @@
 //!
 //! The paper's per-region increments ΔU^(k) are not separable from the total anchor
 //! displacements the skeleton publishes, so the contacts share one ū; for one contact, or
-//! for contacts whose falloffs do not overlap, this is exactly §3.9 [our choice].
+//! for contacts whose falloffs do not overlap, this is exactly §3.9 \[our choice\].
 //!
 //! Hygiene: a non-finite anchor displacement is treated as zero and a contact with a
 //! non-finite field is skipped, so the output is finite for any input; `a_k` is floored at
@@ -48,11 +48,11 @@ use geodesic::{EdgeGraph, GeodesicWorkspace};
 /// The influence of one contact region on the surface.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactInfluence {
-    /// Equivalent contact point P on the rest surface [m].
+    /// Equivalent contact point P on the rest surface \[m\].
     pub point: Point3,
-    /// Displacement of the contact region, `-d n` [m].
+    /// Displacement of the contact region, `-d n` \[m\].
     pub displacement: Vec3,
-    /// Equivalent contact radius `a_c` [m].
+    /// Equivalent contact radius `a_c` \[m\].
     pub radius: Real,
 }
 
@@ -221,7 +221,7 @@ impl SurfaceInterpolator {
                 let d = geodesic.dist[v];
                 let bd = &mut best_d[v * slots..(v + 1) * slots];
                 let bj = &mut best_j[v * slots..(v + 1) * slots];
-                if !(d < bd[slots - 1]) {
+                if d.is_nan() || d >= bd[slots - 1] {
                     continue;
                 }
                 let mut i = slots - 1;
@@ -269,7 +269,7 @@ impl SurfaceInterpolator {
                 ww[m] = r;
                 sum += r;
             }
-            if !(sum > 0.0) {
+            if sum.is_nan() || sum <= 0.0 {
                 // All k + 1 distances tie: plain Shepard over the k kept.
                 sum = 0.0;
                 for m in 0..k {
@@ -348,12 +348,12 @@ impl SurfaceInterpolator {
         }
     }
 
-    /// `ḡ(x) = Σ λ_j g_j(x)` per vertex [m] (module docs).
+    /// `ḡ(x) = Σ λ_j g_j(x)` per vertex \[m\] (module docs).
     pub fn mean_anchor_distance(&self) -> &[Real] {
         &self.gbar
     }
 
-    /// Writes the displacement of every vertex [m] into `out` (module docs for the model and
+    /// Writes the displacement of every vertex \[m\] into `out` (module docs for the model and
     /// for mismatched lengths). Allocation-free; output always finite.
     pub fn apply(
         &mut self,

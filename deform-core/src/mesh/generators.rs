@@ -3,7 +3,7 @@
 //! Geometry from beam-skeleton.md §6 "Proposed scene geometry" [our choice; the triangle
 //! counts are the paper's Table I]. Every generator puts the *bottom centre* of the object at
 //! the origin with z up (the paper fixes the bottom centre and puts the world frame there
-//! [paper]), winds every triangle counter-clockwise seen from outside, and tags each vertex's
+//! \[paper\]), winds every triangle counter-clockwise seen from outside, and tags each vertex's
 //! surface and support.
 //!
 //! ```text
@@ -92,11 +92,11 @@ fn quad(tris: &mut Vec<[u32; 3]>, a: u32, b: u32, c: u32, d: u32) {
 /// Parameters of [`half_ellipse_shell`]. `Default` = the paper's S1 object (5428 triangles).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HalfShellParameters {
-    /// Outer horizontal semi-axis [m]. Default 0.130 (beam-skeleton.md §6).
+    /// Outer horizontal semi-axis \[m\]. Default 0.130 (beam-skeleton.md §6).
     pub outer_semi_axis_xy: Real,
-    /// Outer vertical semi-axis (height) [m]. Default 0.100.
+    /// Outer vertical semi-axis (height) \[m\]. Default 0.100.
     pub outer_semi_axis_z: Real,
-    /// Wall thickness [m] (inner semi-axes = outer - wall). Default 0.010 (Table I).
+    /// Wall thickness \[m\] (inner semi-axes = outer - wall). Default 0.010 (Table I).
     pub wall: Real,
     /// Longitude segments. Default 59 (gives Table I's 5428 with 23 latitude bands).
     pub longitude_segments: u32,
@@ -227,15 +227,15 @@ pub fn half_ellipse_shell(p: &HalfShellParameters) -> Result<ElasticObject, Gene
 /// Parameters of [`ring`]. `Default` = the paper's S2 object (2304 triangles).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RingParameters {
-    /// Torus major radius (axis to tube centre) [m]. Default 0.060.
+    /// Torus major radius (axis to tube centre) \[m\]. Default 0.060.
     pub major_radius: Real,
-    /// Tube radius [m]. Default 0.010 (Table I thickness 20 mm = tube diameter).
+    /// Tube radius \[m\]. Default 0.010 (Table I thickness 20 mm = tube diameter).
     pub tube_radius: Real,
     /// Segments around the torus axis. Default 48.
     pub major_segments: u32,
     /// Segments around the tube. Default 24 (48·24·2 = 2304).
     pub tube_segments: u32,
-    /// Vertices with `z <=` this are support [m]. Default 0.002 (the lowest few vertices).
+    /// Vertices with `z <=` this are support \[m\]. Default 0.002 (the lowest few vertices).
     pub support_height: Real,
 }
 
@@ -330,11 +330,11 @@ pub fn ring(p: &RingParameters) -> Result<ElasticObject, GenerateError> {
 /// Parameters of [`holed_cylinder`]. `Default` = the paper's S3 object (3024 triangles).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HoledCylinderParameters {
-    /// Outer radius [m]. Default 0.040.
+    /// Outer radius \[m\]. Default 0.040.
     pub outer_radius: Real,
-    /// Hole radius [m]. Default 0.030 (wall 10 mm, Table I).
+    /// Hole radius \[m\]. Default 0.030 (wall 10 mm, Table I).
     pub inner_radius: Real,
-    /// Height [m]. Default 0.100.
+    /// Height \[m\]. Default 0.100.
     pub height: Real,
     /// Angular segments. Default 36.
     pub angular_segments: u32,
@@ -447,17 +447,17 @@ pub fn holed_cylinder(p: &HoledCylinderParameters) -> Result<ElasticObject, Gene
 /// triangles (inside the paper's 2000-6000 range; the paper has no convex object).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EllipsoidParameters {
-    /// Semi-axis along x [m]. Default 0.060.
+    /// Semi-axis along x \[m\]. Default 0.060.
     pub semi_axis_x: Real,
-    /// Semi-axis along y [m]. Default 0.060.
+    /// Semi-axis along y \[m\]. Default 0.060.
     pub semi_axis_y: Real,
-    /// Semi-axis along z [m]. Default 0.040.
+    /// Semi-axis along z \[m\]. Default 0.040.
     pub semi_axis_z: Real,
     /// Longitude segments. Default 48.
     pub longitude_segments: u32,
     /// Latitude bands, pole to pole. Default 22 (2·48·21 = 2016 triangles).
     pub latitude_segments: u32,
-    /// Vertices with `z <=` this are support [m]. Default 0.002 (the bottom pole cap).
+    /// Vertices with `z <=` this are support \[m\]. Default 0.002 (the bottom pole cap).
     pub support_height: Real,
 }
 

@@ -39,7 +39,7 @@ pub(crate) fn vertex_normals(mesh: &TriMesh) -> Vec<UnitVec3> {
         .collect()
 }
 
-/// One third of the area of the incident triangles, per vertex [m^2].
+/// One third of the area of the incident triangles, per vertex \[m^2\].
 pub(crate) fn vertex_areas(mesh: &TriMesh) -> Vec<Real> {
     let mut acc = vec![0.0; mesh.vertex_count()];
     for tri in mesh.triangles() {
@@ -51,7 +51,7 @@ pub(crate) fn vertex_areas(mesh: &TriMesh) -> Vec<Real> {
     acc
 }
 
-/// Cotangent-Laplacian mean curvature per vertex [1/m] (see module docs for the sign),
+/// Cotangent-Laplacian mean curvature per vertex \[1/m\] (see module docs for the sign),
 /// normalised by the mixed Voronoi area.
 pub(crate) fn mean_curvature(mesh: &TriMesh, normals: &[UnitVec3]) -> Vec<Real> {
     let p = mesh.positions();

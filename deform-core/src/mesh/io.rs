@@ -11,7 +11,7 @@
 //! units: whatever the file holds is read as metres (scale on the caller's side)
 //! errors: every MeshLoadError names the file (the path, or the name given with the bytes)
 //! ```
-//! [our choice]
+//! \[our choice\]
 
 use std::collections::HashMap;
 use std::fmt::Write as _;

@@ -4,7 +4,7 @@
 //! Model: an [`ElasticObject`] is a closed, manifold, outward-wound [`TriMesh`] whose
 //! vertices are tagged [`SurfaceKind::Outer`] or [`SurfaceKind::Hole`] and flagged as
 //! *support* (fixed, displacement ≡ 0; the paper fixes "the bottom centre of the elastic
-//! object" [paper], our support sets are per generator [our choice]). Precomputed at
+//! object" \[paper\], our support sets are per generator \[our choice\]). Precomputed at
 //! construction, with the formulas in [`geometry`](self#geometry) and [`query`](self#queries):
 //!
 //! ```text
@@ -203,7 +203,7 @@ impl ElasticObject {
         &self.mesh
     }
 
-    /// Rest vertex positions [m] (same as `mesh().positions()`).
+    /// Rest vertex positions \[m\] (same as `mesh().positions()`).
     pub fn positions(&self) -> &[Point3] {
         self.mesh.positions()
     }
@@ -218,12 +218,12 @@ impl ElasticObject {
         &self.normals
     }
 
-    /// Vertex areas (1/3 of the incident triangle areas) [m^2].
+    /// Vertex areas (1/3 of the incident triangle areas) \[m^2\].
     pub fn vertex_areas(&self) -> &[Real] {
         &self.areas
     }
 
-    /// Mean curvature per vertex [1/m], positive where convex (module `geometry`).
+    /// Mean curvature per vertex \[1/m\], positive where convex (module `geometry`).
     pub fn mean_curvature(&self) -> &[Real] {
         &self.curvature
     }
@@ -238,7 +238,7 @@ impl ElasticObject {
         &self.support
     }
 
-    /// Minimum wall thickness [m] (module docs for the definition, with and without a hole).
+    /// Minimum wall thickness \[m\] (module docs for the definition, with and without a hole).
     pub fn min_wall_thickness(&self) -> Real {
         self.min_wall_thickness
     }
@@ -267,17 +267,17 @@ impl ElasticObject {
         &self.adjacency
     }
 
-    /// Axis-aligned bounding box `(min, max)` [m].
+    /// Axis-aligned bounding box `(min, max)` \[m\].
     pub fn bbox(&self) -> (Point3, Point3) {
         (self.bbox_min, self.bbox_max)
     }
 
-    /// Diagonal of the axis-aligned bounding box [m].
+    /// Diagonal of the axis-aligned bounding box \[m\].
     pub fn bbox_diagonal(&self) -> Real {
         (self.bbox_max - self.bbox_min).norm()
     }
 
-    /// Mean edge length [m].
+    /// Mean edge length \[m\].
     pub fn mean_edge_length(&self) -> Real {
         let p = self.mesh.positions();
         let e = self.mesh.edges();
@@ -303,7 +303,7 @@ impl ElasticObject {
         self.query.closest_point(self.mesh.positions(), p)
     }
 
-    /// Signed distance of `p` to the rest surface [m], negative inside.
+    /// Signed distance of `p` to the rest surface \[m\], negative inside.
     pub fn signed_distance(&self, p: &Point3) -> Real {
         self.closest_point(p).signed_distance
     }
@@ -347,7 +347,7 @@ impl ElasticObject {
         section::slice(&self.mesh, &self.surface, plane_point, plane_normal, ws)
     }
 
-    /// Curvature [1/m] of a section loop at the loop point nearest to `p`, from the circle
+    /// Curvature \[1/m\] of a section loop at the loop point nearest to `p`, from the circle
     /// through the points an arc length of about `half_span` before and after it; `None` if
     /// the loop is too short or the three points are collinear (a straight section).
     pub fn section_curvature_at(

@@ -28,7 +28,7 @@ use crate::math::{Point3, Real, UnitVec3, Vec3};
 /// The nearest point of the rest surface to a query point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SurfacePoint {
-    /// The nearest surface point [m].
+    /// The nearest surface point \[m\].
     pub point: Point3,
     /// Outward unit normal of the triangle hit (the face normal, also on edges and vertices).
     pub normal: UnitVec3,
@@ -36,7 +36,7 @@ pub struct SurfacePoint {
     pub face: u32,
     /// The vertex of [`face`](Self::face) nearest to [`point`](Self::point).
     pub vertex: u32,
-    /// Signed distance of the query point to the surface [m]: negative inside the solid.
+    /// Signed distance of the query point to the surface \[m\]: negative inside the solid.
     pub signed_distance: Real,
 }
 
@@ -125,7 +125,7 @@ impl MeshQuery {
         self.mesh.cast_local_ray(&ray, max_toi, false).is_none()
     }
 
-    /// Material thickness from surface point `x` along `-n` [m]; `None` if the ray escapes
+    /// Material thickness from surface point `x` along `-n` \[m\]; `None` if the ray escapes
     /// (the normal does not point out of the solid there).
     pub(crate) fn thickness_along_inward_normal(&self, x: &Point3, n: &UnitVec3) -> Option<Real> {
         let dir = -n.into_inner();

@@ -35,7 +35,7 @@ pub struct SectionLoop {
     len: u32,
     /// Whether the loop runs on the outer surface or the hole surface (module docs).
     pub kind: SurfaceKind,
-    /// Perimeter of the closed polyline [m].
+    /// Perimeter of the closed polyline \[m\].
     pub length: Real,
 }
 

@@ -1,6 +1,6 @@
 //! A validated, closed, manifold, consistently outward-wound triangle mesh.
 //!
-//! Model: a list of vertex positions [m] and a list of triangles (three vertex indices each,
+//! Model: a list of vertex positions \[m\] and a list of triangles (three vertex indices each,
 //! counter-clockwise seen from outside, so the right-hand normal points out of the solid).
 //!
 //! ```text
@@ -20,10 +20,10 @@
 //!
 //! No repair is attempted: each failure is a typed error naming the offending element, so the
 //! caller fixes the file or the generator. Non-manifold *vertices* (two fans meeting at one
-//! vertex, "bow-ties") are not detected; they pass if every edge is manifold [our choice].
+//! vertex, "bow-ties") are not detected; they pass if every edge is manifold \[our choice\].
 //!
 //! Units: positions in metres; areas in m^2; volume in m^3. Reference: standard mesh
-//! validation (e.g. Botsch et al., *Polygon Mesh Processing*, 2010, ch. 2) [our choice].
+//! validation (e.g. Botsch et al., *Polygon Mesh Processing*, 2010, ch. 2) \[our choice\].
 
 use crate::math::{Point3, Real, Vec3};
 
@@ -113,7 +113,7 @@ pub enum MeshBuildError {
         "the mesh is wound inward (signed volume {signed_volume} m^3 <= 0); reverse every triangle"
     )]
     InsideOut {
-        /// The signed volume found [m^3].
+        /// The signed volume found \[m^3\].
         signed_volume: Real,
     },
 }
@@ -277,7 +277,7 @@ impl TriMesh {
         })
     }
 
-    /// Vertex positions [m].
+    /// Vertex positions \[m\].
     pub fn positions(&self) -> &[Point3] {
         &self.positions
     }
@@ -312,12 +312,12 @@ impl TriMesh {
         &self.triangle_edges
     }
 
-    /// Enclosed (signed, here always positive) volume [m^3].
+    /// Enclosed (signed, here always positive) volume \[m^3\].
     pub fn signed_volume(&self) -> Real {
         self.volume
     }
 
-    /// Total surface area [m^2].
+    /// Total surface area \[m^2\].
     pub fn surface_area(&self) -> Real {
         self.triangles
             .iter()
@@ -354,7 +354,7 @@ fn signed_volume(positions: &[Point3], triangles: &[[u32; 3]]) -> Real {
         / 6.0
 }
 
-/// Diagonal of the axis-aligned bounding box of `positions` [m] (0 for an empty slice).
+/// Diagonal of the axis-aligned bounding box of `positions` \[m\] (0 for an empty slice).
 pub(crate) fn bbox_diagonal(positions: &[Point3]) -> Real {
     let (lo, hi) = bbox(positions);
     (hi - lo).norm()
