@@ -1,5 +1,27 @@
 //! # mesh-worker
 //!
-//! The graphics-rate process that turns the newest anchor frame into a deformed mesh.
-//! (Filled by issue 5; nothing here runs yet.)
+//! The graphics-rate process that turns the newest anchor frame into a deformed mesh
+//! (DESIGN.md, Processes). It reconstructs the scene from the `scene` topic's snapshot,
+//! precomputes the interpolation weights once ([`scene::DeformedScene`]), and at graphics
+//! rate interpolates every vertex from the newest `anchors` frame and publishes the result on
+//! the `mesh` topic ([`worker::run`]). It survives a restarting or dead server and never
+//! slows the server down (it only reads; every topic overwrites on overflow).
+//!
+//! ```text
+//! scene topic  --(once, history 1)--> DeformedScene::new (weights: O(N_a E log V))
+//! anchors topic --(1 kHz, newest)---> DeformedScene::apply (O(V k) + contacts)
+//!                                      -> mesh topic: [f32; 3V] + MeshHeader
+//!                                         (anchor sequence, device + publish time [ns])
+//! ```
+//!
+//! Units: metres on the wire (f32 positions), nanoseconds `CLOCK_MONOTONIC` for times.
 #![forbid(unsafe_code)]
+
+pub mod cli;
+pub mod clock;
+pub mod export;
+pub mod scene;
+pub mod worker;
+
+pub use scene::{DeformedScene, SceneRebuildError};
+pub use worker::{ExportParameters, WorkerParameters, WorkerRunError, WorkerSummary, run};

@@ -1,0 +1,141 @@
+//! The `mesh-worker` command line (clap).
+use std::path::PathBuf;
+use std::time::Duration;
+
+use shm_protocol::ServiceNames;
+use shm_protocol::names::DEFAULT_PREFIX;
+
+use crate::export::ExportFormat;
+use crate::worker::{ExportParameters, WorkerParameters};
+
+/// The graphics-rate mesh worker of the beam-skeleton haptic deformation system.
+///
+/// Opens the running server's topics under `<prefix>/<scene>/`, rebuilds the scene from the
+/// `scene` topic, and at `--fps` interpolates every vertex from the newest anchor frame and
+/// publishes the deformed mesh on `<prefix>/<scene>/mesh`. Start it before or after the
+/// server; it waits for one, notices when it stops (`--stale-ms`) and picks up a new one.
+///
+/// At the end it prints frames, skipped deadlines, achieved fps and the end-to-end latency
+/// (device sample -> mesh publish) p50/p99/max in microseconds; with `--json` as one JSON
+/// object on the last stdout line. SIGINT/SIGTERM end it cleanly.
+#[derive(Debug, clap::Parser)]
+#[command(name = "mesh-worker", version, about, long_about)]
+pub struct WorkerArgs {
+    /// Scene name: the namespace component of the service names (as `haptic-server run` uses).
+    #[arg(long, default_value = "ring")]
+    pub scene: String,
+    /// Service-name prefix (tests use a unique one).
+    #[arg(long, default_value = DEFAULT_PREFIX)]
+    pub prefix: String,
+    /// Graphics rate [Hz].
+    #[arg(long, default_value_t = 60.0)]
+    pub fps: f64,
+    /// Declare the server stale after this long without an anchor frame [ms].
+    #[arg(long, default_value_t = 500)]
+    pub stale_ms: u64,
+    /// Write deformed meshes into this directory (must exist).
+    #[arg(long, value_name = "DIR")]
+    pub export_dir: Option<PathBuf>,
+    /// Export every N-th published frame.
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub export_every: u64,
+    /// Export file format.
+    #[arg(long, value_enum, default_value_t = ExportFormat::Obj)]
+    pub export_format: ExportFormat,
+    /// Stop after this many seconds (default: run until SIGINT/SIGTERM).
+    #[arg(long, value_name = "S")]
+    pub duration_s: Option<f64>,
+    /// Print the summary as one JSON object on the last stdout line.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Why the arguments do not make worker parameters.
+#[derive(Debug, thiserror::Error)]
+pub enum WorkerArgsError {
+    /// Bad prefix or scene name. Fix: see the message.
+    #[error(transparent)]
+    Name(#[from] shm_protocol::ServiceNameError),
+    /// `--duration-s` is negative or not finite. Fix: give a positive number of seconds.
+    #[error("--duration-s {0} must be a finite number of seconds >= 0")]
+    Duration(f64),
+}
+
+impl WorkerArgs {
+    /// The worker parameters these arguments ask for.
+    ///
+    /// # Errors
+    ///
+    /// [`WorkerArgsError`].
+    pub fn parameters(&self) -> Result<WorkerParameters, WorkerArgsError> {
+        let mut p = WorkerParameters::new(ServiceNames::new(&self.prefix, &self.scene)?);
+        p.fps = self.fps;
+        p.stale = Duration::from_millis(self.stale_ms);
+        p.export = self.export_dir.as_ref().map(|dir| ExportParameters {
+            dir: dir.clone(),
+            every: self.export_every,
+            format: self.export_format,
+        });
+        p.duration = match self.duration_s {
+            None => None,
+            Some(s) if s.is_finite() && s >= 0.0 => Some(Duration::from_secs_f64(s)),
+            Some(s) => return Err(WorkerArgsError::Duration(s)),
+        };
+        Ok(p)
+    }
+}
+
+/// Runs the worker on a fresh tokio runtime until the duration ends or SIGINT/SIGTERM.
+///
+/// # Errors
+///
+/// The runtime or the signal handlers could not be set up (`std::io::Error`), or the worker
+/// failed ([`WorkerRunError`](crate::WorkerRunError)).
+pub fn run_to_end(p: WorkerParameters) -> anyhow::Result<crate::WorkerSummary> {
+    use tokio::signal::unix::{SignalKind, signal};
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_time()
+        .enable_io()
+        .build()?;
+    rt.block_on(async move {
+        let mut int = signal(SignalKind::interrupt())?;
+        let mut term = signal(SignalKind::terminate())?;
+        let stop = async move {
+            tokio::select! {
+                _ = int.recv() => tracing::info!("SIGINT: stopping"),
+                _ = term.recv() => tracing::info!("SIGTERM: stopping"),
+            }
+        };
+        let task = tokio::spawn(crate::worker::run(p, stop));
+        Ok(task.await??)
+    })
+}
+
+/// Prints the summary: a text block on stderr and, with `json`, one JSON object on stdout.
+pub fn print_summary(s: &crate::WorkerSummary, json: bool) {
+    eprintln!(
+        "mesh-worker: {} frames ({} skipped) at {:.1} fps, latency p50 {} us p99 {} us max {} us \
+         ({} scenes loaded, {} restarts, {} stale)",
+        s.frames,
+        s.skipped,
+        s.fps,
+        s.latency_p50_us,
+        s.latency_p99_us,
+        s.latency_max_us,
+        s.scenes_loaded,
+        s.restarts,
+        s.stale_events
+    );
+    if json {
+        match serde_json::to_string(s) {
+            Ok(line) => println!("{line}"),
+            Err(e) => eprintln!("mesh-worker: could not encode the summary: {e}"),
+        }
+    } else {
+        println!(
+            "frames {}\nskipped {}\nfps {:.2}\nlatency_p50_us {}\nlatency_p99_us {}\nlatency_max_us {}",
+            s.frames, s.skipped, s.fps, s.latency_p50_us, s.latency_p99_us, s.latency_max_us
+        );
+    }
+}

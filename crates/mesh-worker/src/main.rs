@@ -1,0 +1,37 @@
+//! `mesh-worker`: parse, run on tokio until the duration ends or SIGINT/SIGTERM, print the summary.
+use std::process::ExitCode;
+
+use clap::Parser;
+use mesh_worker::cli::WorkerArgs;
+
+fn main() -> ExitCode {
+    let args = WorkerArgs::parse();
+    tracing_subscriber::fmt()
+        .with_writer(std::io::stderr)
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()),
+        )
+        .init();
+    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
+    let params = match args.parameters() {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("mesh-worker: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    match mesh_worker::cli::run_to_end(params) {
+        Ok(summary) => {
+            mesh_worker::cli::print_summary(&summary, args.json);
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("mesh-worker: {e:#}");
+            ExitCode::from(if e.is::<mesh_worker::WorkerRunError>() {
+                2
+            } else {
+                1
+            })
+        }
+    }
+}
