@@ -5,6 +5,7 @@
 //! - `paper_objects_one_contact`: the same with one log-falloff contact (adds one Dijkstra).
 //! - `vertex_sweep`: rings of ~2 000, 20 000 and 200 000 vertices, 32 anchors, with and
 //!   without a contact.
+//! - `*_euclidean`: one contact with the cheaper Euclidean contact distance.
 //!
 //! Anchors are evenly strided non-support vertices (the cost does not depend on where they
 //! are); anchor displacements are fixed pseudo-random values generated up front.
@@ -12,7 +13,9 @@
 //! Run: `cargo bench -p deform-core --bench interp`.
 
 use deform_core::anchors::AnchorSet;
-use deform_core::interp::{ContactInfluence, InterpParameters, SurfaceInterpolator};
+use deform_core::interp::{
+    ContactDistance, ContactInfluence, InterpParameters, SurfaceInterpolator,
+};
 use deform_core::math::{Point3, Vec3};
 use deform_core::mesh::ElasticObject;
 use deform_core::mesh::generators::{self, RingParameters};
@@ -120,6 +123,28 @@ fn vertex_sweep(bencher: divan::Bencher, segments: (u32, u32)) {
 #[divan::bench(args = SWEEP, sample_count = 30)]
 fn vertex_sweep_one_contact(bencher: divan::Bencher, segments: (u32, u32)) {
     let mut c = case(&fine_ring(segments), 32);
+    let contacts = [c.contact];
+    bencher.bench_local(|| {
+        c.interp
+            .apply(divan::black_box(&c.u), &contacts, &mut c.out);
+        divan::black_box(&c.out);
+    });
+}
+
+#[divan::bench(args = SWEEP, sample_count = 30)]
+fn vertex_sweep_one_contact_euclidean(bencher: divan::Bencher, segments: (u32, u32)) {
+    let mut c = case_with(&fine_ring(segments), 32, ContactDistance::Euclidean);
+    let contacts = [c.contact];
+    bencher.bench_local(|| {
+        c.interp
+            .apply(divan::black_box(&c.u), &contacts, &mut c.out);
+        divan::black_box(&c.out);
+    });
+}
+
+#[divan::bench(args = OBJECTS)]
+fn paper_objects_one_contact_euclidean(bencher: divan::Bencher, object: &str) {
+    let mut c = case_with(&paper_object(object), 32, ContactDistance::Euclidean);
     let contacts = [c.contact];
     bencher.bench_local(|| {
         c.interp

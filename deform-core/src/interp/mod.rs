@@ -15,7 +15,8 @@
 //! ḡ(x)     Σ_j λ_j(x) g_j(x)                        (precomputed)
 //! per contact k (point P_k, displacement c_k = -d_k n_k, radius a_k):
 //!   s_k(x) = max(0, gP_k(x) - a_k),  gP_k = Dijkstra from the vertex nearest P_k, seeded
-//!            with |x_v0 - P_k| (0 inside the contact disc: the dent is conformal there)
+//!            with |x_v0 - P_k| (0 inside the contact disc: the dent is conformal there);
+//!            or, with ContactDistance::Euclidean, gP_k(x) = |x - P_k| (cheaper, see there)
 //!   w_k(x) = 1 - ln(1 + s_k/a_k) / ln(1 + (s_k + ḡ)/a_k)      (log falloff)
 //!          = ḡ / (s_k + ḡ)                                  (linear ratio, falloff off)
 //!          (w_k = 1 for s_k = 0; w_k = 0 at every anchor, where ḡ = 0)
@@ -34,8 +35,8 @@
 //! `out` shorter than the vertex count is written up to its length; contacts beyond
 //! `max_contacts` are ignored.
 //!
-//! Cost per frame: O(V·k) for ū, plus per contact one Dijkstra O(E log V) and an O(V)
-//! nearest-vertex scan. Nothing is allocated after construction. The falloff is chosen once
+//! Cost per frame: O(V·k) for ū, plus per contact one Dijkstra O(E log V) (or O(V) for the
+//! Euclidean distance) and an O(V) nearest-vertex scan. Nothing is allocated after construction. The falloff is chosen once
 //! (a generic instantiation per kind), not branched over per vertex. Units: metres.
 
 mod geodesic;
@@ -66,8 +67,21 @@ pub enum Falloff {
     Linear,
 }
 
-/// Interpolation settings. `Default`: 8 anchors per vertex, logarithmic falloff, up to 8
-/// contacts.
+/// How the distance `s_k` from a contact is measured (module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ContactDistance {
+    /// Graph geodesic (Dijkstra over the mesh edges, per contact per frame): respects the
+    /// hole and the wall; O(E log V) per contact.
+    #[default]
+    Geodesic,
+    /// Euclidean `|x - P|`: O(V) per contact, about 10-30x cheaper on the paper meshes, but
+    /// it reaches across thin walls and gaps (the inner surface under a pressed outer one
+    /// follows the dent too) [our choice, the "cheaper approximation" of §3.9].
+    Euclidean,
+}
+
+/// Interpolation settings. `Default`: 8 anchors per vertex, logarithmic falloff, geodesic
+/// contact distance, up to 8 contacts.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct InterpParameters {
     /// Anchors kept per vertex (k). Default 8: enough for the paper's 10 anchors to blend
@@ -75,6 +89,8 @@ pub struct InterpParameters {
     pub anchors_per_vertex: usize,
     /// Contact falloff. Default [`Falloff::Logarithmic`].
     pub falloff: Falloff,
+    /// How `s_k` is measured. Default [`ContactDistance::Geodesic`].
+    pub contact_distance: ContactDistance,
     /// Contacts handled per frame (more are ignored). Default 8.
     pub max_contacts: usize,
 }
@@ -84,6 +100,7 @@ impl Default for InterpParameters {
         Self {
             anchors_per_vertex: 8,
             falloff: Falloff::Logarithmic,
+            contact_distance: ContactDistance::Geodesic,
             max_contacts: 8,
         }
     }
@@ -149,6 +166,7 @@ pub struct SurfaceInterpolator {
     support: Vec<u32>,
     positions: Vec<Point3>,
     falloff: Falloff,
+    contact_distance: ContactDistance,
     max_contacts: usize,
     radius_floor: Real,
     unreachable: usize,
@@ -302,6 +320,7 @@ impl SurfaceInterpolator {
             support,
             positions: object.positions().to_vec(),
             falloff: p.falloff,
+            contact_distance: p.contact_distance,
             max_contacts: p.max_contacts,
             radius_floor: object.mean_edge_length(),
             unreachable,
@@ -331,6 +350,11 @@ impl SurfaceInterpolator {
     /// The falloff in use.
     pub fn falloff(&self) -> Falloff {
         self.falloff
+    }
+
+    /// The contact-distance measure in use.
+    pub fn contact_distance(&self) -> ContactDistance {
+        self.contact_distance
     }
 
     /// Vertices with no anchor in their connected component (their weights are all 0).
@@ -413,7 +437,16 @@ impl SurfaceInterpolator {
                     (0usize, Real::INFINITY),
                     |b, x| if x.1 < b.1 { x } else { b },
                 );
-            self.geodesic.run(&self.graph, seed as u32, d2.sqrt());
+            match self.contact_distance {
+                ContactDistance::Geodesic => {
+                    self.geodesic.run(&self.graph, seed as u32, d2.sqrt());
+                }
+                ContactDistance::Euclidean => {
+                    for (d, x) in self.geodesic.dist.iter_mut().zip(&self.positions) {
+                        *d = (x - c.point).norm();
+                    }
+                }
+            }
             let a = c.radius.max(self.radius_floor);
             for v in 0..out.len() {
                 let g = self.geodesic.dist[v];

@@ -5,7 +5,8 @@ use std::sync::OnceLock;
 
 use deform_core::anchors::{AnchorParameters, AnchorSet};
 use deform_core::interp::{
-    ContactInfluence, Falloff, InterpBuildError, InterpParameters, SurfaceInterpolator,
+    ContactDistance, ContactInfluence, Falloff, InterpBuildError, InterpParameters,
+    SurfaceInterpolator,
 };
 use deform_core::math::{Point3, Real, Vec3};
 use deform_core::mesh::ElasticObject;
@@ -43,6 +44,7 @@ fn interp(f: &Fixture, falloff: Falloff, k: usize) -> SurfaceInterpolator {
             anchors_per_vertex: k,
             falloff,
             max_contacts: 4,
+            ..Default::default()
         },
     )
     .unwrap()
@@ -170,6 +172,55 @@ fn log_falloff_decays_faster_near_the_contact_than_the_linear_ratio() {
         wl < wn,
         "log {wl} should be below linear {wn} near the contact"
     );
+}
+
+#[test]
+fn geodesic_contact_distance_respects_the_wall_and_euclidean_does_not() {
+    let f = shell();
+    let make = |contact_distance| {
+        SurfaceInterpolator::new(
+            &f.object,
+            &f.anchors,
+            &InterpParameters {
+                contact_distance,
+                ..Default::default()
+            },
+        )
+        .unwrap()
+    };
+    let mut geo = make(ContactDistance::Geodesic);
+    let mut euc = make(ContactDistance::Euclidean);
+    assert_eq!(euc.contact_distance(), ContactDistance::Euclidean);
+    let zero = vec![Vec3::zeros(); f.anchors.len()];
+    // Off-apex contact at 45° so that no anchor sits under it.
+    let p = f.object.closest_point(&Point3::new(0.08, 0.08, 0.09));
+    let c = ContactInfluence {
+        point: p.point,
+        displacement: -p.normal.into_inner() * 0.003,
+        radius: 0.005,
+    };
+    let a = run(&mut geo, &zero, &[c]);
+    let b = run(&mut euc, &zero, &[c]);
+    // The inner-surface vertex right under the contact (10 mm through the wall).
+    let under = f
+        .object
+        .positions()
+        .iter()
+        .enumerate()
+        .filter(|(v, _)| f.object.surface()[*v] == deform_core::mesh::SurfaceKind::Hole)
+        .min_by(|x, y| (x.1 - c.point).norm().total_cmp(&(y.1 - c.point).norm()))
+        .unwrap()
+        .0;
+    // Geodesically it is ~300 mm away (round the rim); in space 10 mm.
+    assert!(
+        a[under].norm() < 0.2 * b[under].norm(),
+        "{} vs {}",
+        a[under].norm(),
+        b[under].norm()
+    );
+    // Both are full inside the contact disc.
+    assert!((a[p.vertex as usize] - c.displacement).norm() < 1e-15);
+    assert!((b[p.vertex as usize] - c.displacement).norm() < 1e-15);
 }
 
 #[test]
