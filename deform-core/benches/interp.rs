@@ -51,9 +51,16 @@ struct Case {
 }
 
 fn case(object: &ElasticObject, anchors: usize) -> Case {
+    case_with(object, anchors, ContactDistance::Geodesic)
+}
+
+fn case_with(object: &ElasticObject, anchors: usize, contact_distance: ContactDistance) -> Case {
     let set = strided_anchors(object, anchors);
-    let interp =
-        SurfaceInterpolator::new(object, &set, &InterpParameters::default()).expect("interpolator");
+    let p = InterpParameters {
+        contact_distance,
+        ..Default::default()
+    };
+    let interp = SurfaceInterpolator::new(object, &set, &p).expect("interpolator");
     let (_, hi) = object.bbox();
     let top = object.closest_point(&Point3::new(0.0, 0.0, hi.z + 0.01));
     Case {

@@ -74,9 +74,10 @@ pub enum ContactDistance {
     /// hole and the wall; O(E log V) per contact.
     #[default]
     Geodesic,
-    /// Euclidean `|x - P|`: O(V) per contact, about 10-30x cheaper on the paper meshes, but
-    /// it reaches across thin walls and gaps (the inner surface under a pressed outer one
-    /// follows the dent too) [our choice, the "cheaper approximation" of §3.9].
+    /// Euclidean `|x - P|`: O(V) per contact, no heap; measured 2-3x cheaper per contact than
+    /// the geodesic pass (the falloff's two logarithms per vertex then dominate), but it
+    /// reaches across thin walls and gaps (the inner surface under a pressed outer one
+    /// follows the dent too) \[our choice, the "cheaper approximation" of §3.9\].
     Euclidean,
 }
 
