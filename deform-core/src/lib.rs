@@ -20,5 +20,6 @@ pub mod interp;
 pub mod math;
 pub mod mesh;
 pub mod model;
+pub mod pipeline;
 pub mod scene;
 pub mod skeleton;

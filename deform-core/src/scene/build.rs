@@ -3,13 +3,13 @@
 use std::path::Path;
 
 use super::types::*;
-use crate::anchors::AnchorParameters;
+use crate::anchors::{AnchorParameters, DirectionSet};
 use crate::contact::{Probe, ToolState};
 use crate::force::ForceLawKind;
 use crate::interp::{
     ContactInfluence, Falloff, InterpBuildError, InterpParameters, SurfaceInterpolator,
 };
-use crate::math::{Iso3, Point3, Real, Vec3};
+use crate::math::{Iso3, Point3, Real, UnitVec3, Vec3};
 use crate::mesh::generators::{
     self, EllipsoidParameters, GenerateError, HalfShellParameters, HoledCylinderParameters,
     RingParameters,
@@ -17,6 +17,7 @@ use crate::mesh::generators::{
 use crate::mesh::io::{self, MeshLoadError};
 use crate::mesh::{ElasticObject, ObjectBuildError, SurfaceKind};
 use crate::model::{AnchorChoice, BeamSkeletonModel, ModelBuildError, ModelParameters, StepOutput};
+use crate::pipeline::{EffectCoefficients, ServoPipeline};
 use crate::skeleton::AnchorRule;
 
 /// Why a valid scene could not be turned into a running model.
@@ -141,6 +142,28 @@ impl Scene {
             {
                 AnchorChoice::Select(AnchorParameters::half_shell())
             }
+            (None, ObjectSpec::Ring { .. }) => {
+                // A revolved section: fans in the ring's plane (xz; the generator's torus
+                // axis is y), evenly over the full turn (beam-skeleton.md §3.4 step 2).
+                let fan = |count: u32, start: Real| DirectionSet::Fan {
+                    a: UnitVec3::new_unchecked(Vec3::x()),
+                    b: UnitVec3::new_unchecked(Vec3::z()),
+                    count,
+                    start,
+                    end: start + std::f64::consts::TAU * (1.0 - 1.0 / Real::from(count.max(1))),
+                };
+                let (no, ni) = (
+                    self.anchors.outer.unwrap_or(0),
+                    self.anchors.inner.unwrap_or(0),
+                );
+                AnchorChoice::Select(AnchorParameters {
+                    outer_directions: fan(no, 0.0),
+                    outer_count: Some(no as usize),
+                    inner_directions: fan(ni, std::f64::consts::PI / Real::from(ni.max(1))),
+                    inner_count: Some(ni as usize),
+                    ..AnchorParameters::default()
+                })
+            }
             (None, _) => {
                 let defaults = AnchorParameters::default();
                 AnchorChoice::Select(AnchorParameters::spread(
@@ -197,6 +220,14 @@ impl Scene {
         }
     }
 
+    /// The coefficients of the optional force effects.
+    pub fn effect_coefficients(&self) -> EffectCoefficients {
+        EffectCoefficients {
+            damping: self.model.damping_ns_per_m,
+            friction: self.model.friction_coefficient,
+        }
+    }
+
     /// Each tool's probe shape.
     pub fn probes(&self) -> Vec<Probe> {
         self.tools
@@ -238,9 +269,10 @@ fn nearest_vertex(object: &ElasticObject, p: &Point3) -> u32 {
 /// haptic server runs the same model on its servo thread with a real or simulated device.
 pub struct HeadlessRun {
     scene: Scene,
-    model: BeamSkeletonModel,
+    pipeline: ServoPipeline,
     interp: SurfaceInterpolator,
     out: StepOutput,
+    torques: Vec<Vec3>,
     tools: Vec<ToolState>,
     contacts: Vec<ContactInfluence>,
     displacements: Vec<Vec3>,
@@ -269,11 +301,13 @@ impl HeadlessRun {
             })
             .collect();
         let n = model.object().mesh().positions().len();
+        let pipeline = ServoPipeline::new(model, &scene.effects, scene.effect_coefficients());
         Ok(Self {
             scene: scene.clone(),
-            model,
+            pipeline,
             interp,
             out,
+            torques: vec![Vec3::zeros(); scene.tools.len()],
             tools,
             contacts: Vec::with_capacity(2 * scene.tools.len()),
             displacements: vec![Vec3::zeros(); n],
@@ -298,7 +332,8 @@ impl HeadlessRun {
             }
         }
         self.time = t;
-        self.model.step(&self.tools, &mut self.out);
+        self.pipeline
+            .tick(&self.tools, &mut self.out, &mut self.torques);
     }
 
     /// Interpolates the whole mesh from the latest step; the vertex displacements [m].
@@ -325,7 +360,17 @@ impl HeadlessRun {
 
     /// The model.
     pub fn model(&self) -> &BeamSkeletonModel {
-        &self.model
+        self.pipeline.model()
+    }
+
+    /// The servo pipeline (its stages and their invocation counts).
+    pub fn pipeline(&self) -> &ServoPipeline {
+        &self.pipeline
+    }
+
+    /// The latest step's torque on each tool about its centre [N m] (zero without `torque`).
+    pub fn torques(&self) -> &[Vec3] {
+        &self.torques
     }
 
     /// The tools' current states.

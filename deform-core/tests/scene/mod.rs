@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use deform_core::scene::{Scene, SceneProblem};
 
-fn workspace() -> PathBuf {
+pub(crate) fn workspace() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
@@ -226,3 +226,4 @@ fn every_shipped_scene_runs_headless() {
         );
     }
 }
+mod pipeline;
