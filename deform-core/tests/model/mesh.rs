@@ -612,3 +612,48 @@ fn malformed_files_give_errors_naming_the_file() {
     assert!(matches!(e, MeshLoadError::Read { .. }));
     assert!(e.to_string().contains("/nonexistent/dir/x.stl"));
 }
+
+#[test]
+fn a_plane_through_vertices_still_gives_closed_loops() {
+    // z = 0.05 is exactly the 10th vertex ring of the default cylinder.
+    let c = cylinder();
+    let mut ws = c.section_workspace();
+    let z = UnitVec3::new_normalize(Vec3::new(0.0, 0.0, 1.0));
+    let sec = c.section(&Point3::new(0.0, 0.0, 0.05), &z, &mut ws);
+    assert_eq!(sec.loops().len(), 2);
+    for (pts, r) in [(sec.outer().unwrap(), 0.040), (sec.hole().unwrap(), 0.030)] {
+        let kappa = c
+            .section_curvature_at(pts, &Point3::new(0.0, r, 0.05), 0.012)
+            .unwrap();
+        assert!(rel(kappa, 1.0 / r) < 0.03, "κ = {kappa} vs {}", 1.0 / r);
+    }
+}
+
+#[test]
+fn shell_section_through_the_axis_is_one_loop_over_both_domes() {
+    let s = shell();
+    let mut ws = s.section_workspace();
+    let y = UnitVec3::new_normalize(Vec3::new(0.0, 1.0, 0.0));
+    let sec = s.section(&Point3::new(0.0, 1e-4, 0.0), &y, &mut ws);
+    assert_eq!(sec.loops().len(), 1);
+    let pts = sec.points(&sec.loops()[0]);
+    let (mut on_outer, mut on_inner) = (0, 0);
+    for p in pts {
+        let r2 = p.x * p.x + p.y * p.y;
+        let fo = r2 / 0.130f64.powi(2) + p.z * p.z / 0.100f64.powi(2);
+        let fi = r2 / 0.120f64.powi(2) + p.z * p.z / 0.090f64.powi(2);
+        if (fo - 1.0).abs() < 0.01 {
+            on_outer += 1;
+        } else if (fi - 1.0).abs() < 0.01 {
+            on_inner += 1;
+        } else {
+            assert!(p.z.abs() < 1e-9, "off both domes and the rim: {p:?}");
+        }
+    }
+    assert!(on_outer > 40 && on_inner > 40, "{on_outer} {on_inner}");
+    // Curvature at the outer apex of the 130 x 100 ellipse: c / a^2 = 0.1 / 0.0169.
+    let k = s
+        .section_curvature_at(pts, &Point3::new(0.0, 0.0, 0.100), 0.02)
+        .unwrap();
+    assert!(rel(k, 0.100 / 0.130f64.powi(2)) < 0.05, "κ = {k}");
+}
