@@ -288,7 +288,8 @@ impl ElasticObject {
     }
 
     /// The nearest rest-surface point to `p`, with its face, nearest vertex, face normal and
-    /// signed distance (negative inside). O(log T), no heap allocation.
+    /// signed distance (negative inside). O(log T), no heap allocation. A non-finite `p`
+    /// gets face 0, its first vertex and a signed distance of `+∞` (far outside).
     ///
     /// # Example
     /// ```

@@ -73,6 +73,17 @@ impl MeshQuery {
 
     /// Nearest surface point, with face, nearest vertex of that face and signed distance.
     pub(crate) fn closest_point(&self, positions: &[Point3], p: &Point3) -> SurfacePoint {
+        if !p.coords.iter().all(|c| c.is_finite()) {
+            // parry's traversal cannot order NaN distances; answer "far outside" instead.
+            let tri = self.mesh.indices()[0];
+            return SurfacePoint {
+                point: positions[tri[0] as usize],
+                normal: self.face_normal(0),
+                face: 0,
+                vertex: tri[0],
+                signed_distance: Real::INFINITY,
+            };
+        }
         let (proj, (face, _location)) = self.mesh.project_local_point_and_get_location(p, false);
         let tri = self.mesh.indices()[face as usize];
         let mut vertex = tri[0];
@@ -84,11 +95,7 @@ impl MeshQuery {
                 vertex = v;
             }
         }
-        let normal = self
-            .mesh
-            .triangle(face)
-            .normal()
-            .unwrap_or_else(|| UnitVec3::new_unchecked(Vec3::z()));
+        let normal = self.face_normal(face);
         let dist = (p - proj.point).norm();
         SurfacePoint {
             point: proj.point,
@@ -99,16 +106,23 @@ impl MeshQuery {
         }
     }
 
-    /// Whether `p` lies strictly inside the solid.
+    fn face_normal(&self, face: u32) -> UnitVec3 {
+        self.mesh
+            .triangle(face)
+            .normal()
+            .unwrap_or_else(|| UnitVec3::new_unchecked(Vec3::z()))
+    }
+
+    /// Whether `p` lies strictly inside the solid (`false` for a non-finite `p`).
     pub(crate) fn contains(&self, p: &Point3) -> bool {
-        self.mesh.contains_local_point(p)
+        p.coords.iter().all(|c| c.is_finite()) && self.mesh.contains_local_point(p)
     }
 
     /// Whether the open segment `(a, b)` lies inside the solid (see module docs).
     pub(crate) fn segment_inside(&self, a: &Point3, b: &Point3) -> bool {
         let ab = b - a;
         let len = ab.norm();
-        if !len.is_finite() {
+        if !len.is_finite() || !a.coords.iter().all(|c| c.is_finite()) {
             return false;
         }
         if len <= 2.0 * self.delta {
@@ -128,6 +142,9 @@ impl MeshQuery {
     /// Material thickness from surface point `x` along `-n` \[m\]; `None` if the ray escapes
     /// (the normal does not point out of the solid there).
     pub(crate) fn thickness_along_inward_normal(&self, x: &Point3, n: &UnitVec3) -> Option<Real> {
+        if !x.coords.iter().chain(n.iter()).all(|c| c.is_finite()) {
+            return None;
+        }
         let dir = -n.into_inner();
         let start = x + dir * self.delta;
         let ray = Ray::new(start, dir);

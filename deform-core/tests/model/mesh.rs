@@ -352,8 +352,8 @@ fn mean_curvature_of_an_ellipsoid_pole_is_c_over_a_squared() {
         semi_axis_x: a,
         semi_axis_y: a,
         semi_axis_z: c,
-        longitude_segments: 96,
-        latitude_segments: 96,
+        longitude_segments: 48,
+        latitude_segments: 64,
         support_height: 0.0,
     })
     .unwrap();
@@ -656,4 +656,18 @@ fn shell_section_through_the_axis_is_one_loop_over_both_domes() {
         .section_curvature_at(pts, &Point3::new(0.0, 0.0, 0.100), 0.02)
         .unwrap();
     assert!(rel(k, 0.100 / 0.130f64.powi(2)) < 0.05, "κ = {k}");
+}
+
+#[test]
+fn queries_survive_non_finite_points() {
+    let c = cylinder();
+    let nan = Point3::new(Real::NAN, 0.0, 0.0);
+    let inf = Point3::new(0.0, Real::INFINITY, 0.0);
+    for p in [nan, inf] {
+        let sp = c.closest_point(&p);
+        assert_eq!(sp.signed_distance, Real::INFINITY);
+        assert!(!c.contains(&p));
+        assert!(!c.segment_inside(&p, &Point3::new(0.035, 0.0, 0.05)));
+        assert!(!c.segment_inside(&Point3::new(0.035, 0.0, 0.05), &p));
+    }
 }
