@@ -38,6 +38,37 @@ pub enum Command {
     --poisson 0.47 --radial 1"
     )]
     Beam(BeamArgs),
+    /// Validate a scene file and show what it will simulate, or play it headless.
+    #[command(subcommand)]
+    Scene(SceneCommand),
+}
+
+/// `deform scene ...`.
+#[derive(Debug, Subcommand)]
+pub enum SceneCommand {
+    /// Validate a scene and print the resolved pipeline: the stages of the servo tick and the
+    /// worker frame (only the effects the scene calls for), the capacities, the memory it uses.
+    ///
+    /// A malformed scene is one line on stderr, `file:line:column: key: problem`, exit code 2.
+    Check {
+        /// The scene file (TOML; see scenes/ for examples).
+        file: std::path::PathBuf,
+        /// Print one JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Play a scene headless (every tool follows its script; no device, no shared memory) and
+    /// print CSV on stdout: time, each tool's force, each anchor's force magnitude [N].
+    Run {
+        /// The scene file.
+        file: std::path::PathBuf,
+        /// Scene time to play [s].
+        #[arg(long, default_value_t = 5.0)]
+        seconds: f64,
+        /// Rows per second of scene time (the model steps at the scene's servo rate).
+        #[arg(long, default_value_t = 100.0)]
+        rows_per_s: f64,
+    },
 }
 
 /// `deform beam`: one circular (curved) cantilever, clamped at theta = span, loaded at theta = 0.

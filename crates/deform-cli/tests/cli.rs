@@ -488,3 +488,98 @@ fn help_answers_the_conventions() {
         assert!(text.contains(needle), "help lacks `{needle}`");
     }
 }
+
+fn workspace_file(rel: &str) -> String {
+    format!("{}/../../{rel}", env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn scene_check_prints_only_the_called_for_stages() {
+    let v = json(&deform(&[
+        "scene",
+        "check",
+        &workspace_file("scenes/ellipsoid.toml"),
+        "--json",
+    ]));
+    assert_eq!(v["object"]["kind"], "ellipsoid");
+    assert_eq!(v["object"]["triangles"], 2016);
+    let stages: Vec<String> = v["servo_stages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_str().unwrap().to_string())
+        .collect();
+    assert!(
+        stages.iter().any(|s| s.contains("straight beams only")),
+        "{stages:?}"
+    );
+    assert!(
+        !stages
+            .iter()
+            .any(|s| s.contains("damping") || s.contains("friction") || s.contains("torque"))
+    );
+    assert!(v["memory_bytes"]["total"].as_u64().unwrap() > 0);
+
+    let g = json(&deform(&[
+        "scene",
+        "check",
+        &workspace_file("scenes/holed-cylinder-grasp.toml"),
+        "--json",
+    ]));
+    assert_eq!(g["object"]["triangles"], 3024);
+    assert_eq!(g["capacities"]["tools"], 3);
+    assert!(
+        g["effects"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|e| e == "multi_contact")
+    );
+}
+
+#[test]
+fn scene_check_of_a_bad_scene_is_one_located_line_exit_2() {
+    let file = workspace_file("tests/data/bad-scenes/poisson-out-of-range.toml");
+    let out = deform(&["scene", "check", &file]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(out.stdout.is_empty());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("poisson-out-of-range.toml:9:11: material.poisson"),
+        "{err}"
+    );
+}
+
+#[test]
+fn scene_run_prints_a_force_table() {
+    let out = deform(&[
+        "scene",
+        "run",
+        &workspace_file("scenes/ring.toml"),
+        "--seconds",
+        "2",
+        "--rows-per-s",
+        "10",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header[0], "time_s");
+    assert_eq!(header[1], "probe_force_n");
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 20);
+    assert!(rows.iter().all(|r| r.len() == header.len()));
+    // The probe touches and presses: the force is zero first, then positive and below the
+    // PHANTOM's 8.5 N peak.
+    assert_eq!(rows[0][1], 0.0);
+    let peak = rows.iter().map(|r| r[1]).fold(0.0, f64::max);
+    assert!(peak > 1.0 && peak < 8.5, "{peak}");
+}

@@ -2,6 +2,7 @@
 use crate::cli::{Cli, Command};
 
 mod beam;
+mod scene;
 
 /// An error caused by the user's input (bad argument, value outside the model's domain, bad
 /// file): exit code 2. Every other error exits with 1.
@@ -13,6 +14,7 @@ pub struct InputError(pub String);
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Beam(args) => beam::run(&args),
+        Command::Scene(cmd) => scene::run(&cmd),
     }
 }
 

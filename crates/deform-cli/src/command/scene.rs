@@ -1,0 +1,224 @@
+//! `deform scene check` and `deform scene run`.
+use std::io::Write;
+use std::path::Path;
+
+use anyhow::Result;
+use deform_core::scene::{HeadlessRun, Scene};
+
+use super::InputError;
+use crate::cli::SceneCommand;
+
+/// Runs a `scene` subcommand.
+pub fn run(cmd: &SceneCommand) -> Result<()> {
+    match cmd {
+        SceneCommand::Check { file, json } => check(file, *json),
+        SceneCommand::Run {
+            file,
+            seconds,
+            rows_per_s,
+        } => play(file, *seconds, *rows_per_s),
+    }
+}
+
+fn load(file: &Path) -> Result<(Scene, HeadlessRun)> {
+    let scene = Scene::load(file).map_err(|e| InputError(e.to_string()))?;
+    let dir = file.parent().unwrap_or(Path::new("."));
+    let run = HeadlessRun::new(&scene, dir)
+        .map_err(|e| InputError(format!("{}: {e}", file.display())))?;
+    Ok((scene, run))
+}
+
+fn check(file: &Path, json: bool) -> Result<()> {
+    let (scene, run) = load(file)?;
+    let model = run.model();
+    let object = model.object();
+    let (v, t) = (
+        object.mesh().positions().len(),
+        object.mesh().triangles().len(),
+    );
+    let anchors = model.anchors();
+    let params = model.parameters();
+    let interp = scene.interp_parameters();
+    let k = interp.anchors_per_vertex.min(anchors.len());
+    let fx = &scene.effects;
+    let mut servo = vec![
+        "read device".to_string(),
+        format!(
+            "contact detection ({} tool{}, up to {} region{})",
+            scene.tools.len(),
+            if scene.tools.len() == 1 { "" } else { "s" },
+            params.max_contacts,
+            if params.max_contacts == 1 { "" } else { "s" }
+        ),
+        format!(
+            "contact force ({:?} law, Hertz-calibrated)",
+            fx.contact_force
+        )
+        .to_lowercase(),
+        format!(
+            "skeleton per region: {}{}",
+            match (fx.straight_beams, fx.circular_beams) {
+                (true, true) => "straight + circular beams",
+                (true, false) => "straight beams only",
+                (false, true) => "circular beams (straight only where the chord lies inside)",
+                (false, false) => "none",
+            },
+            if fx.tangential_load {
+                ", radial + tangential load"
+            } else {
+                ", radial load only"
+            }
+        ),
+        format!(
+            "anchor motion: {}",
+            if fx.anchor_release {
+                "released end (elastic)"
+            } else {
+                "depth share"
+            }
+        ),
+    ];
+    servo.extend(
+        run.pipeline()
+            .stage_names()
+            .into_iter()
+            .skip(1)
+            .map(str::to_string),
+    );
+    servo.extend([
+        "force limiter".to_string(),
+        "write device".into(),
+        "publish".into(),
+    ]);
+    let worker = vec![
+        format!(
+            "interpolate {v} vertices x {k} anchors, {} falloff near contacts",
+            if fx.log_falloff {
+                "logarithmic"
+            } else {
+                "linear"
+            }
+        ),
+        "support fixed".to_string(),
+        "publish mesh".to_string(),
+    ];
+    // Memory [bytes]: what the process sizes at load (f64 = 8 B, u32 = 4 B).
+    let mesh_b = v * (3 * 8) + t * (3 * 4);
+    let object_b = v * (3 * 8 + 8 + 8 + 2) + 2 * 3 * t * 4;
+    let interp_b = v * k * (4 + 8) + v * 8 * 3;
+    let model_b =
+        params.max_contacts * anchors.len() * (2 * 3 * 8 + 9 * 8) + anchors.len() * 3 * 8 * 3;
+    let total = mesh_b + object_b + interp_b + model_b;
+    if json {
+        let out = serde_json::json!({
+            "name": scene.name,
+            "object": { "kind": scene.object.kind(), "vertices": v, "triangles": t,
+                        "has_hole": scene.object.has_hole(),
+                        "min_wall_thickness_m": object.min_wall_thickness() },
+            "anchors": { "outer": anchors.outer_count(), "total": anchors.len() },
+            "effects": fx.enabled(),
+            "servo_stages": servo,
+            "worker_stages": worker,
+            "capacities": { "tools": scene.tools.len(), "contacts": params.max_contacts,
+                            "anchors": anchors.len(), "anchors_per_vertex": k },
+            "rates_hz": { "servo": scene.rates.servo_hz, "graphics": scene.rates.graphics_hz },
+            "memory_bytes": { "mesh": mesh_b, "object": object_b, "interpolation": interp_b,
+                              "model": model_b, "total": total },
+        });
+        println!("{out}");
+        return Ok(());
+    }
+    println!("{}: ok - {}", file.display(), scene.description);
+    println!(
+        "object      {} ({v} vertices, {t} triangles{}, min wall {:.1} mm)",
+        scene.object.kind(),
+        if scene.object.has_hole() {
+            ", with a hole"
+        } else {
+            ""
+        },
+        object.min_wall_thickness() * 1e3
+    );
+    println!(
+        "material    E = {} Pa, Poisson {}",
+        scene.material.youngs_pa, scene.material.poisson
+    );
+    println!(
+        "anchors     {} ({} outer, {} inner)",
+        anchors.len(),
+        anchors.outer_count(),
+        anchors.len() - anchors.outer_count()
+    );
+    println!("effects     {}", fx.enabled().join(", "));
+    println!(
+        "servo tick  at {} Hz:\n              {}",
+        scene.rates.servo_hz,
+        servo.join("\n              ")
+    );
+    println!(
+        "worker      at {} Hz:\n              {}",
+        scene.rates.graphics_hz,
+        worker.join("\n              ")
+    );
+    println!(
+        "capacities  tools {}, contact regions {}, anchors {}, anchors per vertex {k}",
+        scene.tools.len(),
+        params.max_contacts,
+        anchors.len()
+    );
+    println!(
+        "memory      {:.1} KiB (mesh {:.1}, object {:.1}, interpolation {:.1}, model {:.1})",
+        total as f64 / 1024.0,
+        mesh_b as f64 / 1024.0,
+        object_b as f64 / 1024.0,
+        interp_b as f64 / 1024.0,
+        model_b as f64 / 1024.0
+    );
+    Ok(())
+}
+
+fn play(file: &Path, seconds: f64, rows_per_s: f64) -> Result<()> {
+    if !(seconds.is_finite() && seconds > 0.0) {
+        return Err(InputError(format!("--seconds = {seconds}: must be a number > 0")).into());
+    }
+    if !(rows_per_s.is_finite() && rows_per_s > 0.0) {
+        return Err(
+            InputError(format!("--rows-per-s = {rows_per_s}: must be a number > 0")).into(),
+        );
+    }
+    let (scene, mut run) = load(file)?;
+    let dt = 1.0 / scene.rates.servo_hz;
+    let steps = (seconds / dt).round() as usize;
+    let every = ((1.0 / rows_per_s) / dt).round().max(1.0) as usize;
+    let n_anchors = run.model().anchors().len();
+    let stdout = std::io::stdout();
+    let mut w = std::io::BufWriter::new(stdout.lock());
+    let mut header = vec!["time_s".to_string()];
+    for tool in &scene.tools {
+        header.push(format!("{}_force_n", tool.name));
+    }
+    header.extend((0..n_anchors).map(|j| format!("anchor{j}_n")));
+    writeln!(w, "{}", header.join(","))?;
+    let started = std::time::Instant::now();
+    let mut said = false;
+    for i in 1..=steps {
+        run.step_to(i as f64 * dt);
+        if i % every == 0 {
+            let out = run.output();
+            let mut row = vec![format!("{:.6}", run.time())];
+            row.extend(out.tool_forces.iter().map(|f| format!("{:.6e}", f.norm())));
+            row.extend(
+                out.anchor_forces
+                    .iter()
+                    .map(|f| format!("{:.6e}", f.norm())),
+            );
+            writeln!(w, "{}", row.join(","))?;
+        }
+        if !said && started.elapsed().as_secs_f64() > 1.0 {
+            eprintln!("deform: playing {} s of scene time ...", seconds);
+            said = true;
+        }
+    }
+    w.flush()?;
+    Ok(())
+}
