@@ -59,6 +59,9 @@
 //! M:  E u = M 2S₂ Û / (16 R m1 m2),   E v = M [ −(Û − 32z) sinα + 32 z (α − sinα) ] / (16 R m1 m2)
 //!     Φ = F/(4 n(z)),   Û − 32z = 8[(1+μ)(w(1−z²)² − z³(2−z²)) + (1−μ)(w(1+z²) − z q)]
 //!     n, m1, m2, w = atanh z − z, q = −(z² + ln(1−z²)): series for small z (see `series`)
+//! tangential force at ρ = λR (λ = 0, 1, 1+z for Centre, Mid, Outer): column F2 − ρ·(M column);
+//!     its u entry as E t_z u = 2S₂ [g_λ − S₂ Y/n],  g_λ = Y/n − λ Û/(16 m1 m2)
+//!     (g_1: both terms ≈ 3/z³, formed as a z-series with the cancelling z⁴ term removed)
 //! thin (bending only, EI = E' t_z h³/12, loads at the tip centroid, tangential at the centroid):
 //!     u = (R/EI) ∫₀^α m R sinφ dφ,  v = (R/EI) ∫₀^α m R (1−cosφ) dφ,
 //!     m(φ) = M − F1 R sinφ − F2 R (1−cosφ);   tangential at ρ: add the couple −(ρ − R) F2
@@ -70,7 +73,7 @@
 use super::error::{BeamBuildError, finite, positive};
 use super::material::{Material, Plane};
 use super::series::{
-    m1_of_z, m2_of_z, n_of_z, one_minus_cos_squared_integral, q_of_z, w_of_z, x_minus_sin,
+    arm_gap, m1_of_z, m2_of_z, n_of_z, one_minus_cos_squared_integral, q_of_z, w_of_z, x_minus_sin,
 };
 use crate::math::{Mat2, Real, Vec2};
 use std::f64::consts::TAU;
@@ -630,7 +633,8 @@ impl CurvedBeam {
             + (1.0 - kappa) * (1.0 + mu) * z4;
         let f_a = x_minus_sin(alpha);
         let f_2a = x_minus_sin(2.0 * alpha);
-        let scale_f = 1.0 / (4.0 * n_of_z(z) * e * tz);
+        let n = n_of_z(z);
+        let scale_f = 1.0 / (4.0 * n * e * tz);
         let u1 = -f_2a * y - 2.0 * (1.0 - kappa) * alpha * shear;
         let c_kappa = z2 * (8.0 * (kappa - 1.0) + (8.0 * kappa - 12.0) * mu)
             + (3.0 - 2.0 * kappa) * (1.0 + mu) * z4;
@@ -645,7 +649,8 @@ impl CurvedBeam {
             * ((1.0 + mu) * (w * (1.0 - z2) * (1.0 - z2) - z * z2 * (2.0 - z2))
                 + (1.0 - mu) * (w * (1.0 + z2) - z * q));
         let u_hat = 32.0 * z + u_hat_m32z;
-        let scale_m = 1.0 / (16.0 * e * big_r * m1_of_z(z) * m2_of_z(z) * tz);
+        let m12 = m1_of_z(z) * m2_of_z(z);
+        let scale_m = 1.0 / (16.0 * e * big_r * m12 * tz);
         let um = 2.0 * s2 * u_hat * scale_m;
         let vm = (-u_hat_m32z * sin_a + 32.0 * z * f_a) * scale_m;
         let rho_over_r = match arm {
@@ -656,12 +661,22 @@ impl CurvedBeam {
         // Tangential force at ρ: F2 field plus the couple −ρ F2 (per unit thickness; the
         // M column already carries 1/t_z, so ρ multiplies it directly).
         let rho = rho_over_r * big_r;
-        let c = Mat2::new(
-            u1 * scale_f,
-            u2 * scale_f - rho * um,
-            v1 * scale_f,
-            v2 * scale_f - rho * vm,
-        );
+        // u per tangential force at ρ = λR: 2S₂ [g_λ − S₂ Y/n] / (E t_z) with
+        // g_λ = Y/n − λ Û/(16 m1 m2). For λ = 1 both terms of g are ≈ 3/z³ and g = O(1/z),
+        // so g_1 comes from `arm_gap` (series with the cancelling z⁴ term removed).
+        let u12 = match arm {
+            TangentialArm::Centre => u2 * scale_f,
+            TangentialArm::Mid | TangentialArm::Outer => {
+                let y2 = 4.0 * kappa * (1.0 + mu) - 2.0 - 4.0 * mu;
+                let y4 = (1.0 - kappa) * (1.0 + mu);
+                let mut g = arm_gap(z, mu, y2, y4, u_hat, n, m12);
+                if arm == TangentialArm::Outer {
+                    g -= z * u_hat / (16.0 * m12);
+                }
+                2.0 * s2 * (g - s2 * y / n) / (e * tz)
+            }
+        };
+        let c = Mat2::new(u1 * scale_f, u12, v1 * scale_f, v2 * scale_f - rho * vm);
         (c, Vec2::new(um, vm))
     }
 

@@ -75,19 +75,20 @@
 //!
 //! | quantity | worst relative error (norm-wise) |
 //! |---|---|
-//! | exact 2x2 compliance C | 8.5e-12 (at α = 1.1e-4, arm Mid) |
-//! | exact couple column c_M | 2.2e-14 |
+//! | exact 2x2 compliance C | 1.9e-14 (z = 0.85, α = 7e-4, μ = −0.84, axial clamp, arm Outer) |
+//! | exact couple column c_M | 2.2e-14 (μ = −0.63, where v_M crosses zero) |
 //! | thin C | 1.0e-15 |
 //! | thin c_M | 8.2e-16 |
 //!
-//! The CI suite asserts < 1e-9. The error is norm-wise: max_ij |ΔC_ij| / max_ij |C_ij|. Single
-//! entries may be near zero (u_F2 at α = π; v_F1 where bending and shear balance), and the
-//! tangential column with an arm is the F2 field plus the couple −ρF2, whose O(α²) leading
-//! terms cancel (a tangential force at the centroid of a short bar is nearly axial): that
-//! column is resolved to ≈ ε/α of the largest entry, which is where the 8.5e-12 comes from.
-//! For nearly flat bars outside the tested span range (R = 1e10 m with L = 1 m, α = 1e-10)
-//! the F1 column and the couple column stay at full precision (tested: the straight limits to
-//! 1e-9), while the arm column carries an absolute error of ≈ ε/α ≈ 2e-6 of max|C|.
+//! The CI suite asserts < 1e-11 on 320 fresh random cases per model and run (the issue asks
+//! for < 1e-9). The error is norm-wise: max_ij |ΔC_ij| / max_ij |C_ij|, because single
+//! entries cross zero (u_F2 at α = π; v_F1 where bending and shear balance; v_M at μ ≈ −2/3),
+//! where no relative error is defined. The tangential column with an arm is the F2 field plus
+//! the couple −ρF2, whose leading terms (≈ 3/z³ each) cancel: its u entry is evaluated as
+//! 2S₂[g − S₂Y/n] with the gap g = Y/n − Û/(16 m1 m2) formed from power series in z with the
+//! cancelling z⁴ coefficient removed (z < 0.05), which keeps every column at full precision
+//! for nearly flat bars too: at R = 1e4 … 1e10 m with L = 1 m, h = 0.1 m (α down to 1e-10)
+//! all columns match a 1024-bit oracle to < 1e-14.
 //!
 //! Displacement field u(r, θ), v(r, θ): the textbook form with ℓ = ln(r/r0), the stable N and
 //! N', and (R, z) internally. Its rigid-motion terms are O(F/(nE)) and cancel to the

@@ -14,6 +14,9 @@
 //! f(x)  = x − sin x              = Σ_{k≥1} (−1)^{k+1} x^{2k+1}/(2k+1)!
 //! icc(α)= ∫₀^α (1−cos φ)² dφ = 3α/2 − 2 sin α + sin 2α/4
 //!       = Σ_{k≥2} (−1)^{k+1} (2 − 2^{2k−1}) α^{2k+1}/(2k+1)!
+//! g(z)  = Y/n − Û/(16 m1 m2) = [16 m1 m2 Y − n Û] / (16 n m1 m2)
+//!         (both terms ≈ 3/z³, g = O(1/z): the numerator's z⁴ terms cancel exactly, so for
+//!          small z it is formed as a truncated power series with that coefficient set to 0)
 //! ```
 //!
 //! Reference: `refs/curved-beam.md` (b) "Cancellation-free form" and (e)1, (e)3 [paper's
@@ -141,6 +144,106 @@ pub(crate) fn one_minus_cos_squared_integral(alpha: Real) -> Real {
     }
 }
 
+/// Below this z the arm gap g(z) is formed from power series (degree ≤ [`GAP_DEGREE`]).
+const Z_GAP: Real = 0.05;
+/// Highest power of z kept in the gap series: relative truncation (z²)^9 < 1e-20 at Z_GAP.
+const GAP_DEGREE: usize = 26;
+
+type Poly = [Real; GAP_DEGREE + 1];
+
+/// Product of two power series in z, truncated at [`GAP_DEGREE`].
+fn poly_mul(a: &Poly, b: &Poly) -> Poly {
+    let mut c = [0.0; GAP_DEGREE + 1];
+    for (i, &ai) in a.iter().enumerate() {
+        if ai == 0.0 {
+            continue;
+        }
+        for (j, &bj) in b.iter().enumerate().take(GAP_DEGREE + 1 - i) {
+            c[i + j] += ai * bj;
+        }
+    }
+    c
+}
+
+/// Evaluates a power series at z (Horner).
+fn poly_eval(a: &Poly, z: Real) -> Real {
+    a.iter().rev().fold(0.0, |acc, &c| acc * z + c)
+}
+
+/// g(z) = Y/n − Û/(16 m1 m2), the bending gap between the F2 field (through O) and the couple
+/// −r0 F2 that moves the force to the centroid, with Y = 2 + y2 z² + y4 z⁴ and
+/// Û = 32z + 8[(1+μ)(w(1−z²)² − z³(2−z²)) + (1−μ)(w(1+z²) − z q)].
+///
+/// `u_hat`, `n`, `m12` are the caller's Û, n(z), m1(z) m2(z), used above [`Z_GAP`].
+pub(crate) fn arm_gap(
+    z: Real,
+    mu: Real,
+    y2: Real,
+    y4: Real,
+    u_hat: Real,
+    n: Real,
+    m12: Real,
+) -> Real {
+    let y = 2.0 + y2 * z * z + y4 * z * z * z * z;
+    if z >= Z_GAP {
+        return y / n - u_hat / (16.0 * m12);
+    }
+    let mut n_s = [0.0; GAP_DEGREE + 1];
+    let mut m1_s = [0.0; GAP_DEGREE + 1];
+    let mut w_s = [0.0; GAP_DEGREE + 1];
+    let mut q_s = [0.0; GAP_DEGREE + 1];
+    let mut k = 1;
+    while 2 * k < GAP_DEGREE {
+        let kk = k as Real;
+        n_s[2 * k + 1] = 4.0 * kk / (4.0 * kk * kk - 1.0);
+        m1_s[2 * k + 1] = 2.0 / (4.0 * kk * kk - 1.0);
+        w_s[2 * k + 1] = 1.0 / (2.0 * kk + 1.0);
+        if k >= 2 {
+            q_s[2 * k] = 1.0 / kk;
+        }
+        k += 1;
+    }
+    let mut m2_s = m1_s.map(|c| -c);
+    m2_s[1] = 2.0;
+    let mut y_s = [0.0; GAP_DEGREE + 1];
+    y_s[0] = 2.0;
+    y_s[2] = y2;
+    y_s[4] = y4;
+    // Û as a series.
+    let mut one_m_z2_sq = [0.0; GAP_DEGREE + 1];
+    one_m_z2_sq[0] = 1.0;
+    one_m_z2_sq[2] = -2.0;
+    one_m_z2_sq[4] = 1.0;
+    let mut one_p_z2 = [0.0; GAP_DEGREE + 1];
+    one_p_z2[0] = 1.0;
+    one_p_z2[2] = 1.0;
+    let g1 = poly_mul(&w_s, &one_m_z2_sq);
+    let g2 = poly_mul(&w_s, &one_p_z2);
+    let mut u_s = [0.0; GAP_DEGREE + 1];
+    for p in 0..=GAP_DEGREE {
+        let mut c1 = g1[p];
+        if p == 3 {
+            c1 -= 2.0;
+        }
+        if p == 5 {
+            c1 += 1.0;
+        }
+        // z q shifts q up by one power.
+        let zq = if p >= 1 { q_s[p - 1] } else { 0.0 };
+        u_s[p] = 8.0 * ((1.0 + mu) * c1 + (1.0 - mu) * (g2[p] - zq));
+    }
+    u_s[1] += 32.0;
+    let lhs = poly_mul(&poly_mul(&m1_s, &m2_s), &y_s).map(|c| 16.0 * c);
+    let rhs = poly_mul(&n_s, &u_s);
+    let mut num = [0.0; GAP_DEGREE + 1];
+    for p in 0..=GAP_DEGREE {
+        num[p] = lhs[p] - rhs[p];
+    }
+    // Exactly: the z⁴ coefficients are 16·(2/3)·2·2 = 128/3 = (4/3)·32; drop the rounding.
+    num[4] = 0.0;
+    poly_eval(&num, z) / (16.0 * n * m12)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -165,6 +268,29 @@ mod tests {
         assert!(rel(x_minus_sin(x), x - x.sin()) < 1e-14);
         let direct_icc = 1.5 * x - 2.0 * x.sin() + 0.25 * (2.0 * x).sin();
         assert!(rel(one_minus_cos_squared_integral(x), direct_icc) < 1e-13);
+    }
+
+    #[test]
+    fn arm_gap_series_and_direct_forms_agree_at_the_switch_point() {
+        // Direct form loses ~1/z² = 400x at the switch, so agreement to ~1e-12 is expected.
+        let z = Z_GAP * (1.0 - 1e-12);
+        for &(mu, kappa) in &[(0.47, 0.0), (-0.9, 1.0), (0.2, 0.5)] {
+            let (mu, kappa): (Real, Real) = (mu, kappa);
+            let y2 = 4.0 * kappa * (1.0 + mu) - 2.0 - 4.0 * mu;
+            let y4 = (1.0 - kappa) * (1.0 + mu);
+            let w = w_of_z(z);
+            let z2 = z * z;
+            let u_hat = 32.0 * z
+                + 8.0
+                    * ((1.0 + mu) * (w * (1.0 - z2) * (1.0 - z2) - z * z2 * (2.0 - z2))
+                        + (1.0 - mu) * (w * (1.0 + z2) - z * q_of_z(z)));
+            let n = n_of_z(z);
+            let m12 = m1_of_z(z) * m2_of_z(z);
+            let y = 2.0 + y2 * z2 + y4 * z2 * z2;
+            let direct = y / n - u_hat / (16.0 * m12);
+            let series = arm_gap(z, mu, y2, y4, u_hat, n, m12);
+            assert!(rel(series, direct) < 1e-11, "{series} vs {direct}");
+        }
     }
 
     #[test]

@@ -8,7 +8,8 @@
 //! error is not meaningful: single components cross zero (u_F2 at α = π, v_F1 where the
 //! shear and bending terms balance), and the tangential column with an arm is the sum of the
 //! F2 field and the couple −ρF2, whose leading terms cancel (a tangential force near the
-//! centroid of a short bar is nearly axial), so it is resolved to ε·max|C|/|C_ij|.
+//! centroid of a short bar is nearly axial); the kernel removes that cancellation with a
+//! series, and the 1024-bit test below checks it on nearly flat bars.
 
 use super::oracle::{self, Input};
 use deform_core::beam::{
@@ -17,8 +18,9 @@ use deform_core::beam::{
 use proptest::prelude::*;
 use std::f64::consts::TAU;
 
-/// The asserted bound (the measured worst case is stated in `deform_core::beam`'s docs).
-const BOUND: f64 = 1e-9;
+/// The asserted bound: the issue asks for 1e-9; the measured worst over 20 000 cases is
+/// 1.9e-14 (stated in `deform_core::beam`'s docs), so 1e-11 still leaves a 500x margin.
+const BOUND: f64 = 1e-11;
 
 fn build(inp: &Input, model: CurvedModel) -> CurvedBeam {
     let plane = if inp.plane_strain {
@@ -207,5 +209,34 @@ fn worst_case_error_over_a_deterministic_sample() {
     for (name, w) in names.iter().zip(&worst) {
         println!("{n} cases, worst {name}: {:e} at {:?}", w.0, w.1);
         assert!(w.0 < BOUND, "{name}: {:e} at {:?}", w.0, w.1);
+    }
+}
+
+/// Nearly flat bars at fixed arc length L = 1 m, h = 0.1 m (curved-beam.md (e)3): R up to
+/// 1e10 m (α = 1e-10, z = 5e-12). The textbook form then cancels beyond 256 bits, so the
+/// oracle runs at 1024 bits. Every column, including the tangential one with an arm, keeps
+/// full precision (measured ≤ 4e-16 norm-wise).
+#[test]
+fn nearly_flat_bars_match_a_1024_bit_oracle_in_every_column() {
+    for r in [1e4, 1e6, 1e8, 1e10] {
+        for arm in 0..3u8 {
+            for kappa in [0.0, 1.0, 0.5] {
+                let inp = Input {
+                    mid_radius: r,
+                    width: 0.1,
+                    span: 1.0 / r,
+                    youngs: 3e6,
+                    poisson: 0.47,
+                    plane_strain: false,
+                    thickness: 1.0,
+                    kappa,
+                    arm,
+                };
+                for model in [CurvedModel::Exact, CurvedModel::Thin] {
+                    let (e, em) = oracle::with_precision(1024, || errors(&inp, model));
+                    assert!(e < 1e-14 && em < 1e-14, "{model:?} {inp:?}: {e:e} {em:e}");
+                }
+            }
+        }
     }
 }

@@ -8,14 +8,30 @@
 //! are formed exactly in 256-bit arithmetic.
 
 use astro_float::{BigFloat, Consts, Radix, RoundingMode};
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
-const PREC: usize = 256;
 const RM: RoundingMode = RoundingMode::ToEven;
 
 thread_local! {
     static CC: RefCell<Consts> = RefCell::new(Consts::new().expect("astro-float constants cache"));
+    /// Working precision in bits (256 unless a test raises it with [`with_precision`]).
+    static BITS: Cell<usize> = const { Cell::new(256) };
+}
+
+/// The current working precision in bits.
+#[allow(non_snake_case)]
+fn PREC() -> usize {
+    BITS.with(Cell::get)
+}
+
+/// Runs `f` with the oracle at `bits` of precision (for inputs whose textbook cancellation
+/// exceeds what 256 bits leave, e.g. R = 1e10 with α = 1e-10).
+pub fn with_precision<T>(bits: usize, f: impl FnOnce() -> T) -> T {
+    let old = BITS.with(|b| b.replace(bits));
+    let out = f();
+    BITS.with(|b| b.set(old));
+    out
 }
 
 /// A 256-bit float with operators.
@@ -24,16 +40,16 @@ pub struct B(BigFloat);
 
 impl B {
     pub fn f(x: f64) -> Self {
-        B(BigFloat::from_f64(x, PREC))
+        B(BigFloat::from_f64(x, PREC()))
     }
     pub fn ln(&self) -> Self {
-        CC.with(|cc| B(self.0.ln(PREC, RM, &mut cc.borrow_mut())))
+        CC.with(|cc| B(self.0.ln(PREC(), RM, &mut cc.borrow_mut())))
     }
     pub fn sin(&self) -> Self {
-        CC.with(|cc| B(self.0.sin(PREC, RM, &mut cc.borrow_mut())))
+        CC.with(|cc| B(self.0.sin(PREC(), RM, &mut cc.borrow_mut())))
     }
     pub fn cos(&self) -> Self {
-        CC.with(|cc| B(self.0.cos(PREC, RM, &mut cc.borrow_mut())))
+        CC.with(|cc| B(self.0.cos(PREC(), RM, &mut cc.borrow_mut())))
     }
     pub fn sq(&self) -> Self {
         self.clone() * self.clone()
@@ -54,19 +70,19 @@ macro_rules! binop {
         impl $tr for B {
             type Output = B;
             fn $m(self, o: B) -> B {
-                B(self.0.$m(&o.0, PREC, RM))
+                B(self.0.$m(&o.0, PREC(), RM))
             }
         }
         impl $tr<f64> for B {
             type Output = B;
             fn $m(self, o: f64) -> B {
-                B(self.0.$m(&BigFloat::from_f64(o, PREC), PREC, RM))
+                B(self.0.$m(&BigFloat::from_f64(o, PREC()), PREC(), RM))
             }
         }
         impl $tr<B> for f64 {
             type Output = B;
             fn $m(self, o: B) -> B {
-                B(BigFloat::from_f64(self, PREC).$m(&o.0, PREC, RM))
+                B(BigFloat::from_f64(self, PREC()).$m(&o.0, PREC(), RM))
             }
         }
     };
