@@ -21,6 +21,7 @@ pub mod cli;
 pub mod clock;
 pub mod export;
 pub mod scene;
+pub mod testing;
 pub mod worker;
 
 pub use scene::{DeformedScene, SceneRebuildError};

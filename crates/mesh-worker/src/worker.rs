@@ -582,7 +582,7 @@ impl Worker {
             self.latency.saturating_record(us.max(1));
         }
         if let Some(e) = &self.p.export
-            && self.summary.frames % e.every == 0
+            && self.summary.frames.is_multiple_of(e.every)
         {
             scene.write_positions(&mut self.export_buf);
             let path = export::frame_path(&e.dir, scene.name(), self.summary.frames, e.format);
