@@ -67,6 +67,17 @@
 //!     m(φ) = M − F1 R sinφ − F2 R (1−cosφ);   tangential at ρ: add the couple −(ρ − R) F2
 //! ```
 //!
+//! # Provenance
+//!
+//! * Stress functions, stresses, displacement fields, N, A, B, D: \[paper\] (eqs. (1)-(5)), with
+//!   the sign and kinematics corrections of curved-beam.md (c) \[classical: T&G §31, Golovin\].
+//! * Clamp constants K, L, H, the clamp variants, the tangential-arm couple and the tip
+//!   formulas: \[curved-beam.md derivation\]; their cancellation-free rearrangement per clamp
+//!   and the arm gap series: \[our choice\], checked against the textbook form at 256/1024 bits.
+//! * Thin model: \[classical\] Castigliano, bending energy only (beam-skeleton.md §4.3).
+//! * Defaults (radial clamp, arm Outer, exact model, plane stress, report at r0): \[our choice\],
+//!   reasons on each item.
+//!
 //! Accuracy: see the module docs of [`crate::beam`] for the measured error bound of the tip
 //! formulas and of the field, and the FEM comparison.
 
@@ -479,8 +490,12 @@ impl CurvedBeam {
         -self.compliance
     }
 
-    /// The end stiffness C⁻¹ \[N/m\]: (F1, F2) per unit (u, v). `None` if C is singular (for
-    /// example the exact model with [`TangentialArm::Centre`] at its critical span).
+    /// The end stiffness C⁻¹ \[N/m\]: (F1, F2) per unit (u, v). `None` if C is exactly
+    /// singular or the inverse is not finite. Near-singular maps are returned as they are:
+    /// the exact model with [`TangentialArm::Centre`] passes through det C = 0 at a small span
+    /// (curved-beam.md (e)6), where the entries blow up; use arm Mid or Outer for a stiffness.
+    /// Legitimate maps are ill-conditioned by nature ((L/h)² between bending and stretching),
+    /// so no conditioning threshold is applied here.
     pub fn end_stiffness(&self) -> Option<Mat2> {
         self.compliance
             .try_inverse()
