@@ -69,6 +69,31 @@ pub enum SceneCommand {
         #[arg(long, default_value_t = 100.0)]
         rows_per_s: f64,
     },
+    /// Render the scene headless to PNG pictures: the deformed mesh at chosen moments
+    /// (displacements magnified so they can be seen, coloured by their true magnitude) and
+    /// the per-anchor force against time (the data of the paper's Fig. 8), plus its CSV.
+    Figures {
+        /// The scene file.
+        file: std::path::PathBuf,
+        /// Folder for the pictures (created if missing).
+        #[arg(long, default_value = "docs/figures")]
+        out_dir: std::path::PathBuf,
+        /// Moments to picture [s], comma separated.
+        #[arg(long, value_delimiter = ',', default_values_t = vec![0.0, 1.5, 2.5])]
+        times: Vec<f64>,
+        /// Displacement magnification of the pictures (the colours show the true magnitude).
+        #[arg(long, default_value_t = 40.0)]
+        magnify: f64,
+        /// Camera azimuth about +z [deg].
+        #[arg(long, default_value_t = -60.0, allow_negative_numbers = true)]
+        azimuth_deg: f64,
+        /// Camera elevation above the xy plane [deg].
+        #[arg(long, default_value_t = 25.0, allow_negative_numbers = true)]
+        elevation_deg: f64,
+        /// Scene time of the force-against-time plot [s].
+        #[arg(long, default_value_t = 4.0)]
+        forces_seconds: f64,
+    },
 }
 
 /// `deform beam`: one circular (curved) cantilever, clamped at theta = span, loaded at theta = 0.

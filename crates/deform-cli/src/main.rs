@@ -3,6 +3,7 @@ use std::process::ExitCode;
 
 mod cli;
 mod command;
+mod render;
 
 fn main() -> ExitCode {
     let cli = match cli::parse() {

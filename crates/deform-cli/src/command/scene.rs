@@ -2,11 +2,12 @@
 use std::io::Write;
 use std::path::Path;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use deform_core::scene::{HeadlessRun, Scene};
 
 use super::InputError;
 use crate::cli::SceneCommand;
+use crate::render::{self, View};
 
 /// Runs a `scene` subcommand.
 pub fn run(cmd: &SceneCommand) -> Result<()> {
@@ -17,6 +18,25 @@ pub fn run(cmd: &SceneCommand) -> Result<()> {
             seconds,
             rows_per_s,
         } => play(file, *seconds, *rows_per_s),
+        SceneCommand::Figures {
+            file,
+            out_dir,
+            times,
+            magnify,
+            azimuth_deg,
+            elevation_deg,
+            forces_seconds,
+        } => figures(
+            file,
+            out_dir,
+            times,
+            *magnify,
+            View {
+                azimuth_deg: *azimuth_deg,
+                elevation_deg: *elevation_deg,
+            },
+            *forces_seconds,
+        ),
     }
 }
 
@@ -220,5 +240,150 @@ fn play(file: &Path, seconds: f64, rows_per_s: f64) -> Result<()> {
         }
     }
     w.flush()?;
+    Ok(())
+}
+
+fn figures(
+    file: &Path,
+    out_dir: &Path,
+    times: &[f64],
+    magnify: f64,
+    view: View,
+    forces_seconds: f64,
+) -> Result<()> {
+    if times.iter().any(|t| !(t.is_finite() && *t >= 0.0)) {
+        return Err(InputError("--times: every moment must be a number >= 0 s".into()).into());
+    }
+    if !(magnify.is_finite() && magnify > 0.0) {
+        return Err(InputError(format!("--magnify = {magnify}: must be a number > 0")).into());
+    }
+    if !(forces_seconds.is_finite() && forces_seconds > 0.0) {
+        return Err(InputError(format!(
+            "--forces-seconds = {forces_seconds}: must be a number > 0"
+        ))
+        .into());
+    }
+    std::fs::create_dir_all(out_dir)
+        .map_err(|e| InputError(format!("{}: {e}", out_dir.display())))?;
+    let (scene, mut run) = load(file)?;
+    let dt = 1.0 / scene.rates.servo_hz;
+    let rest: Vec<deform_core::math::Point3> = run.model().object().mesh().positions().to_vec();
+    let triangles = run.model().object().mesh().triangles().to_vec();
+    let mut sorted: Vec<f64> = times.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    // Colour scale: the largest displacement over all pictured moments (a first pass).
+    let mut frames = Vec::new();
+    let mut step = 0usize;
+    for &t in &sorted {
+        while (step as f64) * dt < t {
+            step += 1;
+            run.step_to(step as f64 * dt);
+        }
+        let d = run.interpolate().to_vec();
+        let force = run
+            .output()
+            .tool_forces
+            .iter()
+            .map(|f| f.norm())
+            .sum::<f64>();
+        frames.push((t, d, force));
+    }
+    let vmax = frames
+        .iter()
+        .flat_map(|(_, d, _)| d.iter().map(|v| v.norm()))
+        .fold(0.0, f64::max);
+    for (t, d, force) in &frames {
+        let deformed: Vec<_> = rest.iter().zip(d).map(|(p, u)| p + magnify * u).collect();
+        let values: Vec<f64> = d.iter().map(|u| u.norm()).collect();
+        let path = out_dir.join(format!("{}-t{:.2}s.png", scene.name, t));
+        render::mesh_png(
+            &path,
+            &deformed,
+            &triangles,
+            &values,
+            vmax,
+            &format!(
+                "{} at t = {t:.2} s: |F| = {force:.2} N, max |u| = {:.3} mm (shape x{magnify})",
+                scene.name,
+                values.iter().fold(0.0f64, |a, b| a.max(*b)) * 1e3
+            ),
+            view,
+        )?;
+        eprintln!("deform: wrote {}", path.display());
+    }
+    // Per-anchor force against time, from the start.
+    let (_, mut run) = load(file)?;
+    let anchors = run.model().anchors().as_slice().to_vec();
+    let steps = (forces_seconds / dt).round() as usize;
+    let every = ((0.01 / dt).round() as usize).max(1);
+    let mut time = Vec::new();
+    let mut tool = vec![Vec::new(); scene.tools.len()];
+    let mut per_anchor = vec![Vec::new(); anchors.len()];
+    for i in 1..=steps {
+        run.step_to(i as f64 * dt);
+        if i % every == 0 {
+            time.push(run.time());
+            let out = run.output();
+            for (k, f) in out.tool_forces.iter().enumerate() {
+                tool[k].push(f.norm());
+            }
+            for (j, f) in out.anchor_forces.iter().enumerate() {
+                per_anchor[j].push(f.norm());
+            }
+        }
+    }
+    let label = |j: usize| {
+        let a = &anchors[j];
+        format!(
+            "{} anchor {j} ({:.0}, {:.0}, {:.0}) mm",
+            match a.kind {
+                deform_core::anchors::AnchorKind::Outer => "outer",
+                deform_core::anchors::AnchorKind::Inner => "inner",
+            },
+            a.position.x * 1e3,
+            a.position.y * 1e3,
+            a.position.z * 1e3
+        )
+    };
+    let mut series: Vec<(String, Vec<f64>)> = scene
+        .tools
+        .iter()
+        .zip(tool)
+        .map(|(t, v)| (format!("{} (contact force)", t.name), v))
+        .collect();
+    series.extend(
+        per_anchor
+            .iter()
+            .enumerate()
+            .map(|(j, v)| (label(j), v.clone())),
+    );
+    let path = out_dir.join(format!("{}-anchor-forces.png", scene.name));
+    render::lines_png(
+        &path,
+        &format!(
+            "{}: force at each anchor |F_j| and contact force",
+            scene.name
+        ),
+        "force [N]",
+        &time,
+        &series,
+    )?;
+    eprintln!("deform: wrote {}", path.display());
+    let csv = out_dir.join(format!("{}-anchor-forces.csv", scene.name));
+    let mut text = String::from("time_s");
+    for (name, _) in &series {
+        text.push(',');
+        text.push_str(&name.replace(',', ""));
+    }
+    text.push('\n');
+    for (i, t) in time.iter().enumerate() {
+        text.push_str(&format!("{t:.4}"));
+        for (_, v) in &series {
+            text.push_str(&format!(",{:.6e}", v[i]));
+        }
+        text.push('\n');
+    }
+    std::fs::write(&csv, text).with_context(|| format!("writing {}", csv.display()))?;
+    eprintln!("deform: wrote {}", csv.display());
     Ok(())
 }
