@@ -6,6 +6,9 @@ use anyhow::{Context, Result};
 use deform_core::math::{Point3, Real, Vec3};
 use plotters::prelude::*;
 
+/// A projected triangle: mean depth, screen corners, shaded colour.
+type Face = (Real, [(i32, i32); 3], RGBColor);
+
 /// Camera direction: azimuth about +z and elevation above the xy plane [degrees].
 #[derive(Debug, Clone, Copy)]
 pub struct View {
@@ -55,7 +58,7 @@ pub fn mesh_png(
         )
     };
     let light = (-fwd + 0.5 * up + 0.3 * right).normalize();
-    let mut faces: Vec<(Real, [(i32, i32); 3], RGBColor)> = Vec::with_capacity(triangles.len());
+    let mut faces: Vec<Face> = Vec::with_capacity(triangles.len());
     for t in triangles {
         let [a, b, cc] = t.map(|i| positions[i as usize]);
         let normal = (b - a).cross(&(cc - a));
