@@ -25,14 +25,25 @@
 //! ```text
 //! A_c = sum w_v                                   contact area [m^2]
 //! a_c = max( sqrt(A_c / pi), mean edge length )   equivalent radius [m]
-//! n_c = normalize( sum w_v n_v )                  region normal (outward)
+//! P   = point of the rest surface nearest to the probe's core point (sphere centre; capsule:
+//!       the core-segment point nearest the centroid x_c = sum w_v p_v x_v / sum w_v p_v),
+//!       searched over the triangles incident to the region's vertices
+//! n_c = vertex normals interpolated barycentrically at P      region normal (outward)
 //! d   = max( max_v p_v (n_v . n_c),  reach of the probe from P along -n_c )     depth [m]
 //!       (d <= 0: the region is released; the reach - the penetration of the rigid object
 //!        along -n_c at P - stays right when the probe sinks deeper than its radius, where the
 //!        vertex penetrations saturate)
-//! P   = point of the rest surface nearest to the centroid sum w_v x_v / A_c, searched over the
-//!       triangles incident to the region's vertices (exact for a region smaller than the
-//!       local radius of curvature)
+//! ```
+//!
+//! P and n_c differ from beam-skeleton.md §3.2 (P nearest to the area-weighted centroid, n_c
+//! the area-weighted normal) [our choice, measured]: on the paper's ring a 10 mm sphere
+//! pressed 2 mm touches only one row of vertices along the ring (9 mm apart), so the centroid
+//! of §3.2 stays on that row while the probe slides, and P and the force direction stick to a
+//! vertex and then jump. The nearest surface point to the probe's core moves continuously with
+//! the probe, and so do n_c and the force direction (the rebuild test in
+//! `tests/model/model.rs` slides P by 2.8 mm and checks that it moves).
+//!
+//! ```text
 //! ```
 //!
 //! **Identity over time** [our choice, §3.1]: a component inherits the id of a region of the
@@ -168,6 +179,20 @@ impl Probe {
             }
         }
         lo
+    }
+
+    /// The point of the probe's core nearest to `p`: the sphere's centre, or the point of the
+    /// capsule's core segment nearest to `p` [m].
+    #[must_use]
+    pub fn core_point(&self, world_t_tool: &Iso3, p: &Point3) -> Point3 {
+        let c = Point3::from(world_t_tool.translation.vector);
+        match *self {
+            Self::Sphere { .. } => c,
+            Self::Capsule { half_length, .. } => {
+                let z = world_t_tool.rotation * Vec3::z();
+                c + z * (p - c).dot(&z).clamp(-half_length, half_length)
+            }
+        }
     }
 
     /// Signed distance from `p` (world) to the probe at `world_t_tool`, and the probe curvature.
@@ -610,22 +635,25 @@ impl ContactTracker {
         let (first, len) = (region.first as usize, region.len as usize);
         let verts = &self.members[first..first + len];
         let mut area = 0.0;
+        let mut weight = 0.0;
         let mut normal = Vec3::zeros();
         let mut centroid = Vec3::zeros();
         for &v in verts {
             let v = v as usize;
-            let w = self.areas[v].max(0.0);
-            area += w;
+            let a = self.areas[v].max(0.0);
+            let w = a * self.penetration[v];
+            area += a;
+            weight += w;
             normal += self.normals[v].into_inner() * w;
             centroid += self.positions[v].coords * w;
         }
         let Some(n_c) = UnitVec3::try_new(normal, 1e-300) else {
             return false;
         };
-        if area <= 0.0 {
+        if area <= 0.0 || weight <= 0.0 {
             return false;
         }
-        let centroid = Point3::from(centroid / area);
+        let centroid = Point3::from(centroid / weight);
         let mut depth = 0.0;
         let mut deepest = verts[0];
         for &v in verts {
@@ -635,8 +663,14 @@ impl ContactTracker {
                 deepest = v;
             }
         }
-        // Nearest rest-surface point to the centroid over the incident triangles.
+        // The target whose nearest rest-surface point is P: the probe's core point (sphere
+        // centre; capsule: the core-segment point nearest the centroid), else the centroid.
+        let target = match tool {
+            Some(t) => t.probe.core_point(&t.world_t_tool, &centroid),
+            None => centroid,
+        };
         let mut best = self.positions[deepest as usize];
+        let mut best_tri = None;
         let mut best_d2 = Real::INFINITY;
         for &v in verts {
             let (lo, hi) = (
@@ -646,18 +680,38 @@ impl ContactTracker {
             for &t in &self.tri_of[lo..hi] {
                 let [a, b, c] = self.triangles[t as usize];
                 let q = closest_point_on_triangle(
-                    &centroid,
+                    &target,
                     &self.positions[a as usize],
                     &self.positions[b as usize],
                     &self.positions[c as usize],
                 );
-                let d2 = (q - centroid).norm_squared();
+                let d2 = (q - target).norm_squared();
                 if d2 < best_d2 {
                     best_d2 = d2;
                     best = q;
+                    best_tri = Some(t);
                 }
             }
         }
+        // The normal at P: the vertex normals interpolated barycentrically (continuous as P
+        // slides); the weighted region normal if the triangle is degenerate.
+        let n_c = best_tri
+            .and_then(|t| {
+                let [a, b, c] = self.triangles[t as usize].map(|i| i as usize);
+                let w = barycentric(
+                    &best,
+                    &self.positions[a],
+                    &self.positions[b],
+                    &self.positions[c],
+                )?;
+                UnitVec3::try_new(
+                    self.normals[a].into_inner() * w[0]
+                        + self.normals[b].into_inner() * w[1]
+                        + self.normals[c].into_inner() * w[2],
+                    1e-12,
+                )
+            })
+            .unwrap_or(n_c);
         // The probe's reach below P along -n_c (valid also deeper than the probe radius, where
         // the vertex penetrations saturate).
         if let Some(t) = tool {
@@ -675,6 +729,21 @@ impl ContactTracker {
         region.deepest_vertex = deepest;
         true
     }
+}
+
+/// Barycentric coordinates of `p` (a point of the triangle's plane) in `(a, b, c)`; `None` for
+/// a degenerate triangle.
+fn barycentric(p: &Point3, a: &Point3, b: &Point3, c: &Point3) -> Option<[Real; 3]> {
+    let (v0, v1, v2) = (b - a, c - a, p - a);
+    let (d00, d01, d11) = (v0.dot(&v0), v0.dot(&v1), v1.dot(&v1));
+    let (d20, d21) = (v2.dot(&v0), v2.dot(&v1));
+    let den = d00 * d11 - d01 * d01;
+    if den.is_nan() || den <= 0.0 {
+        return None;
+    }
+    let v = (d11 * d20 - d01 * d21) / den;
+    let w = (d00 * d21 - d01 * d20) / den;
+    Some([1.0 - v - w, v, w])
 }
 
 fn iso_is_finite(iso: &Iso3) -> bool {

@@ -5,3 +5,4 @@ mod force;
 mod skeleton;
 mod anchors;
 mod interp;
+mod model;
