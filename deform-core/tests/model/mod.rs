@@ -5,4 +5,6 @@ mod force;
 mod skeleton;
 mod anchors;
 mod interp;
+// The spec names this file tests/model/model.rs (the model API's tests).
+#[allow(clippy::module_inception)]
 mod model;
