@@ -18,6 +18,26 @@ pub enum Command {
     /// Run the server alone (no mesh worker). Without --scene: the paper's ring, pressed by
     /// the simulated device's scripted probe (press-hold-release, repeating).
     Run(RunArgs),
+    /// Run the servo loop with no physics and no publishing, to measure this machine's loop
+    /// lateness on its own (the reference for `run`'s numbers).
+    Baseline(BaselineArgs),
+}
+
+/// `haptic-server baseline` arguments.
+#[derive(Debug, clap::Args)]
+pub struct BaselineArgs {
+    /// Loop rate [Hz].
+    #[arg(long, default_value_t = 1000.0)]
+    pub rate_hz: f64,
+    /// Run time [s].
+    #[arg(long, default_value_t = 10.0)]
+    pub duration_s: f64,
+    /// Ask for SCHED_FIFO 80, mlockall and pinning to the last CPU.
+    #[arg(long)]
+    pub rt: bool,
+    /// Print the summary as one JSON object on the last line of stdout.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Device drivers.

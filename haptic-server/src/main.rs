@@ -12,13 +12,15 @@ fn main() -> anyhow::Result<()> {
         .with_writer(std::io::stderr)
         .init();
     let cli = Cli::parse();
-    match cli.command {
-        Command::Run(args) => match command::run::execute(&args) {
-            Ok(_) => Ok(()),
-            Err(e) => {
-                eprintln!("error: {e}");
-                std::process::exit(if e.is_bad_input() { 2 } else { 1 });
-            }
-        },
+    let result = match cli.command {
+        Command::Run(args) => command::run::execute(&args),
+        Command::Baseline(args) => command::baseline::execute(&args),
+    };
+    match result {
+        Ok(_) => Ok(()),
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::exit(if e.is_bad_input() { 2 } else { 1 });
+        }
     }
 }

@@ -176,3 +176,27 @@ fn copy_into(dst: &mut [Vec3], src: &[Vec3]) {
         *d = *s;
     }
 }
+
+/// A stage that computes nothing (zero force, anchors at rest): the loop-lateness baseline
+/// of `haptic-server baseline` and the benches' "empty tick". Never used to serve a scene.
+#[derive(Debug, Clone, Copy)]
+pub struct NoPhysics {
+    /// Anchors reported (all at rest).
+    pub anchors: usize,
+}
+
+impl ForceStage for NoPhysics {
+    fn anchor_count(&self) -> usize {
+        self.anchors
+    }
+    fn max_regions(&self) -> usize {
+        0
+    }
+    fn max_tools(&self) -> usize {
+        1
+    }
+    fn step(&mut self, _tools: &[ToolState], out: &mut StageOutput) {
+        out.faults = 0;
+        out.regions.clear();
+    }
+}

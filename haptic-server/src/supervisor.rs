@@ -20,7 +20,7 @@
 //! which the supervisor calls right after creating its node; a termination request then
 //! makes the servo ramp down and every iceoryx2 resource is dropped in order.
 use std::sync::Arc;
-use std::sync::atomic::Ordering;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
@@ -39,7 +39,7 @@ use shm_protocol::{
 
 use crate::config::{DeviceChoice, ServerConfig};
 use crate::device::{HapticDevice, SimulatedDevice};
-use crate::ipc::IpcSink;
+use crate::ipc::{HandoffSink, IpcSink, frame_queue, run_publisher};
 use crate::rt::setup::{self, RtGranted};
 use crate::rt::stats::ServoStats;
 use crate::rt::{LoopControl, LoopEnd, MonotonicClock, Servo, run_loop};
@@ -138,7 +138,8 @@ pub struct LatencySummary {
 }
 
 impl LatencySummary {
-    fn from_ns(q: [u64; 4]) -> Self {
+    /// From p50/p99/p99.9/max in nanoseconds.
+    pub fn from_ns(q: [u64; 4]) -> Self {
         let us = |v: u64| v as f64 * 1e-3;
         Self {
             p50: us(q[0]),
@@ -282,7 +283,7 @@ pub fn run_with_device<D: HapticDevice + 'static>(
             "rate {rate} Hz is out of range; use 1..=10000"
         )));
     }
-    set_log_level_from_env_or(LogLevel::Warn);
+    set_log_level_from_env_or(LogLevel::Error);
     let names = ServiceNames::new(&config.prefix, &config.scene_name)?;
 
     // The object, the model and the scene snapshot (allocation is fine here).
@@ -334,137 +335,188 @@ pub fn run_with_device<D: HapticDevice + 'static>(
     }
     tracing::info!(prefix = %names.prefix(), scene = %names.scene(), "services created");
 
-    // The servo thread.
+    // The servo thread and the publisher thread, scoped so both borrow the hand-off queue.
     let stats = Arc::new(ServoStats::default());
-    let control = Arc::new(LoopControl::new(0));
-    let (ready_tx, ready_rx) = mpsc::channel::<Ready>();
+    let control = LoopControl::new(0);
+    let publisher_stop = AtomicBool::new(false);
+    let queue = frame_queue();
     let mut servo_config = config.servo.clone();
     servo_config.scene_hash = scene_hash;
     let rt_request = config.rt;
-    let thread_names = names.clone();
-    let thread_stats = Arc::clone(&stats);
-    let thread_control = Arc::clone(&control);
-    let handle = std::thread::Builder::new()
-        .name("servo".into())
-        .spawn(move || -> Option<LoopEnd> {
-            let granted = setup::apply(&rt_request);
-            let prepared = (|| -> Result<_, String> {
-                let node = NodeBuilder::new()
-                    .name(
-                        &"haptic_server_servo"
-                            .try_into()
-                            .map_err(|e| format!("{e:?}"))?,
-                    )
-                    .create::<ipc::Service>()
-                    .map_err(|e| format!("servo node: {e:?}"))?;
-                let sink = IpcSink::open(&node, &thread_names).map_err(|e| e.to_string())?;
-                let mut servo = Servo::new(servo_config, device, stage, sink, thread_stats)
-                    .map_err(|e| e.to_string())?;
-                servo.start().map_err(|e| e.to_string())?;
-                Ok((node, servo))
-            })();
-            let (node, mut servo) = match prepared {
-                Ok(v) => v,
-                Err(e) => {
-                    let _ = ready_tx.send(Err(e));
+
+    let outcome = std::thread::scope(
+        |scope| -> Result<(Option<LoopEnd>, RtGranted, Vec<String>), RunError> {
+            let sink = HandoffSink::new(&queue)
+                .ok_or_else(|| RunError::Ipc("hand-off producer taken".into()))?;
+            let mut consumer = queue
+                .acquire_consumer()
+                .ok_or_else(|| RunError::Ipc("hand-off consumer taken".into()))?;
+
+            // Publisher thread: its own node and ports (ipc ports are !Send).
+            let (pub_tx, pub_rx) = mpsc::channel::<Result<(), String>>();
+            let pub_names = names.clone();
+            let publisher_stop = &publisher_stop;
+            let publisher = std::thread::Builder::new()
+                .name("publisher".into())
+                .spawn_scoped(scope, move || -> (u64, u64) {
+                    let prepared = (|| -> Result<_, String> {
+                        let node = NodeBuilder::new()
+                            .name(
+                                &"haptic_server_publisher"
+                                    .try_into()
+                                    .map_err(|e| format!("{e:?}"))?,
+                            )
+                            .create::<ipc::Service>()
+                            .map_err(|e| format!("publisher node: {e:?}"))?;
+                        let sink = IpcSink::open(&node, &pub_names).map_err(|e| e.to_string())?;
+                        Ok((node, sink))
+                    })();
+                    match prepared {
+                        Ok((node, mut sink)) => {
+                            let _ = pub_tx.send(Ok(()));
+                            let counts = run_publisher(&mut consumer, &mut sink, publisher_stop);
+                            drop(sink);
+                            drop(node);
+                            counts
+                        }
+                        Err(e) => {
+                            let _ = pub_tx.send(Err(e));
+                            (0, 0)
+                        }
+                    }
+                })
+                .map_err(|e| RunError::ServoStart(e.to_string()))?;
+            match pub_rx.recv() {
+                Ok(Ok(())) => {}
+                Ok(Err(e)) => {
+                    let _ = publisher.join();
+                    return Err(RunError::ServoStart(e));
+                }
+                Err(_) => return Err(RunError::ServoPanicked),
+            }
+
+            // Servo thread.
+            let (ready_tx, ready_rx) = mpsc::channel::<Ready>();
+            let thread_stats = Arc::clone(&stats);
+            let control = &control;
+            let handle = std::thread::Builder::new()
+                .name("servo".into())
+                .spawn_scoped(scope, move || -> Option<LoopEnd> {
+                    let granted = setup::apply(&rt_request);
+                    let prepared = Servo::new(servo_config, device, stage, sink, thread_stats)
+                        .map_err(|e| e.to_string())
+                        .and_then(|mut servo| {
+                            servo.start().map(|()| servo).map_err(|e| e.to_string())
+                        });
+                    let mut servo = match prepared {
+                        Ok(s) => s,
+                        Err(e) => {
+                            let _ = ready_tx.send(Err(e));
+                            if granted.locked {
+                                crate::rt::sys::unlock_memory();
+                            }
+                            return None;
+                        }
+                    };
+                    let _ = ready_tx.send(Ok(granted));
+                    drop(ready_tx);
+                    let mut clock = MonotonicClock;
+                    let end = run_loop(&mut servo, &mut clock, control);
+                    let _device = servo.stop();
                     if granted.locked {
                         crate::rt::sys::unlock_memory();
                     }
-                    return None;
+                    Some(end)
+                })
+                .map_err(|e| RunError::ServoStart(e.to_string()))?;
+
+            let granted = match ready_rx.recv() {
+                Ok(Ok(g)) => g,
+                Ok(Err(e)) => {
+                    let _ = handle.join();
+                    publisher_stop.store(true, Ordering::Release);
+                    let _ = publisher.join();
+                    return Err(RunError::ServoStart(e));
+                }
+                Err(_) => {
+                    publisher_stop.store(true, Ordering::Release);
+                    return Err(RunError::ServoPanicked);
                 }
             };
-            let _ = ready_tx.send(Ok(granted));
-            drop(ready_tx);
-            let mut clock = MonotonicClock;
-            let end = run_loop(&mut servo, &mut clock, &thread_control);
-            let _device = servo.stop();
-            drop(node);
-            if granted.locked {
-                crate::rt::sys::unlock_memory();
+            let refusals = granted.refusals(&rt_request);
+            for r in &refusals {
+                tracing::warn!("{r}");
             }
-            Some(end)
-        })
-        .map_err(|e| RunError::ServoStart(e.to_string()))?;
+            tracing::info!(rate_hz = rate, "servo loop running");
 
-    let granted = match ready_rx.recv() {
-        Ok(Ok(g)) => g,
-        Ok(Err(e)) => {
-            let _ = handle.join();
-            return Err(RunError::ServoStart(e));
-        }
-        Err(_) => {
-            let _ = handle.join();
-            return Err(RunError::ServoPanicked);
-        }
-    };
-    let refusals = granted.refusals(&config.rt);
-    for r in &refusals {
-        tracing::warn!("{r}");
-    }
-    tracing::info!(rate_hz = rate, "servo loop running");
-
-    // Supervise at the telemetry rate.
-    let started = Instant::now();
-    let period = Duration::from_secs_f64(config.telemetry_period_s.clamp(0.01, 1.0));
-    let mut seq = 0u64;
-    let mut last_log = Instant::now();
-    loop {
-        match node.wait(period) {
-            Ok(()) => {}
-            Err(NodeWaitFailure::Interrupt) | Err(NodeWaitFailure::TerminationRequest) => {
-                tracing::info!("termination requested; ramping force to zero");
-                control.request_stop();
+            // Supervise at the telemetry rate.
+            let started = Instant::now();
+            let period = Duration::from_secs_f64(config.telemetry_period_s.clamp(0.01, 1.0));
+            let mut seq = 0u64;
+            let mut last_log = Instant::now();
+            loop {
+                match node.wait(period) {
+                    Ok(()) => {}
+                    Err(NodeWaitFailure::Interrupt) | Err(NodeWaitFailure::TerminationRequest) => {
+                        tracing::info!("termination requested; ramping force to zero");
+                        control.request_stop();
+                    }
+                }
+                if let Some(d) = config.duration_s
+                    && started.elapsed().as_secs_f64() >= d
+                {
+                    control.request_stop();
+                }
+                let _ = scene_pub.update_connections();
+                publish_telemetry(
+                    &telemetry_pub,
+                    &stats,
+                    rate,
+                    granted.bits(),
+                    scene_hash,
+                    &mut seq,
+                );
+                if last_log.elapsed() >= Duration::from_secs(1) {
+                    last_log = Instant::now();
+                    log_stats(&stats);
+                }
+                if handle.is_finished() || control.stop_requested() {
+                    break;
+                }
             }
-        }
-        if let Some(d) = config.duration_s
-            && started.elapsed().as_secs_f64() >= d
-        {
-            control.request_stop();
-        }
-        let _ = scene_pub.update_connections();
-        publish_telemetry(
-            &telemetry_pub,
-            &stats,
-            rate,
-            granted.bits(),
-            scene_hash,
-            &mut seq,
-        );
-        if last_log.elapsed() >= Duration::from_secs(1) {
-            last_log = Instant::now();
-            let l = stats.lateness.snapshot().summary();
-            tracing::info!(
-                ticks = stats.ticks.load(Ordering::Relaxed),
-                rate_hz = format_args!("{:.1}", stats.achieved_rate_hz()),
-                lateness_p99_us = format_args!("{:.1}", l[1] as f64 * 1e-3),
-                lateness_max_us = format_args!("{:.1}", l[3] as f64 * 1e-3),
-                overruns = stats.overruns.load(Ordering::Relaxed),
-                max_force_n = format_args!("{:.3}", stats.max_force()),
-                "servo"
+            let end = handle.join().map_err(|_| RunError::ServoPanicked)?;
+            publisher_stop.store(true, Ordering::Release);
+            let (sent, failed) = publisher.join().map_err(|_| RunError::ServoPanicked)?;
+            tracing::info!(sent, failed, "publisher drained");
+            publish_telemetry(
+                &telemetry_pub,
+                &stats,
+                rate,
+                granted.bits(),
+                scene_hash,
+                &mut seq,
             );
-        }
-        if handle.is_finished() || control.stop_requested() {
-            break;
-        }
-    }
-    let end = handle.join().map_err(|_| RunError::ServoPanicked)?;
-    publish_telemetry(
-        &telemetry_pub,
-        &stats,
-        rate,
-        granted.bits(),
-        scene_hash,
-        &mut seq,
+            Ok((end, granted, refusals))
+        },
     );
+    let (end, _granted, refusals) = outcome?;
     let end = end.ok_or_else(|| RunError::ServoStart("servo thread ended early".into()))?;
     drop((anchors_svc, device_svc, mesh_svc));
-    Ok(summary(
-        &stats,
-        rate,
-        &end,
-        refusals,
-        started.elapsed().as_secs_f64(),
-    ))
+    let duration = stats.achieved_duration_s();
+    Ok(summary(&stats, rate, &end, refusals, duration))
+}
+
+fn log_stats(stats: &ServoStats) {
+    let l = stats.lateness.snapshot().summary();
+    tracing::info!(
+        ticks = stats.ticks.load(Ordering::Relaxed),
+        rate_hz = format_args!("{:.1}", stats.achieved_rate_hz()),
+        lateness_p99_us = format_args!("{:.1}", l[1] as f64 * 1e-3),
+        lateness_max_us = format_args!("{:.1}", l[3] as f64 * 1e-3),
+        overruns = stats.overruns.load(Ordering::Relaxed),
+        max_force_n = format_args!("{:.3}", stats.max_force()),
+        "servo"
+    );
 }
 
 fn summary(

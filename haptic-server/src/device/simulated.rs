@@ -89,13 +89,13 @@ fn smoothstep(x: Real) -> Real {
 
 impl Script {
     /// The default scene's probe motion: start 10 mm above the device origin (where the
-    /// server maps the top of the ring), press down 12 mm (2 mm into the ring), hold 0.4 s,
+    /// server maps the top of the ring), press down 11 mm (1 mm into the ring), hold 0.4 s,
     /// release, rest 0.3 s; a 1.5 s cycle, repeating.
     pub fn default_press() -> Self {
         Script::PressHoldRelease {
             rest: Point3::new(0.0, 0.0, 0.010),
             direction: UnitVec3::new_normalize(Vec3::new(0.0, 0.0, -1.0)),
-            travel: 0.012,
+            travel: 0.011,
             press_s: 0.4,
             hold_s: 0.4,
             release_s: 0.4,
@@ -122,7 +122,7 @@ impl Script {
                     return Err("Keyframes needs at least one frame".into());
                 }
                 for w in frames.windows(2) {
-                    if !(w[1].t_s > w[0].t_s) {
+                    if w[1].t_s.partial_cmp(&w[0].t_s) != Some(core::cmp::Ordering::Greater) {
                         return Err("keyframe times must increase strictly".into());
                     }
                 }
@@ -151,7 +151,7 @@ impl Script {
                 }
             }
             Script::Sweep { from, to, period_s } => {
-                if !finite_p(from) || !finite_p(to) || !(period_s.is_finite() && *period_s > 0.0) {
+                if !(finite_p(from) && finite_p(to) && period_s.is_finite() && *period_s > 0.0) {
                     return Err("sweep ends must be finite and period > 0".into());
                 }
             }
@@ -313,10 +313,12 @@ impl SimulatedDevice {
                 "noise_std_m must be finite and >= 0".into(),
             ));
         }
-        if !(i.max_force_n.is_finite() && i.max_force_n > 0.0)
-            || !(i.workspace_radius_m.is_finite() && i.workspace_radius_m > 0.0)
-            || !(i.position_resolution_m.is_finite() && i.position_resolution_m >= 0.0)
-        {
+        let positive = |x: Real| x.is_finite() && x > 0.0;
+        let limits_ok = positive(i.max_force_n)
+            && positive(i.workspace_radius_m)
+            && i.position_resolution_m.is_finite()
+            && i.position_resolution_m >= 0.0;
+        if !limits_ok {
             return Err(DeviceOpenError::InvalidParameters(
                 "device limits must be finite and positive".into(),
             ));
@@ -471,11 +473,11 @@ mod tests {
         let s = Script::default_press();
         let rest = s.position(0.0);
         assert!((rest.z - 0.010).abs() < 1e-15);
-        // middle of the hold: 10 mm - 12 mm = -2 mm
-        assert!((s.position(0.6).z + 0.002).abs() < 1e-12);
+        // middle of the hold: 10 mm - 11 mm = -1 mm
+        assert!((s.position(0.6).z + 0.001).abs() < 1e-12);
         // rest phase and the next cycle's start
         assert!((s.position(1.3).z - 0.010).abs() < 1e-12);
-        assert!((s.position(1.5 + 0.6).z + 0.002).abs() < 1e-12);
+        assert!((s.position(1.5 + 0.6).z + 0.001).abs() < 1e-12);
     }
 
     #[test]

@@ -159,6 +159,13 @@ impl ServoStats {
         f64::from_bits(self.max_force_bits.load(Ordering::Relaxed))
     }
 
+    /// Time from the first to the newest tick [s].
+    pub fn achieved_duration_s(&self) -> f64 {
+        let t0 = self.first_tick_ns.load(Ordering::Relaxed);
+        let t1 = self.last_tick_ns.load(Ordering::Relaxed);
+        t1.saturating_sub(t0) as f64 * 1e-9
+    }
+
     /// Achieved rate over the run [Hz] (0 before two ticks).
     pub fn achieved_rate_hz(&self) -> f64 {
         let n = self.ticks.load(Ordering::Relaxed);

@@ -195,12 +195,16 @@ impl<D: HapticDevice, F: ForceStage, K: TickSink> Servo<D, F, K> {
         }
         let period_ns = (1e9 / config.rate_hz).round() as u64;
         let out = StageOutput::new(1, stage.anchor_count(), stage.max_regions());
-        let mut anchors = AnchorFrame::default();
-        anchors.header = Header::for_payload::<AnchorFrame>(config.scene_hash);
-        anchors.anchor_count = stage.anchor_count() as u32;
-        let mut device_frame = DeviceFrame::default();
-        device_frame.header = Header::for_payload::<DeviceFrame>(config.scene_hash);
-        device_frame.tool_count = 1;
+        let anchors = AnchorFrame {
+            header: Header::for_payload::<AnchorFrame>(config.scene_hash),
+            anchor_count: stage.anchor_count() as u32,
+            ..AnchorFrame::default()
+        };
+        let device_frame = DeviceFrame {
+            header: Header::for_payload::<DeviceFrame>(config.scene_hash),
+            tool_count: 1,
+            ..DeviceFrame::default()
+        };
         let tools = [ToolState {
             world_t_tool: config.world_t_device,
             probe: config.probe,

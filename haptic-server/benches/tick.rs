@@ -1,0 +1,123 @@
+//! One full servo tick (read simulated device -> contact -> force -> skeleton -> anchors ->
+//! limit -> write -> hand-off of the frames) for the paper's three objects, and the same loop
+//! body without physics ("empty tick") for comparison.
+//!
+//! Inputs are deterministic: the mock clock advances 1 ms per iteration, so the simulated
+//! PHANTOM plays its press-hold-release (1.5 s cycle) and iterations cycle through free
+//! motion, region formation, holding and release.
+//!
+//! Run: `cargo bench -p haptic-server --bench tick`
+use std::sync::Arc;
+
+use deform_core::contact::{Probe, ToolState};
+use deform_core::mesh::ElasticObject;
+use deform_core::mesh::generators::{
+    HalfShellParameters, HoledCylinderParameters, RingParameters, half_ellipse_shell,
+    holed_cylinder, ring,
+};
+use deform_core::model::ModelParameters;
+use haptic_server::device::{SimulatedDevice, SimulatedParameters};
+use haptic_server::ipc::{HandoffSink, frame_queue};
+use haptic_server::math::{Iso3, Vec3};
+use haptic_server::rt::stats::ServoStats;
+use haptic_server::rt::{MockClock, Servo, ServoConfig};
+use haptic_server::skeleton::{ForceStage, ModelStage, StageOutput};
+
+fn main() {
+    divan::main();
+}
+
+/// The object and where the device origin sits (probe touching the press point).
+fn scene(name: &str) -> (ElasticObject, Iso3) {
+    match name {
+        // S2 ring: top at z = 0.14 m, pressed straight down
+        "ring" => (
+            ring(&RingParameters::default()).unwrap(),
+            Iso3::translation(0.0, 0.0, 0.150),
+        ),
+        // S1 dome: apex at z = 0.10 m, pressed straight down
+        "shell" => (
+            half_ellipse_shell(&HalfShellParameters::default()).unwrap(),
+            Iso3::translation(0.0, 0.0, 0.110),
+        ),
+        // S3 tube: outer wall at x = 0.04 m, mid-height, pressed along -x
+        // (device z rotated onto world x)
+        _ => (
+            holed_cylinder(&HoledCylinderParameters::default()).unwrap(),
+            Iso3::new(
+                Vec3::new(0.050, 0.0, 0.050),
+                Vec3::new(0.0, std::f64::consts::FRAC_PI_2, 0.0),
+            ),
+        ),
+    }
+}
+
+/// A stage with the same shape but no physics: the loop body's own cost.
+struct EmptyStage {
+    anchors: usize,
+}
+
+impl ForceStage for EmptyStage {
+    fn anchor_count(&self) -> usize {
+        self.anchors
+    }
+    fn max_regions(&self) -> usize {
+        8
+    }
+    fn max_tools(&self) -> usize {
+        1
+    }
+    fn step(&mut self, _tools: &[ToolState], out: &mut StageOutput) {
+        out.faults = 0;
+        out.regions.clear();
+    }
+}
+
+#[divan::bench(args = ["ring", "shell", "cylinder"], sample_count = 30, sample_size = 100)]
+fn full_tick(bencher: divan::Bencher, name: &str) {
+    let (object, world_t_device) = scene(name);
+    let stage = ModelStage::new(object, &ModelParameters::default(), 1).unwrap();
+    let device = SimulatedDevice::new(SimulatedParameters::default()).unwrap();
+    let queue = frame_queue();
+    let mut consumer = queue.acquire_consumer().unwrap();
+    let sink = HandoffSink::new(&queue).unwrap();
+    let config = ServoConfig {
+        world_t_device,
+        probe: Probe::Sphere { radius: 0.010 },
+        ..ServoConfig::default()
+    };
+    let mut servo =
+        Servo::new(config, device, stage, sink, Arc::new(ServoStats::default())).unwrap();
+    servo.start().unwrap();
+    let clock = MockClock::new(1_000_000_000);
+    bencher.bench_local(|| {
+        clock.advance(1_000_000);
+        let r = servo.tick(&clock, 0, false);
+        let _ = consumer.pop();
+        divan::black_box(r)
+    });
+}
+
+#[divan::bench(sample_count = 30, sample_size = 100)]
+fn empty_tick(bencher: divan::Bencher) {
+    let device = SimulatedDevice::new(SimulatedParameters::default()).unwrap();
+    let queue = frame_queue();
+    let mut consumer = queue.acquire_consumer().unwrap();
+    let sink = HandoffSink::new(&queue).unwrap();
+    let mut servo = Servo::new(
+        ServoConfig::default(),
+        device,
+        EmptyStage { anchors: 18 },
+        sink,
+        Arc::new(ServoStats::default()),
+    )
+    .unwrap();
+    servo.start().unwrap();
+    let clock = MockClock::new(1_000_000_000);
+    bencher.bench_local(|| {
+        clock.advance(1_000_000);
+        let r = servo.tick(&clock, 0, false);
+        let _ = consumer.pop();
+        divan::black_box(r)
+    });
+}
