@@ -4,7 +4,7 @@
 //!
 //! The rigid tool is an analytic probe (a sphere, or a capsule along the tool's z axis) at the
 //! pose `world_T_tool`. Every surface vertex of the elastic object is tested against the probe's
-//! signed distance function (SDF, negative inside the probe) [our choice, §3.1]:
+//! signed distance function (SDF, negative inside the probe) \[our choice, §3.1\]:
 //!
 //! ```text
 //! sphere:   phi(x) = |x - c| - r                         c = world_T_tool * 0
@@ -20,7 +20,7 @@
 //! the anchors' positions, see `model`].
 //!
 //! A contact **region** is a connected component, over mesh edges, of in-contact vertices of one
-//! tool. For region R with vertex areas w_v, normals n_v, positions x_v (§3.2, [our choice]):
+//! tool. For region R with vertex areas w_v, normals n_v, positions x_v (§3.2, \[our choice\]):
 //!
 //! ```text
 //! A_c = sum w_v                                   contact area [m^2]
@@ -36,7 +36,7 @@
 //! ```
 //!
 //! P and n_c differ from beam-skeleton.md §3.2 (P nearest to the area-weighted centroid, n_c
-//! the area-weighted normal) [our choice, measured]: on the paper's ring a 10 mm sphere
+//! the area-weighted normal) \[our choice, measured\]: on the paper's ring a 10 mm sphere
 //! pressed 2 mm touches only one row of vertices along the ring (9 mm apart), so the centroid
 //! of §3.2 stays on that row while the probe slides, and P and the force direction stick to a
 //! vertex and then jump. The nearest surface point to the probe's core moves continuously with
@@ -46,7 +46,7 @@
 //! ```text
 //! ```
 //!
-//! **Identity over time** [our choice, §3.1]: a component inherits the id of a region of the
+//! **Identity over time** \[our choice, §3.1\]: a component inherits the id of a region of the
 //! previous update that it overlaps (shares vertices with). Previous regions are served in
 //! formation order, oldest first, each taking the unclaimed component that overlaps it most, so a
 //! merge keeps the older id and a split gives the larger part the old id and the rest new ids.
@@ -56,7 +56,7 @@
 //!
 //! # Units and conventions
 //!
-//! SI: [m], [m^2]. Normals are outward unit vectors of the elastic surface.
+//! SI: \[m\], \[m^2\]. Normals are outward unit vectors of the elastic surface.
 //!
 //! # Reference
 //!
@@ -70,15 +70,15 @@ use crate::math::{Iso3, Point3, Real, UnitVec3, Vec3};
 pub enum Probe {
     /// A sphere centred at the tool origin.
     Sphere {
-        /// Radius [m].
+        /// Radius \[m\].
         radius: Real,
     },
     /// A capsule: the points within `radius` of the segment from `-half_length` to
     /// `+half_length` along the tool's z axis.
     Capsule {
-        /// Radius [m].
+        /// Radius \[m\].
         radius: Real,
-        /// Half length of the core segment, along tool z [m].
+        /// Half length of the core segment, along tool z \[m\].
         half_length: Real,
     },
 }
@@ -90,7 +90,7 @@ pub struct ToolState {
     pub world_t_tool: Iso3,
     /// The probe's shape in the tool frame.
     pub probe: Probe,
-    /// Linear velocity of the tool origin [m/s] (carried for damping effects; the quasi-static
+    /// Linear velocity of the tool origin \[m/s\] (carried for damping effects; the quasi-static
     /// model does not use it).
     pub velocity: Vec3,
 }
@@ -98,9 +98,9 @@ pub struct ToolState {
 /// The probe's signed distance at a point and its geometry there.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ProbeDistance {
-    /// Signed distance [m], negative inside the probe.
+    /// Signed distance \[m\], negative inside the probe.
     pub distance: Real,
-    /// Mean curvature of the probe surface at the nearest probe point [1/m]: `1/r` on a sphere
+    /// Mean curvature of the probe surface at the nearest probe point \[1/m\]: `1/r` on a sphere
     /// or a capsule cap, `1/(2r)` on the capsule's cylinder.
     pub curvature: Real,
 }
@@ -120,7 +120,7 @@ impl Probe {
         }
     }
 
-    /// How far the probe reaches from `p` along the unit direction `dir` [m]: the largest
+    /// How far the probe reaches from `p` along the unit direction `dir` \[m\]: the largest
     /// `s >= 0` with `p + s dir` inside the probe (0 if the line misses it). For a contact point
     /// P on the rest surface and `dir = -n_c` this is the indentation depth of the probe
     /// below P. Found by a golden-section search for the deepest point of the (convex) SDF along
@@ -132,9 +132,9 @@ impl Probe {
     /// use deform_core::contact::Probe;
     /// use deform_core::math::{Iso3, Point3, Vec3};
     /// let probe = Probe::Sphere { radius: 0.01 };
-    /// let pose = Iso3::translation(0.0, 0.0, 0.008); // 2 mm below the plane z = 0
+    /// let pose = Iso3::translation(0.0, 0.0, 0.008); // reaches 2 mm below the plane z = 0
     /// let reach = probe.reach(&pose, &Point3::origin(), &-Vec3::z());
-    /// assert!((reach - 0.018).abs() < 1e-12);
+    /// assert!((reach - 0.002).abs() < 1e-12);
     /// assert_eq!(probe.reach(&pose, &Point3::new(1.0, 0.0, 0.0), &-Vec3::z()), 0.0);
     /// ```
     #[must_use]
@@ -182,7 +182,7 @@ impl Probe {
     }
 
     /// The point of the probe's core nearest to `p`: the sphere's centre, or the point of the
-    /// capsule's core segment nearest to `p` [m].
+    /// capsule's core segment nearest to `p` \[m\].
     #[must_use]
     pub fn core_point(&self, world_t_tool: &Iso3, p: &Point3) -> Point3 {
         let c = Point3::from(world_t_tool.translation.vector);
@@ -266,17 +266,17 @@ pub struct ContactRegion {
     pub slot: u16,
     /// Index of the tool that makes this contact.
     pub tool: u16,
-    /// Equivalent contact point P on the rest surface [m].
+    /// Equivalent contact point P on the rest surface \[m\].
     pub point: Point3,
     /// Region normal `n_c` (outward).
     pub normal: UnitVec3,
-    /// Depth `d` [m], > 0.
+    /// Depth `d` \[m\], > 0.
     pub depth: Real,
-    /// Contact area `A_c` [m^2].
+    /// Contact area `A_c` \[m^2\].
     pub area: Real,
-    /// Equivalent radius `a_c` [m].
+    /// Equivalent radius `a_c` \[m\].
     pub radius: Real,
-    /// Probe mean curvature at the deepest vertex [1/m].
+    /// Probe mean curvature at the deepest vertex \[1/m\].
     pub probe_curvature: Real,
     /// Index of the deepest vertex.
     pub deepest_vertex: u32,
@@ -447,7 +447,7 @@ impl ContactTracker {
             .unwrap_or(&[])
     }
 
-    /// Mean edge length of the mesh [m] (the floor of the equivalent radius).
+    /// Mean edge length of the mesh \[m\] (the floor of the equivalent radius).
     #[must_use]
     pub fn mean_edge_length(&self) -> Real {
         self.mean_edge

@@ -2,9 +2,9 @@
 //!
 //! # Model
 //!
-//! The rigid tool presses into the elastic object by the depth `d` (>= 0, [m]) of a contact
+//! The rigid tool presses into the elastic object by the depth `d` (>= 0, \[m\]) of a contact
 //! region. The magnitude of the force between them is a static hardening cubic, the restoring
-//! term of the Duffing equation [L&X via paper]:
+//! term of the Duffing equation \[L&X via paper\]:
 //!
 //! ```text
 //! |F|(d) = k1 d + k3 d^3          (d > 0),     |F|(d) = 0   (d <= 0)
@@ -12,7 +12,7 @@
 //! F_tool   = +|F| n_c              what the user feels (Newton's third law)
 //! ```
 //!
-//! The coefficients are fitted [our choice, beam-skeleton.md §3.3] to the Hertz law of a rigid
+//! The coefficients are fitted \[our choice, beam-skeleton.md §3.3\] to the Hertz law of a rigid
 //! indenter on an elastic half-space, `F_H(d) = c d^(3/2)`:
 //!
 //! ```text
@@ -34,11 +34,11 @@
 //! of `F_H(D)` on `[0, D]`.
 //!
 //! The coefficients are computed once, when a contact region forms, and frozen for the life of
-//! the region, so the force is a smooth function of depth [our choice].
+//! the region, so the force is a smooth function of depth \[our choice\].
 //!
 //! # Units and signs
 //!
-//! SI: depth [m], force [N], moduli [Pa], curvature [1/m]. Curvatures are positive for a
+//! SI: depth \[m\], force \[N\], moduli \[Pa\], curvature \[1/m\]. Curvatures are positive for a
 //! convex surface (sphere: `1/r`), negative for a concave one (the wall of a hole).
 //!
 //! # Reference
@@ -54,7 +54,7 @@ pub enum ForceLawKind {
     /// `|F| = k1 d`: a linear spring fitted to Hertz over the working depth (simpler, softer at
     /// depth).
     Linear,
-    /// `|F| = k1 d + k3 d^3`: the Duffing-type hardening cubic [L&X via paper]. The default,
+    /// `|F| = k1 d + k3 d^3`: the Duffing-type hardening cubic \[L&X via paper\]. The default,
     /// because it is the law the paper names.
     #[default]
     Duffing,
@@ -65,14 +65,14 @@ pub enum ForceLawKind {
 pub enum ForceLaw {
     /// `|F| = k1 d`.
     Linear {
-        /// Linear stiffness [N/m].
+        /// Linear stiffness \[N/m\].
         k1: Real,
     },
     /// `|F| = k1 d + k3 d^3`.
     Duffing {
-        /// Linear stiffness [N/m].
+        /// Linear stiffness \[N/m\].
         k1: Real,
-        /// Cubic hardening coefficient [N/m^3].
+        /// Cubic hardening coefficient \[N/m^3\].
         k3: Real,
     },
 }
@@ -84,15 +84,15 @@ pub enum ForceCalibrateError {
     /// modulus and a Poisson's ratio in (-1, 0.5].
     #[error("effective modulus E* must be finite and > 0")]
     BadModulus,
-    /// The working-depth range `D` is not finite and positive. Fix: pass `D > 0` [m] (the
+    /// The working-depth range `D` is not finite and positive. Fix: pass `D > 0` \[m\] (the
     /// default is 0.3 x wall thickness, or 0.1 x object size for solids).
     #[error("working depth range D must be finite and > 0")]
     BadDepthRange,
-    /// A curvature is not finite. Fix: pass finite curvatures [1/m].
+    /// A curvature is not finite. Fix: pass finite curvatures \[1/m\].
     #[error("curvature must be finite")]
     BadCurvature,
     /// The flat-punch fallback was needed but the contact radius is not finite and positive.
-    /// Fix: pass the equivalent contact radius `a_c > 0` [m].
+    /// Fix: pass the equivalent contact radius `a_c > 0` \[m\].
     #[error("contact radius must be finite and > 0 for the flat-punch fallback")]
     BadContactRadius,
 }
@@ -100,22 +100,22 @@ pub enum ForceCalibrateError {
 /// Inputs of the Hertz calibration of one contact region.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HertzCalibration {
-    /// Effective modulus `E* = E/(1 - mu^2)` [Pa].
+    /// Effective modulus `E* = E/(1 - mu^2)` \[Pa\].
     pub effective_modulus: Real,
-    /// Mean curvature of the elastic surface at the contact point [1/m], convex > 0.
+    /// Mean curvature of the elastic surface at the contact point \[1/m\], convex > 0.
     pub object_curvature: Real,
-    /// Mean curvature of the rigid probe at the contact [1/m] (sphere `1/r`, plane 0).
+    /// Mean curvature of the rigid probe at the contact \[1/m\] (sphere `1/r`, plane 0).
     pub probe_curvature: Real,
-    /// Working-depth range `D` of the least-squares fit [m].
+    /// Working-depth range `D` of the least-squares fit \[m\].
     pub depth_range: Real,
-    /// Equivalent contact radius `a_c` [m], used by the flat-punch fallback.
+    /// Equivalent contact radius `a_c` \[m\], used by the flat-punch fallback.
     pub contact_radius: Real,
-    /// `R_eff` above which the contact counts as flat [m] (the fallback threshold); a value
+    /// `R_eff` above which the contact counts as flat \[m\] (the fallback threshold); a value
     /// much larger than the object, e.g. 1000 x its bounding-box diagonal.
     pub flat_radius: Real,
 }
 
-/// Effective modulus of an elastic body against a rigid one, `E* = E/(1 - mu^2)` [Pa].
+/// Effective modulus of an elastic body against a rigid one, `E* = E/(1 - mu^2)` \[Pa\].
 ///
 /// # Example
 ///
@@ -200,7 +200,7 @@ impl ForceLaw {
         })
     }
 
-    /// Force magnitude `|F|(d)` [N] at depth `d` [m]; 0 for `d <= 0` or a non-finite `d`.
+    /// Force magnitude `|F|(d)` \[N\] at depth `d` \[m\]; 0 for `d <= 0` or a non-finite `d`.
     ///
     /// # Example
     ///
@@ -221,7 +221,7 @@ impl ForceLaw {
         }
     }
 
-    /// Tangent stiffness `d|F|/dd` [N/m] at depth `d` [m]; `k1` at and below 0.
+    /// Tangent stiffness `d|F|/dd` \[N/m\] at depth `d` \[m\]; `k1` at and below 0.
     #[must_use]
     pub fn stiffness(&self, depth: Real) -> Real {
         let d = if depth > 0.0 && depth.is_finite() {

@@ -22,7 +22,7 @@
 //!    force on tool t = -sum_{k of tool t} F_k = sum |F_k| n_c,k  (what the user feels)
 //! ```
 //!
-//! A released region simply drops out of the sum (the material is elastic) [our choice, §3.1].
+//! A released region simply drops out of the sum (the material is elastic) \[our choice, §3.1\].
 //! The force direction `f_k` is frozen with the skeleton, so the anchor forces of region k sum
 //! to `F_k` exactly; the rebuild tolerance bounds how far it lags the current normal.
 //!
@@ -35,7 +35,7 @@
 //!
 //! # Units
 //!
-//! SI: [m], [N], [Pa].
+//! SI: \[m\], \[N\], \[Pa\].
 //!
 //! # Reference
 //!
@@ -74,19 +74,19 @@ impl Default for AnchorChoice {
 pub struct ModelParameters {
     /// The anchors. Default: the anchor module's default selection.
     pub anchors: AnchorChoice,
-    /// Young's modulus `E` [Pa] of the object. Default 3e6 (Table I).
+    /// Young's modulus `E` \[Pa\] of the object. Default 3e6 (Table I).
     pub youngs_modulus: Real,
     /// Poisson's ratio `mu`. Default 0.47 (Table I).
     pub poisson_ratio: Real,
     /// The force law's shape. Default [`ForceLawKind::Duffing`].
     pub force_law: ForceLawKind,
-    /// Working-depth range `D` of the Hertz fit [m]; `None` = 0.3 x minimum wall thickness for
+    /// Working-depth range `D` of the Hertz fit \[m\]; `None` = 0.3 x minimum wall thickness for
     /// an object with a hole, 0.1 x bbox diagonal for a solid (§3.3). Default `None`.
     pub depth_range: Option<Real>,
-    /// Rebuild a region's skeleton when P or an anchor moved more than this [m] since the last
+    /// Rebuild a region's skeleton when P or an anchor moved more than this \[m\] since the last
     /// build. Default 1 mm (a knob of the accuracy study; 0 rebuilds every tick).
     pub rebuild_tolerance: Real,
-    /// `epsilon` of `b = 1/|rho_min| + epsilon` [m]. Default 1 mm (Table I, ring).
+    /// `epsilon` of `b = 1/|rho_min| + epsilon` \[m\]. Default 1 mm (Table I, ring).
     pub epsilon: Real,
     /// Beam width as a fraction of the minimum wall thickness. Default 0.2.
     pub beam_width_fraction: Real,
@@ -208,17 +208,17 @@ pub struct RegionReport {
     pub id: u32,
     /// Index of the tool making the contact.
     pub tool: u16,
-    /// Equivalent contact point P [m] (rest surface).
+    /// Equivalent contact point P \[m\] (rest surface).
     pub point: Point3,
     /// Outward region normal `n_c`.
     pub normal: UnitVec3,
-    /// Depth `d` [m].
+    /// Depth `d` \[m\].
     pub depth: Real,
-    /// Contact area [m^2].
+    /// Contact area \[m^2\].
     pub area: Real,
-    /// Equivalent contact radius `a_c` [m].
+    /// Equivalent contact radius `a_c` \[m\].
     pub radius: Real,
-    /// Force applied BY THE TOOL TO THE OBJECT at P [N] (the tool feels `-force`).
+    /// Force applied BY THE TOOL TO THE OBJECT at P \[N\] (the tool feels `-force`).
     pub force: Vec3,
     /// Whether this step (re)built the region's skeleton.
     pub rebuilt: bool,
@@ -226,7 +226,7 @@ pub struct RegionReport {
 
 impl RegionReport {
     /// The region as a contact influence for the surface interpolation: the dent
-    /// `-d n_c` [m] at P with radius `a_c`.
+    /// `-d n_c` \[m\] at P with radius `a_c`.
     #[must_use]
     pub fn influence(&self) -> crate::interp::ContactInfluence {
         crate::interp::ContactInfluence {
@@ -240,11 +240,11 @@ impl RegionReport {
 /// The output of one step, allocated once by [`StepOutput::new`] and rewritten every step.
 #[derive(Debug, Clone)]
 pub struct StepOutput {
-    /// Force ON each tool [N] (what the user feels), one per tool.
+    /// Force ON each tool \[N\] (what the user feels), one per tool.
     pub tool_forces: Vec<Vec3>,
-    /// Total displacement of each anchor [m].
+    /// Total displacement of each anchor \[m\].
     pub anchor_displacements: Vec<Vec3>,
-    /// Beam force at each anchor, summed over regions [N].
+    /// Beam force at each anchor, summed over regions \[N\].
     pub anchor_forces: Vec<Vec3>,
     /// Active regions in formation order (cleared and refilled within capacity).
     pub regions: Vec<RegionReport>,
@@ -404,7 +404,7 @@ impl BeamSkeletonModel {
         &self.params
     }
 
-    /// The working-depth range `D` of the force calibration [m].
+    /// The working-depth range `D` of the force calibration \[m\].
     #[must_use]
     pub fn depth_range(&self) -> Real {
         self.depth_range

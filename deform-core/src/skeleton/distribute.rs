@@ -4,8 +4,8 @@
 //! # Model
 //!
 //! Every beam `j` of a skeleton shares its loaded end P. Beam `j` contributes a symmetric,
-//! positive semi-definite world-frame stiffness `K_j` (3x3, [N/m]) at P for a point force
-//! without moment. Two splits of the force `F` [N] that the tool applies at P:
+//! positive semi-definite world-frame stiffness `K_j` (3x3, \[N/m\]) at P for a point force
+//! without moment. Two splits of the force `F` \[N\] that the tool applies at P:
 //!
 //! ```text
 //! compatible split (default) [our choice, consistent with the paper's ratio statement]:
@@ -24,7 +24,7 @@
 //! The residual `r` before the correction is reported (`SplitReport::residual`), so a caller can
 //! see how much of `F` the beams could not carry by stiffness.
 //!
-//! Anchor displacement ΔU_j of anchor j [m] (§3.7, the least-sourced step):
+//! Anchor displacement ΔU_j of anchor j \[m\] (§3.7, the least-sourced step):
 //!
 //! ```text
 //! (A) depth share [our choice, default]:  dU_j = gamma d F^j/|F|,  clamped to |dU_j| <= d
@@ -39,7 +39,7 @@
 //!
 //! # Units
 //!
-//! Stiffness [N/m], force [N], displacement [m].
+//! Stiffness \[N/m\], force \[N\], displacement \[m\].
 //!
 //! # Reference
 //!
@@ -54,11 +54,11 @@ pub const PINV_RELATIVE_TOLERANCE: Real = 1.0e-10;
 /// What a split reports besides the beam forces.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct SplitReport {
-    /// `|F - sum_j F^j|` [N] before any correction: the part of `F` the beam stiffnesses could
+    /// `|F - sum_j F^j|` \[N\] before any correction: the part of `F` the beam stiffnesses could
     /// not carry (compatible split: outside `range(K_tot)`; ratio split: the least-squares
     /// residual, which stays in the result).
     pub residual: Real,
-    /// The shared end displacement `u_s = K_tot^+ F` [m] of the compatible split (zero for the
+    /// The shared end displacement `u_s = K_tot^+ F` \[m\] of the compatible split (zero for the
     /// ratio split).
     pub end_displacement: Vec3,
     /// Rank of `K_tot` (0..=3) as seen by the pseudo-inverse.
@@ -159,7 +159,7 @@ pub fn compatible_split(stiffness: &[Mat3], force: &Vec3, out: &mut [Vec3]) -> S
 /// Paper-literal ratio split: trial forces `F~^j = K_j delta`, rescaled by the least-squares
 /// factor so that their sum is as close to `force` as their fixed ratios allow.
 ///
-/// `delta` is the known contact displacement `-d n_c` [m] (any nonzero multiple gives the same
+/// `delta` is the known contact displacement `-d n_c` \[m\] (any nonzero multiple gives the same
 /// result). The residual `|F - s sum F~|` stays in the result and is reported.
 ///
 /// Allocation-free.
@@ -206,7 +206,7 @@ pub fn ratio_split(
 /// Rule (A), depth share: the displacement of an anchor per unit depth, `gamma F^j/|F|`,
 /// clamped to norm <= 1 (so that `|dU_j| <= d`).
 ///
-/// `force_share` is `F^j/|F|` (dimensionless). Returns the gain [m/m]; multiply by the depth.
+/// `force_share` is `F^j/|F|` (dimensionless). Returns the gain \[m/m\]; multiply by the depth.
 ///
 /// # Example
 ///

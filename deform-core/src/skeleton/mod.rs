@@ -8,7 +8,7 @@
 //! equivalent contact radius `a_c`, the unit direction `f` of the force that the tool applies
 //! to the object (frictionless contact: `f = -n_P`), and the current anchor positions `A_j`.
 //!
-//! **Admissible anchors** (§3.4 item 7) [our choice]: `|A_j - P| >= L_min`,
+//! **Admissible anchors** (§3.4 item 7) \[our choice\]: `|A_j - P| >= L_min`,
 //! `L_min = max(3 a_c, min_length_fraction x bbox diagonal)`. A very short beam is nearly
 //! rigid and would take the whole load.
 //!
@@ -46,7 +46,7 @@
 //! ```
 //!
 //! The straight beams use the same rectangular section `w x h_z`, `I = h_z w^3/12`, so
-//! straight and circular beams of one skeleton have consistent stiffnesses [our choice].
+//! straight and circular beams of one skeleton have consistent stiffnesses \[our choice\].
 //!
 //! **Split and anchor motion**: see [`distribute`]. The compatible split (default) or the
 //! paper-literal ratio split gives `F^j` for a unit force along `f`; anchor rule (A) gives the
@@ -59,7 +59,7 @@
 //!            pointing back to P (the same arc, clamped at P, loaded at A)  [our choice]
 //! ```
 //!
-//! **Linearity** [paper: the elastic solution is linear]: at a fixed P the skeleton is built
+//! **Linearity** \[paper: the elastic solution is linear\]: at a fixed P the skeleton is built
 //! once; each tick scales the per-anchor gains by the current force magnitude (and depth):
 //!
 //! ```text
@@ -70,7 +70,7 @@
 //!
 //! # Units
 //!
-//! SI: [m], [N], [Pa], stiffness [N/m], compliance [m/N].
+//! SI: \[m\], \[N\], \[Pa\], stiffness \[N/m\], compliance \[m/N\].
 //!
 //! # Reference
 //!
@@ -87,7 +87,7 @@ use distribute::SplitReport;
 /// How the contact force is split over the beams (§3.6).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Distribution {
-    /// Compatible parallel split `F^j = K_j K_tot^+ F` [our choice]: the beam forces sum to F
+    /// Compatible parallel split `F^j = K_j K_tot^+ F` \[our choice\]: the beam forces sum to F
     /// and every beam shares the displacement of the common end. The default, because it is
     /// the only split that satisfies both of the paper's statements.
     #[default]
@@ -100,10 +100,10 @@ pub enum Distribution {
 /// How the anchors move (§3.7).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum AnchorRule {
-    /// Rule (A): `dU_j = gamma d F^j/|F|`, `|dU_j| <= d` [our choice]. Bounded by the depth,
+    /// Rule (A): `dU_j = gamma d F^j/|F|`, `|dU_j| <= d` \[our choice\]. Bounded by the depth,
     /// independent of the beam section.
     DepthShare {
-        /// Share factor `gamma` in [0, 1].
+        /// Share factor `gamma` in \[0, 1\].
         gamma: Real,
     },
     /// Rule (C): `dU_j = C_j^A F^j`, the released-end elastic motion [our choice, the closest
@@ -122,14 +122,14 @@ impl Default for AnchorRule {
 /// Every knob of skeleton building.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SkeletonParameters {
-    /// Young's modulus `E` [Pa]. Default 3e6 (Table I, rubber).
+    /// Young's modulus `E` \[Pa\]. Default 3e6 (Table I, rubber).
     pub youngs_modulus: Real,
     /// Poisson's ratio `mu`. Default 0.47 (Table I).
     pub poisson_ratio: Real,
-    /// `epsilon` of `b = 1/|rho_min| + epsilon` [m]. Default 1 mm (Table I: 0.5-1 mm).
+    /// `epsilon` of `b = 1/|rho_min| + epsilon` \[m\]. Default 1 mm (Table I: 0.5-1 mm).
     pub epsilon: Real,
     /// Beam width as a fraction of the minimum wall thickness, `w = f t_min`. Default 0.2
-    /// ("much smaller than the minimum thickness" [paper]).
+    /// ("much smaller than the minimum thickness" \[paper\]).
     pub width_fraction: Real,
     /// Build circular beams where the segment P-A leaves the object. Default true (off: every
     /// beam is straight, the Luo & Xiao base model).
@@ -176,7 +176,7 @@ impl Default for SkeletonParameters {
 pub enum SkeletonBuildError {
     /// A parameter is out of range; the payload names it. Fix: `E > 0`, `mu` in (-1, 0.5),
     /// `epsilon >= 0`, `width_fraction` in (0, 1), `flat_ratio > 1`, `min_length_fraction >= 0`,
-    /// `curvature_span_edges > 0`, `gamma` in [0, 1], all finite.
+    /// `curvature_span_edges > 0`, `gamma` in \[0, 1\], all finite.
     #[error("skeleton parameter `{0}` is out of range")]
     BadParameter(&'static str),
     /// No anchors. Fix: select at least one anchor.
@@ -199,16 +199,16 @@ pub enum SkeletonFormError {
     /// Fix: pass a point of the surface (the contact module projects P onto it).
     #[error("contact point is {distance} m from the surface (tolerance {tolerance} m)")]
     ContactOffSurface {
-        /// Distance from the surface [m] (negative inside).
+        /// Distance from the surface \[m\] (negative inside).
         distance: Real,
-        /// The accepted tolerance [m].
+        /// The accepted tolerance \[m\].
         tolerance: Real,
     },
     /// No anchor is at least `L_min` away from P. Fix: more or better spread anchors, or a
     /// smaller `min_length_fraction`.
     #[error("no admissible anchor: every anchor is closer than L_min = {l_min} m")]
     NoAdmissibleAnchor {
-        /// The exclusion radius [m].
+        /// The exclusion radius \[m\].
         l_min: Real,
     },
     /// The anchor arrays do not match the builder's anchor count. Fix: pass one position and
@@ -259,17 +259,17 @@ pub struct BeamReport {
     pub kind: BeamKind,
     /// Why a beam is straight (diagnostics of the degenerate cases).
     pub straight_reason: StraightReason,
-    /// Chord length `|A - P|` [m].
+    /// Chord length `|A - P|` \[m\].
     pub chord: Real,
-    /// Outer radius `b` [m] (circular), 0 otherwise.
+    /// Outer radius `b` \[m\] (circular), 0 otherwise.
     pub radius: Real,
-    /// Arc span `alpha` [rad] (circular), 0 otherwise.
+    /// Arc span `alpha` \[rad\] (circular), 0 otherwise.
     pub span: Real,
-    /// Centre `C` [m] (circular), origin otherwise.
+    /// Centre `C` \[m\] (circular), origin otherwise.
     pub centre: Point3,
-    /// World-frame stiffness at P [N/m].
+    /// World-frame stiffness at P \[N/m\].
     pub stiffness: Mat3,
-    /// World-frame released-end compliance at the anchor [m/N] (rule C).
+    /// World-frame released-end compliance at the anchor \[m/N\] (rule C).
     pub release_compliance: Mat3,
 }
 
@@ -321,7 +321,7 @@ impl Skeleton {
         self.valid
     }
 
-    /// The contact point P it was built at [m].
+    /// The contact point P it was built at \[m\].
     #[must_use]
     pub fn point(&self) -> Point3 {
         self.point
@@ -339,14 +339,14 @@ impl Skeleton {
         &self.beams
     }
 
-    /// Anchor force per newton of contact force, `g_j = F^j/|F|` [N/N], one per anchor.
+    /// Anchor force per newton of contact force, `g_j = F^j/|F|` \[N/N\], one per anchor.
     #[must_use]
     pub fn force_gains(&self) -> &[Vec3] {
         &self.force_gain
     }
 
-    /// Anchor displacement gain, one per anchor: per metre of depth [m/m] under rule (A), per
-    /// newton [m/N] under rule (C) (see [`Skeleton::anchor_rule`]).
+    /// Anchor displacement gain, one per anchor: per metre of depth \[m/m\] under rule (A), per
+    /// newton \[m/N\] under rule (C) (see [`Skeleton::anchor_rule`]).
     #[must_use]
     pub fn displacement_gains(&self) -> &[Vec3] {
         &self.displacement_gain
@@ -358,13 +358,13 @@ impl Skeleton {
         self.rule
     }
 
-    /// The split's report for a unit force (residual [N/N], shared end displacement [m/N]).
+    /// The split's report for a unit force (residual \[N/N\], shared end displacement \[m/N\]).
     #[must_use]
     pub fn split_report(&self) -> SplitReport {
         self.report
     }
 
-    /// Anchor `j`'s displacement [m] for force magnitude `force` [N] and depth `depth` [m].
+    /// Anchor `j`'s displacement \[m\] for force magnitude `force` \[N\] and depth `depth` \[m\].
     #[must_use]
     pub fn anchor_displacement(&self, j: usize, force: Real, depth: Real) -> Vec3 {
         let g = self.displacement_gain.get(j).copied().unwrap_or_default();
@@ -378,13 +378,13 @@ impl Skeleton {
 /// The contact geometry a skeleton is built from.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SkeletonInput {
-    /// Contact point P on the rest surface [m].
+    /// Contact point P on the rest surface \[m\].
     pub point: Point3,
     /// Outward normal at P.
     pub normal: UnitVec3,
     /// Unit direction of the force the tool applies to the object (`-normal` without friction).
     pub direction: UnitVec3,
-    /// Equivalent contact radius `a_c` [m].
+    /// Equivalent contact radius `a_c` \[m\].
     pub radius: Real,
 }
 
@@ -485,13 +485,13 @@ impl SkeletonBuilder {
         &self.params
     }
 
-    /// Beam width `w` [m] (also the out-of-plane depth `h_z`).
+    /// Beam width `w` \[m\] (also the out-of-plane depth `h_z`).
     #[must_use]
     pub fn beam_width(&self) -> Real {
         self.width
     }
 
-    /// `L_min` for a contact of equivalent radius `radius` [m].
+    /// `L_min` for a contact of equivalent radius `radius` \[m\].
     #[must_use]
     pub fn min_length(&self, radius: Real) -> Real {
         (3.0 * radius).max(self.l_min_fixed)
@@ -614,7 +614,7 @@ impl SkeletonBuilder {
 
     /// The unit normal of the beam plane: `e x f`, else `e x n_P`, else `e x n_A`, else the
     /// bounding-box axis (thinnest first) most nearly perpendicular to `e` (for a ring pressed
-    /// towards its opposite side this is the ring's own plane) [our choice].
+    /// towards its opposite side this is the ring's own plane) \[our choice\].
     fn beam_plane(
         &self,
         e: &Vec3,
@@ -783,7 +783,7 @@ mod beam_models {
     };
     use crate::math::{Mat2, Mat3, Real, UnitVec3};
 
-    /// World-frame stiffness at P [N/m] of a straight bending-only cantilever clamped at the
+    /// World-frame stiffness at P \[N/m\] of a straight bending-only cantilever clamped at the
     /// anchor, rectangular section `width x depth` (`I = depth width^3 / 12`), along `axis`;
     /// `None` if the beam kernel rejects the geometry.
     pub(super) fn straight_stiffness(
@@ -810,7 +810,7 @@ mod beam_models {
             .map(|b| b.end_stiffness(axis))
     }
 
-    /// Physical P-end compliance [m/N] in (e1 = e_r, e2 = e_theta towards the clamp), i.e. the
+    /// Physical P-end compliance \[m/N\] in (e1 = e_r, e2 = e_theta towards the clamp), i.e. the
     /// displacement per force along +e1, +e2 (the beam kernel's work-conjugate compliance,
     /// whose basis (-e_r, -e_theta) gives the same matrix), of a circular cantilever of outer
     /// radius `b`, width `width`, out-of-plane depth `depth` and span `span`, the tangential
