@@ -6,6 +6,7 @@
 //! `H = c / a^2`; cylinder wall `H = 1/(2r)`), all classical differential geometry.
 
 use std::f64::consts::PI;
+use std::sync::OnceLock;
 
 use deform_core::math::{Point3, Real, UnitVec3, Vec3};
 use deform_core::mesh::generators::{
@@ -15,17 +16,33 @@ use deform_core::mesh::generators::{
 use deform_core::mesh::io::{self, MeshLoadError};
 use deform_core::mesh::{ElasticObject, MeshBuildError, SurfaceKind, TriMesh};
 
-fn shell() -> ElasticObject {
-    generators::half_ellipse_shell(&HalfShellParameters::default()).unwrap()
+fn cached(
+    cell: &'static OnceLock<ElasticObject>,
+    make: fn() -> ElasticObject,
+) -> &'static ElasticObject {
+    cell.get_or_init(make)
 }
-fn ring() -> ElasticObject {
-    generators::ring(&RingParameters::default()).unwrap()
+fn shell() -> &'static ElasticObject {
+    static C: OnceLock<ElasticObject> = OnceLock::new();
+    cached(&C, || {
+        generators::half_ellipse_shell(&HalfShellParameters::default()).unwrap()
+    })
 }
-fn cylinder() -> ElasticObject {
-    generators::holed_cylinder(&HoledCylinderParameters::default()).unwrap()
+fn ring() -> &'static ElasticObject {
+    static C: OnceLock<ElasticObject> = OnceLock::new();
+    cached(&C, || generators::ring(&RingParameters::default()).unwrap())
 }
-fn ellipsoid() -> ElasticObject {
-    generators::ellipsoid(&EllipsoidParameters::default()).unwrap()
+fn cylinder() -> &'static ElasticObject {
+    static C: OnceLock<ElasticObject> = OnceLock::new();
+    cached(&C, || {
+        generators::holed_cylinder(&HoledCylinderParameters::default()).unwrap()
+    })
+}
+fn ellipsoid() -> &'static ElasticObject {
+    static C: OnceLock<ElasticObject> = OnceLock::new();
+    cached(&C, || {
+        generators::ellipsoid(&EllipsoidParameters::default()).unwrap()
+    })
 }
 fn sphere(radius: Real, lon: u32, lat: u32) -> ElasticObject {
     generators::ellipsoid(&EllipsoidParameters {
