@@ -318,6 +318,8 @@ pub struct CurvedBeam {
     mu: Real,
     /// Tip compliance of the configured model, clamp and arm \[m/N\].
     compliance: Mat2,
+    /// The same at the load point (ρ, 0) for arm Outer (= `compliance` otherwise) [m/N].
+    load_point: Mat2,
     /// Tip displacement per unit couple \[m/(N·m)\] of the configured model.
     couple: Vec2,
     /// Exact-field constants.
@@ -359,6 +361,7 @@ impl CurvedBeam {
             e,
             mu,
             compliance: Mat2::zeros(),
+            load_point: Mat2::zeros(),
             couple: Vec2::zeros(),
             field: field_constants(r, z, alpha, e, mu),
         };
@@ -368,6 +371,11 @@ impl CurvedBeam {
         };
         beam.compliance = compliance;
         beam.couple = couple;
+        beam.load_point = compliance
+            + match p.model {
+                CurvedModel::Exact => beam.exact_load_point_offset(),
+                CurvedModel::Thin => beam.thin_load_point_offset(),
+            };
         let field_ok = [
             beam.field.k1,
             beam.field.l1,
@@ -381,7 +389,10 @@ impl CurvedBeam {
         ]
         .iter()
         .all(|x| x.is_finite());
-        if !(compliance.iter().all(|x| x.is_finite()) && couple.iter().all(|x| x.is_finite())) {
+        if !(compliance.iter().all(|x| x.is_finite())
+            && couple.iter().all(|x| x.is_finite())
+            && beam.load_point.iter().all(|x| x.is_finite()))
+        {
             return Err(BeamBuildError::NotRepresentable {
                 quantity: "end compliance",
             });
@@ -482,12 +493,37 @@ impl CurvedBeam {
         self.couple
     }
 
-    /// The work-conjugate compliance −C \[m/N\]: displacement along (−e_r, −e_θ) per force along
-    /// (−e_r, −e_θ). Symmetric for the thin model; nearly symmetric for the exact one with arm
-    /// [`TangentialArm::Mid`] or [`TangentialArm::Outer`] (see the module docs of
-    /// [`crate::beam`]); its symmetric part is positive definite.
+    /// −C \[m/N\]: displacement at r0 along (−e_r, −e_θ) per force along (−e_r, −e_θ).
+    /// Work-conjugate only when the force acts at r0 ([`TangentialArm::Mid`]): then it is
+    /// exactly symmetric for the thin model and nearly symmetric for the exact one (see
+    /// [`crate::beam`]), with a positive definite symmetric part. With arm Outer the force
+    /// acts at b but the displacement is taken at r0, and this matrix is far from symmetric
+    /// (|C12 − C21|/√|C11 C22| up to 75-140 %): a skeleton loading the outer fibre must use
+    /// [`Self::load_point_conjugate_compliance`] instead.
     pub fn conjugate_compliance(&self) -> Mat2 {
         -self.compliance
+    }
+
+    /// The 2x2 compliance at the load point \[m/N\]: (u, v) at (ρ, 0) per (F1, F2), ρ the arm
+    /// radius, for arm [`TangentialArm::Outer`] (the contact point P on the outer fibre); for
+    /// arms Mid and Centre it is [`Self::end_compliance`] (displacement at r0). With arm
+    /// Outer this is the P-end compliance of the paper's construction: the displacement of
+    /// the point where the force acts, so its negative ([`Self::load_point_conjugate_compliance`])
+    /// is work-conjugate, nearly symmetric (exact) or exactly symmetric (thin), and definite.
+    ///
+    /// The difference from [`Self::end_compliance`] is the relative motion of the end face
+    /// from r0 to b (its shear warping and the section rotation times h/2), evaluated from the
+    /// exact field on the face θ = 0 (no span cancellation) or, for the thin model, as
+    /// ψ (b − r0) with ψ the section rotation.
+    pub fn load_point_compliance(&self) -> Mat2 {
+        self.load_point
+    }
+
+    /// The work-conjugate load-point compliance −C_P \[m/N\] (see
+    /// [`Self::load_point_compliance`]): what a skeleton should symmetrise and invert for a
+    /// force applied on the outer fibre.
+    pub fn load_point_conjugate_compliance(&self) -> Mat2 {
+        -self.load_point
     }
 
     /// The end stiffness C⁻¹ \[N/m\]: (F1, F2) per unit (u, v). `None` if C is exactly
@@ -693,6 +729,60 @@ impl CurvedBeam {
         };
         let c = Mat2::new(u1 * scale_f, u12, v1 * scale_f, v2 * scale_f - rho * vm);
         (c, Vec2::new(um, vm))
+    }
+
+    /// Exact: (u, v)(ρ, 0) − (u, v)(r0, 0) per (F1, F2 at ρ) for arm Outer, zero otherwise.
+    fn exact_load_point_offset(&self) -> Mat2 {
+        if self.params.arm != TangentialArm::Outer {
+            return Mat2::zeros();
+        }
+        let (z, e, mu) = (self.z, self.e, self.mu);
+        let big_r = self.params.mid_radius;
+        let tz = self.params.thickness;
+        let fl = &self.field;
+        let kappa = self.params.clamp.kappa();
+        let z2 = z * z;
+        let dr = z * big_r;
+        let rho = big_r + dr;
+        let ell = z.ln_1p();
+        // ρ̂² − 1 and 1/ρ̂² − 1 at ρ̂ = 1 + z.
+        let sq_m1 = z * (2.0 + z);
+        let inv_sq_m1 = -sq_m1 / ((1.0 + z) * (1.0 + z));
+        let br2 = -(1.0 - z2) * (1.0 - z2) * fl.inv_n / 8.0;
+        let ar2 = fl.inv_n / 8.0;
+        let d = fl.d;
+        let dq = (5.0 + mu) * ar2 * sq_m1 + (1.0 + mu) * br2 * inv_sq_m1 - (1.0 - mu) * d * ell;
+        let dp =
+            (1.0 - 3.0 * mu) * ar2 * sq_m1 + (1.0 + mu) * br2 * inv_sq_m1 + (1.0 - mu) * d * ell;
+        let dv1 = -dq / e + (fl.h1 + kappa * fl.gamma1) * dr;
+        let du2 = -dp / e;
+        let dv2 = (fl.h2 + kappa * fl.gamma2) * dr;
+        let du_m = (-(1.0 + mu) * fl.am * (-z / (big_r * (1.0 + z)))
+            + 2.0 * (1.0 - mu) * fl.bm * rho * ell
+            - (1.0 + mu) * fl.bm * dr
+            + 2.0 * (1.0 - mu) * fl.cm * dr)
+            / e;
+        let dv_m = fl.hm * dr;
+        Mat2::new(0.0, du2 - rho * du_m, dv1, dv2 - rho * dv_m) / tz
+    }
+
+    /// Thin: ψ (ρ − r0) added to v for arm Outer (the section is rigid), zero otherwise.
+    fn thin_load_point_offset(&self) -> Mat2 {
+        if self.params.arm != TangentialArm::Outer {
+            return Mat2::zeros();
+        }
+        let (z, e) = (self.z, self.e);
+        let alpha = self.params.span;
+        let big_r = self.params.mid_radius;
+        let tz = self.params.thickness;
+        let k = 3.0 / (2.0 * e * tz * z * z * z);
+        let s = (0.5 * alpha).sin();
+        // ψ = (R/EI) ∫ m dφ: per F1 −2S₂ k/R, per centroid F2 −(α − sin α) k/R, per M α k/R².
+        let psi_f1 = -2.0 * s * s * k / big_r;
+        // Force at b = centroid force + couple −z R F2.
+        let psi_f2 = (-x_minus_sin(alpha) - z * alpha) * k / big_r;
+        let dr = z * big_r;
+        Mat2::new(0.0, 0.0, psi_f1 * dr, psi_f2 * dr)
     }
 
     /// Thin-beam (Castigliano, bending only) tip compliance and couple column.

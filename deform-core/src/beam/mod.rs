@@ -108,16 +108,22 @@
 //! deviates from the exact one by ≈ (3/20)(h/R)² for long bars, more for short arcs
 //! (curved-beam.md (d), reproduced by the tests).
 //!
-//! Reciprocity: the work-conjugate compliance with the arm at r0 ([`TangentialArm::Mid`]) is
-//! exactly symmetric for the thin model and nearly symmetric for the exact one (the point
-//! clamp is not a reciprocal support): measured max over 205 spans in (0, 2π) of
-//! |C12 − C21|/√|C11 C22| = 3.68 % at t = (b−a)/a = 0.5, 2.03 % at 0.2, 1.18 % at 0.1,
-//! 0.141 % at 0.01 (reference: ≤ 3.7 % for t ≤ 0.5). Symmetrise before inverting.
-//! Its symmetric part is positive definite for every span in (0, 2π) for the exact model
-//! with arm Mid or Outer and the thin model with arm Mid. The thin model with arm Outer is
-//! not work-conjugate (load at b, displacement at r0, no axial flexibility) and is
-//! indefinite for short thin bars (e.g. h/R = 1e-3, α = 0.03): use the exact model or arm
-//! Mid where a stiffness is needed.
+//! Reciprocity. The work-conjugate compliance needs the displacement of the point where the
+//! force acts:
+//!
+//! * arm Mid, [`CurvedBeam::conjugate_compliance`] (force and displacement at r0): exactly
+//!   symmetric for the thin model; for the exact one (the point clamp is not a reciprocal
+//!   support) the measured max over 205 spans in (0, 2π) of |C12 − C21|/√|C11 C22| is
+//!   3.68 % at t = (b−a)/a = 0.5, 2.03 % at 0.2, 1.18 % at 0.1, 0.141 % at 0.01 (reference:
+//!   ≤ 3.7 % for t ≤ 0.5). Symmetric part positive definite for every span, both models.
+//! * arm Outer, [`CurvedBeam::load_point_conjugate_compliance`] (force and displacement at
+//!   the contact point (b, 0)): exactly symmetric and definite for the thin model; for the
+//!   exact one, over spans with L/h ≥ 4, asymmetry ≤ 1.28 % (t = 0.5), 0.47 % (0.1),
+//!   0.053 % (0.01); definite for L/h ≥ 0.5 (indefinite only below L/h ≈ 0.24).
+//! * arm Outer with the displacement at r0 ([`CurvedBeam::conjugate_compliance`]) is not
+//!   work-conjugate: asymmetric by 75-140 %, and for the thin model indefinite at short spans.
+//!   Do not symmetrise and invert it; use the load-point form. Symmetrise (C+Cᵀ)/2 before
+//!   inverting in every case.
 //!
 //! # Range of validity
 //!

@@ -597,3 +597,93 @@ fn thin_model_ignores_the_clamp_variant_and_exact_variants_differ_by_a_rigid_rot
             < 1e-15
     );
 }
+
+#[test]
+fn load_point_compliance_is_the_field_at_the_outer_fibre() {
+    // Exact: (u, v)(b, 0) per unit F1 and per unit F2 at b, from the full field.
+    for clamp in CLAMPS {
+        for t in [0.01, 0.1, 0.5] {
+            for span in [0.5, FRAC_PI_2, 3.0, 5.5] {
+                let beam = curved(1.0, 1.0 + t, span, clamp, Outer, Exact);
+                let cp = beam.load_point_compliance();
+                let b = beam.outer_radius();
+                let f1 = beam.displacement(
+                    b,
+                    0.0,
+                    &EndLoad {
+                        radial: 1.0,
+                        ..Default::default()
+                    },
+                );
+                let f2 = beam.displacement(
+                    b,
+                    0.0,
+                    &EndLoad {
+                        tangential: 1.0,
+                        ..Default::default()
+                    },
+                );
+                let field = nalgebra::Matrix2::new(f1.x, f2.x, f1.y, f2.y);
+                let err = (cp - field).abs().max() / field.abs().max();
+                assert!(err < 1e-10, "{clamp:?} t {t} span {span}: {err:e}");
+            }
+        }
+    }
+    // Mid and Centre: the load point is taken at r0.
+    for arm in [Mid, Centre] {
+        for model in [Exact, Thin] {
+            let beam = curved(1.0, 1.1, 2.0, Clamp::Radial, arm, model);
+            assert_eq!(beam.load_point_compliance(), beam.end_compliance());
+        }
+    }
+}
+
+#[test]
+fn load_point_conjugate_compliance_is_symmetric_and_definite_with_the_outer_arm() {
+    // Thin: exactly symmetric (Castigliano) and definite for every span. Exact: nearly
+    // symmetric; measured worst |C12 − C21|/sqrt|C11 C22| over the 205-span grid with
+    // L/h ≥ 4: 1.28 % (t = 0.5), 0.74 % (0.2), 0.47 % (0.1), 0.053 % (0.01), 0.0067 % (1e-4)
+    // (bounds ≈ 1.2x). Definite for L/h ≥ 0.5 (measured: indefinite only below L/h ≈ 0.24,
+    // far outside the validity of any beam model).
+    for (t, bound) in [
+        (0.5, 0.0154),
+        (0.2, 0.0089),
+        (0.1, 0.0057),
+        (0.01, 6.5e-4),
+        (1e-4, 8.1e-5),
+    ] {
+        let mut worst: f64 = 0.0;
+        for span in span_grid() {
+            let thin = curved(1.0, 1.0 + t, span, Clamp::Radial, Outer, Thin);
+            let c = thin.load_point_conjugate_compliance();
+            assert!(
+                asymmetry(&c) < 1e-12,
+                "thin t {t} span {span}: {:e}",
+                asymmetry(&c)
+            );
+            let s = (c + c.transpose()) * 0.5;
+            assert!(
+                s[(0, 0)] > 0.0 && s.determinant() > 0.0,
+                "thin t {t} span {span}"
+            );
+            for clamp in CLAMPS {
+                let beam = curved(1.0, 1.0 + t, span, clamp, Outer, Exact);
+                let c = beam.load_point_conjugate_compliance();
+                if beam.slenderness() >= 0.5 {
+                    let s = (c + c.transpose()) * 0.5;
+                    assert!(
+                        s[(0, 0)] > 0.0 && s.determinant() > 0.0,
+                        "{clamp:?} t {t} span {span}"
+                    );
+                }
+                if clamp == Clamp::Radial && beam.slenderness() >= 4.0 {
+                    worst = worst.max(asymmetry(&c));
+                }
+            }
+        }
+        assert!(
+            worst <= bound,
+            "t {t}: worst asymmetry {worst:e} > {bound:e}"
+        );
+    }
+}
