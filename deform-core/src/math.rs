@@ -9,7 +9,7 @@ pub type Real = f64;
 pub type Vec2 = nalgebra::Vector2<Real>;
 /// A 3-vector (displacements, forces, directions).
 pub type Vec3 = nalgebra::Vector3<Real>;
-/// A point in 3-space [m].
+/// A point in 3-space \[m\].
 pub type Point3 = nalgebra::Point3<Real>;
 /// A unit 3-vector (axes, normals).
 pub type UnitVec3 = nalgebra::Unit<Vec3>;

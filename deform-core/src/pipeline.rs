@@ -17,8 +17,8 @@
 //! worker frame = interpolation with the falloff chosen at load ([log_falloff] or linear ratio)
 //! ```
 //!
-//! Signs: `F_t` is the force ON tool t (what the user feels) [N]; `v_t` the tool velocity
-//! [m/s]; `n_k` the outward surface normal of region k; `P_k` its contact point; `c_t` the
+//! Signs: `F_t` is the force ON tool t (what the user feels) \[N\]; `v_t` the tool velocity
+//! \[m/s\]; `n_k` the outward surface normal of region k; `P_k` its contact point; `c_t` the
 //! tool centre. Damping opposes approach only while the tool moves into the surface
 //! (v . n < 0) - the elastic object does not pull [our choice]. Friction uses a smoothed
 //! Coulomb law, `|F_f| = mu |F_n| min(1, |v_s|/v_eps)`, v_eps = 1 mm/s, so a resting tool feels
@@ -32,7 +32,7 @@ use crate::model::{BeamSkeletonModel, StepOutput};
 use crate::scene::EffectSpec;
 use crate::skeleton::BeamKind;
 
-/// Smoothing speed of the friction law [m/s].
+/// Smoothing speed of the friction law \[m/s\].
 const FRICTION_SMOOTHING_SPEED: Real = 1.0e-3;
 
 /// What a force stage sees and may change.
@@ -41,7 +41,7 @@ pub struct ForceContext<'a> {
     pub tools: &'a [ToolState],
     /// The model's output of this tick (regions, forces); stages add to `tool_forces`.
     pub out: &'a mut StepOutput,
-    /// Torque ON each tool about its centre [N m] (zero unless the torque effect is on).
+    /// Torque ON each tool about its centre \[N m\] (zero unless the torque effect is on).
     pub tool_torques: &'a mut [Vec3],
 }
 
@@ -55,7 +55,7 @@ pub trait ForceStage: Send {
 
 /// Viscous contact damping along each region's normal.
 struct ContactDamping {
-    /// Damping coefficient c [N s/m].
+    /// Damping coefficient c \[N s/m\].
     coefficient: Real,
 }
 
@@ -79,7 +79,7 @@ impl ForceStage for ContactDamping {
 
 /// Smoothed Coulomb friction against the tool's sliding velocity.
 struct Friction {
-    /// Coefficient mu [-].
+    /// Coefficient mu \[-\].
     coefficient: Real,
 }
 
@@ -149,9 +149,9 @@ pub struct BeamsBuilt {
 /// Coefficients of the optional force effects.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EffectCoefficients {
-    /// Contact damping [N s/m].
+    /// Contact damping \[N s/m\].
     pub damping: Real,
-    /// Coulomb friction coefficient [-].
+    /// Coulomb friction coefficient \[-\].
     pub friction: Real,
 }
 

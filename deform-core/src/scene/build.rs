@@ -242,7 +242,7 @@ impl Scene {
             .collect()
     }
 
-    /// The scripted position [m] of tool `i` at time `t` [s]: its own motion, or the device's
+    /// The scripted position \[m\] of tool `i` at time `t` \[s\]: its own motion, or the device's
     /// for a device-driven tool (`None` when the device plays no script, e.g. a real PHANTOM).
     pub fn scripted_tool_position(&self, i: usize, t: Real) -> Option<[Real; 3]> {
         let tool = self.tools.get(i)?;
@@ -315,7 +315,7 @@ impl HeadlessRun {
         })
     }
 
-    /// Moves every tool to its scripted position at time `t` [s] and steps the model once.
+    /// Moves every tool to its scripted position at time `t` \[s\] and steps the model once.
     /// Tools without a script (a device-driven tool on a real device) stay where they are.
     pub fn step_to(&mut self, t: Real) {
         let dt = t - self.time;
@@ -336,7 +336,7 @@ impl HeadlessRun {
             .tick(&self.tools, &mut self.out, &mut self.torques);
     }
 
-    /// Interpolates the whole mesh from the latest step; the vertex displacements [m].
+    /// Interpolates the whole mesh from the latest step; the vertex displacements \[m\].
     pub fn interpolate(&mut self) -> &[Vec3] {
         self.contacts.clear();
         self.contacts
@@ -368,7 +368,7 @@ impl HeadlessRun {
         &self.pipeline
     }
 
-    /// The latest step's torque on each tool about its centre [N m] (zero without `torque`).
+    /// The latest step's torque on each tool about its centre \[N m\] (zero without `torque`).
     pub fn torques(&self) -> &[Vec3] {
         &self.torques
     }
@@ -378,7 +378,7 @@ impl HeadlessRun {
         &self.tools
     }
 
-    /// The scene time of the latest step [s].
+    /// The scene time of the latest step \[s\].
     pub fn time(&self) -> Real {
         self.time
     }

@@ -25,7 +25,7 @@
 //! ```
 //!
 //! Motions (`kind`): `press_hold_release` (from a start point along a direction by `travel_m`,
-//! with approach / press / hold / release / pause durations [s], optionally repeating),
+//! with approach / press / hold / release / pause durations \[s\], optionally repeating),
 //! `keyframes` (`keys = [[t_s, x, y, z], ...]`, piecewise linear), `sweep` (back and forth
 //! between two points with a period), `sinusoid` (about a centre along a direction with an
 //! amplitude and a frequency). Every motion may start after `start_s`.

@@ -36,47 +36,47 @@ pub struct Scene {
     pub effects: EffectSpec,
 }
 
-/// Which object, with its dimensions [m]. Absent dimensions take the paper's values
+/// Which object, with its dimensions \[m\]. Absent dimensions take the paper's values
 /// (beam-skeleton.md §6).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum ObjectSpec {
     /// Torus: the paper's rubber ring (Fig. 9).
     Ring {
-        /// Distance from the torus axis to the tube centre [m] (default 0.060).
+        /// Distance from the torus axis to the tube centre \[m\] (default 0.060).
         #[serde(default = "d_ring_major")]
         major_radius_m: f64,
-        /// Tube radius [m] (default 0.010: the paper's 20 mm thickness).
+        /// Tube radius \[m\] (default 0.010: the paper's 20 mm thickness).
         #[serde(default = "d_ring_tube")]
         tube_radius_m: f64,
     },
     /// Half elliptical shell (dome) of the paper's Figs. 5, 7, 8.
     HalfEllipseShell {
-        /// Outer horizontal semi-axis (x and y) [m] (default 0.130).
+        /// Outer horizontal semi-axis (x and y) \[m\] (default 0.130).
         #[serde(default = "d_shell_ax")]
         semi_axis_xy_m: f64,
-        /// Outer semi-axis along z (height) [m] (default 0.100).
+        /// Outer semi-axis along z (height) \[m\] (default 0.100).
         #[serde(default = "d_shell_az")]
         semi_axis_z_m: f64,
-        /// Wall thickness [m] (default 0.010).
+        /// Wall thickness \[m\] (default 0.010).
         #[serde(default = "d_wall10")]
         wall_m: f64,
     },
     /// Tube: the paper's cylinder with a hole (Fig. 10).
     HoledCylinder {
-        /// Outer radius [m] (default 0.040).
+        /// Outer radius \[m\] (default 0.040).
         #[serde(default = "d_cyl_outer")]
         outer_radius_m: f64,
-        /// Hole radius [m] (default 0.030).
+        /// Hole radius \[m\] (default 0.030).
         #[serde(default = "d_cyl_inner")]
         inner_radius_m: f64,
-        /// Height [m] (default 0.100).
+        /// Height \[m\] (default 0.100).
         #[serde(default = "d_cyl_height")]
         height_m: f64,
     },
     /// Convex ellipsoid: the Luo & Xiao straight-beam base model.
     Ellipsoid {
-        /// Semi-axes along x, y, z [m] (default 0.06, 0.06, 0.04).
+        /// Semi-axes along x, y, z \[m\] (default 0.06, 0.06, 0.04).
         #[serde(default = "d_ellipsoid")]
         semi_axes_m: [f64; 3],
     },
@@ -146,11 +146,11 @@ impl ObjectSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MaterialSpec {
-    /// Young's modulus E [Pa], > 0 (the paper's rubber: 3e6).
+    /// Young's modulus E \[Pa\], > 0 (the paper's rubber: 3e6).
     pub youngs_pa: f64,
     /// Poisson's ratio, in (-1, 0.5) (the paper's rubber: 0.47).
     pub poisson: f64,
-    /// Density [kg/m^3], optional (only dynamic effects use it).
+    /// Density \[kg/m^3\], optional (only dynamic effects use it).
     #[serde(default)]
     pub density_kg_m3: Option<f64>,
 }
@@ -165,7 +165,7 @@ pub struct AnchorSpec {
     /// Number of hole-surface anchors (objects with a hole only). Default 0.
     #[serde(default)]
     pub inner: Option<u32>,
-    /// Explicit anchor points [m], snapped to the nearest surface vertex. Excludes `outer`/`inner`.
+    /// Explicit anchor points \[m\], snapped to the nearest surface vertex. Excludes `outer`/`inner`.
     #[serde(default)]
     pub points: Option<Vec<[f64; 3]>>,
 }
@@ -186,7 +186,7 @@ impl Default for AnchorSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SupportSpec {
-    /// Vertices within this height [m] of the object's lowest point are fixed (default 0.002).
+    /// Vertices within this height \[m\] of the object's lowest point are fixed (default 0.002).
     #[serde(default = "d_support")]
     pub bottom_height_m: f64,
 }
@@ -231,9 +231,9 @@ pub struct ToolSpec {
     pub name: String,
     /// Geometry.
     pub shape: ToolShape,
-    /// Radius [m], > 0.
+    /// Radius \[m\], > 0.
     pub radius_m: f64,
-    /// Capsule half length [m] (capsules only).
+    /// Capsule half length \[m\] (capsules only).
     #[serde(default)]
     pub half_length_m: Option<f64>,
     /// What drives it.
@@ -261,10 +261,10 @@ pub enum DriverKind {
 pub struct DeviceSpec {
     /// Driver.
     pub driver: DriverKind,
-    /// Position noise standard deviation [m] of the simulated encoders (default 0).
+    /// Position noise standard deviation \[m\] of the simulated encoders (default 0).
     #[serde(default)]
     pub noise_m: f64,
-    /// Encoder quantisation step [m] of the simulated device (default 0: the driver's own).
+    /// Encoder quantisation step \[m\] of the simulated device (default 0: the driver's own).
     #[serde(default)]
     pub quantisation_m: f64,
     /// Scripted motion of the simulated device (required for `simulated` when a tool is
@@ -273,29 +273,29 @@ pub struct DeviceSpec {
     pub motion: Option<MotionSpec>,
 }
 
-/// A scripted motion of a tool centre, in the object frame [m, s].
+/// A scripted motion of a tool centre, in the object frame \[m, s\].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum MotionSpec {
     /// Approach, press by `travel_m` along `direction`, hold, release, pause (repeating if asked).
     PressHoldRelease {
-        /// Start position [m].
+        /// Start position \[m\].
         from: [f64; 3],
         /// Direction of the press (normalised when loaded).
         direction: [f64; 3],
-        /// Distance travelled during the press [m], > 0.
+        /// Distance travelled during the press \[m\], > 0.
         travel_m: f64,
-        /// Delay before the motion starts [s].
+        /// Delay before the motion starts \[s\].
         #[serde(default)]
         start_s: f64,
-        /// Press duration [s], > 0.
+        /// Press duration \[s\], > 0.
         press_s: f64,
-        /// Hold duration [s].
+        /// Hold duration \[s\].
         #[serde(default)]
         hold_s: f64,
-        /// Release duration [s], > 0.
+        /// Release duration \[s\], > 0.
         release_s: f64,
-        /// Pause at the start position after a release [s].
+        /// Pause at the start position after a release \[s\].
         #[serde(default)]
         pause_s: f64,
         /// Start again after the pause.
@@ -306,7 +306,7 @@ pub enum MotionSpec {
     Keyframes {
         /// The keys.
         keys: Vec<[f64; 4]>,
-        /// Delay before the motion starts [s].
+        /// Delay before the motion starts \[s\].
         #[serde(default)]
         start_s: f64,
         /// Loop back to the first key after the last.
@@ -315,34 +315,34 @@ pub enum MotionSpec {
     },
     /// Back and forth between two points, period `period_s`.
     Sweep {
-        /// One end [m].
+        /// One end \[m\].
         from: [f64; 3],
-        /// The other end [m].
+        /// The other end \[m\].
         to: [f64; 3],
-        /// Period [s], > 0.
+        /// Period \[s\], > 0.
         period_s: f64,
-        /// Delay before the motion starts [s].
+        /// Delay before the motion starts \[s\].
         #[serde(default)]
         start_s: f64,
     },
     /// centre + amplitude sin(2 pi f t) along direction.
     Sinusoid {
-        /// Centre [m].
+        /// Centre \[m\].
         centre: [f64; 3],
         /// Direction (normalised when loaded).
         direction: [f64; 3],
-        /// Amplitude [m].
+        /// Amplitude \[m\].
         amplitude_m: f64,
-        /// Frequency [Hz], > 0.
+        /// Frequency \[Hz\], > 0.
         frequency_hz: f64,
-        /// Delay before the motion starts [s].
+        /// Delay before the motion starts \[s\].
         #[serde(default)]
         start_s: f64,
     },
 }
 
 impl MotionSpec {
-    /// Position of the tool centre at time `t` [s] since the motion's clock started.
+    /// Position of the tool centre at time `t` \[s\] since the motion's clock started.
     ///
     /// Before `start_s` the tool rests at the motion's first point.
     ///
@@ -446,7 +446,7 @@ impl MotionSpec {
         }
     }
 
-    /// The motion's delay before it starts [s].
+    /// The motion's delay before it starts \[s\].
     pub fn start_s(&self) -> f64 {
         match self {
             MotionSpec::PressHoldRelease { start_s, .. }
@@ -478,10 +478,10 @@ fn unit(a: [f64; 3]) -> [f64; 3] {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RateSpec {
-    /// Servo (haptic) rate [Hz], 100 ..= 10000 (default 1000).
+    /// Servo (haptic) rate \[Hz\], 100 ..= 10000 (default 1000).
     #[serde(default = "d_servo")]
     pub servo_hz: f64,
-    /// Graphics (mesh worker) rate [Hz], 1 ..= 240 (default 60).
+    /// Graphics (mesh worker) rate \[Hz\], 1 ..= 240 (default 60).
     #[serde(default = "d_graphics")]
     pub graphics_hz: f64,
 }
@@ -523,16 +523,16 @@ pub struct ModelSpec {
     /// gamma_A of the depth-share rule, in [0, 1] (default 1).
     #[serde(default = "d_gamma")]
     pub depth_share_gamma: f64,
-    /// Rebuild the skeleton when P moves more than this [m], >= 0 (default 0.5 mm).
+    /// Rebuild the skeleton when P moves more than this \[m\], >= 0 (default 0.5 mm).
     #[serde(default = "d_rebuild")]
     pub rebuild_tolerance_m: f64,
     /// Circular-beam width as a fraction of the minimum wall thickness, in (0, 1) (default 0.2).
     #[serde(default = "d_width")]
     pub beam_width_fraction: f64,
-    /// epsilon of b = 1/|rho_min| + epsilon [m], >= 0 (Table I: 0.5, 1, 0.5 mm; default 0.5 mm).
+    /// epsilon of b = 1/|rho_min| + epsilon \[m\], >= 0 (Table I: 0.5, 1, 0.5 mm; default 0.5 mm).
     #[serde(default = "d_eps")]
     pub epsilon_m: f64,
-    /// Contact damping [N s/m], >= 0, used by the `contact_damping` effect (default 2).
+    /// Contact damping \[N s/m\], >= 0, used by the `contact_damping` effect (default 2).
     #[serde(default = "d_damping")]
     pub damping_ns_per_m: f64,
     /// Coulomb friction coefficient, >= 0, used by the `friction` effect (default 0.3).
