@@ -1,4 +1,7 @@
 //! `deform`: the operator's tool. Parse, dispatch, report errors in one line.
+// The clap doc comments are the `--help` text, where units read `[m]`, `[N]`; rustdoc would
+// take them for intra-doc links.
+#![allow(rustdoc::broken_intra_doc_links)]
 use std::process::ExitCode;
 
 mod cli;
