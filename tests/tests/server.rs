@@ -209,7 +209,9 @@ fn server_publishes_at_rate_deforms_under_the_press_and_keeps_force_bounded() {
     assert!(v["ticks"].as_u64().unwrap() >= seqs.len() as u64);
     assert_eq!(v["ramped_to_zero"], serde_json::Value::Bool(true));
 
-    // clean shutdown: no service of this run is left behind
+    // clean shutdown: once this process lets go too, no service of this run is left behind
+    drop((a_sub, d_sub, t_sub, s_sub));
+    drop((anchors, device, telemetry, scene));
     let gone = service::open::<_, AnchorFrame>(&node, &names);
     assert!(
         matches!(gone, Err(ServiceOpenError::NotFound { .. })),
