@@ -120,6 +120,10 @@
 //!   the contact point (b, 0)): exactly symmetric and definite for the thin model; for the
 //!   exact one, over spans with L/h ≥ 4, asymmetry ≤ 1.28 % (t = 0.5), 0.47 % (0.1),
 //!   0.053 % (0.01); definite for L/h ≥ 0.5 (indefinite only below L/h ≈ 0.24).
+//!   Its accuracy (the end-face offset from r0 to b is formed from the field on the face
+//!   θ = 0): within 4.2e-13 of the full field at (b, 0) for α ≥ 0.1 and z ∈ [1e-7, 0.9]
+//!   (measured; the field's own error dominates); for stubby bars (L/h ≲ 1) the face terms
+//!   cancel and the error grows like ε/(zα) of max|C|.
 //! * arm Outer with the displacement at r0 ([`CurvedBeam::conjugate_compliance`]) is not
 //!   work-conjugate: asymmetric by 75-140 %, and for the thin model indefinite at short spans.
 //!   Do not symmetrise and invert it; use the load-point form. Symmetrise (C+Cᵀ)/2 before

@@ -491,12 +491,16 @@ fn conjugate_compliance_has_a_positive_definite_symmetric_part_for_every_span() 
 #[test]
 fn thin_model_with_the_outer_arm_is_indefinite_for_short_thin_bars() {
     // Documented limitation (see `deform_core::beam`): bending-only, inextensible, and the
-    // load at b is not conjugate to v at r0; the exact model is definite for the same bar.
+    // load at b is not conjugate to v at r0; the exact model is definite for the same bar,
+    // and so is the thin model's load-point form (displacement at b).
     let thin = curved(1.0, 1.001, 0.03, Clamp::Radial, Outer, Thin).conjugate_compliance();
     let exact = curved(1.0, 1.001, 0.03, Clamp::Radial, Outer, Exact).conjugate_compliance();
     let sym = |c: nalgebra::Matrix2<f64>| (c + c.transpose()) * 0.5;
     assert!(sym(thin).determinant() < 0.0);
     assert!(sym(exact).determinant() > 0.0 && exact[(0, 0)] > 0.0);
+    let thin_p =
+        curved(1.0, 1.001, 0.03, Clamp::Radial, Outer, Thin).load_point_conjugate_compliance();
+    assert!(sym(thin_p).determinant() > 0.0 && thin_p[(0, 0)] > 0.0);
 }
 
 proptest::proptest! {
@@ -685,5 +689,48 @@ fn load_point_conjugate_compliance_is_symmetric_and_definite_with_the_outer_arm(
             worst <= bound,
             "t {t}: worst asymmetry {worst:e} > {bound:e}"
         );
+    }
+}
+
+/// The load-point compliance against the exact field at (b, 0) over z ∈ [1e-7, 0.9]; the
+/// measured worst per span (α = 0.1, 0.3, 1, 3, 6): 4.2e-13, 3.3e-14, 1.4e-15, 3.6e-16,
+/// 2.3e-16, dominated by the field's own ε/α⁴ error. Bounds ≈ 10x.
+#[test]
+fn load_point_compliance_matches_the_field_for_thin_and_thick_bars() {
+    use super::common::curved_rh;
+    let bounds = [
+        (0.1, 5e-12),
+        (0.3, 4e-13),
+        (1.0, 2e-14),
+        (3.0, 4e-15),
+        (6.0, 4e-15),
+    ];
+    for z in [1e-7, 1e-5, 1e-3, 1e-2, 0.1, 0.5, 0.9] {
+        for (al, bound) in bounds {
+            for clamp in CLAMPS {
+                let beam = curved_rh(1.0, 2.0 * z, al, clamp, Outer, Exact);
+                let cp = beam.load_point_compliance();
+                let b = beam.outer_radius();
+                let f1 = beam.displacement(
+                    b,
+                    0.0,
+                    &EndLoad {
+                        radial: 1.0,
+                        ..Default::default()
+                    },
+                );
+                let f2 = beam.displacement(
+                    b,
+                    0.0,
+                    &EndLoad {
+                        tangential: 1.0,
+                        ..Default::default()
+                    },
+                );
+                let field = nalgebra::Matrix2::new(f1.x, f2.x, f1.y, f2.y);
+                let err = (cp - field).abs().max() / field.abs().max();
+                assert!(err < bound, "z {z:e} α {al} {clamp:?}: {err:e}");
+            }
+        }
     }
 }
