@@ -91,14 +91,14 @@ impl IpcSink {
             .create()
             .map_err(|e| SinkOpenError::Publisher {
                 service: "anchors",
-                cause: format!("{e:?}"),
+                cause: format!("{e:?}"), // rt-ok: setup of the publisher thread
             })?;
         let device = d
             .publisher_builder()
             .create()
             .map_err(|e| SinkOpenError::Publisher {
                 service: "device",
-                cause: format!("{e:?}"),
+                cause: format!("{e:?}"), // rt-ok: setup of the publisher thread
             })?;
         Ok(Self {
             anchors,
@@ -129,7 +129,7 @@ pub type FrameQueue = Queue<FramePair, HANDOFF_CAPACITY>;
 
 /// A new queue on the heap.
 pub fn frame_queue() -> Box<FrameQueue> {
-    Box::new(FrameQueue::new())
+    Box::new(FrameQueue::new()) // rt-ok: allocated once before the threads start
 }
 
 /// The servo thread's end of the hand-off: a wait-free push, no allocation, no syscall.

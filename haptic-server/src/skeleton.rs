@@ -56,9 +56,9 @@ impl StageOutput {
     /// Buffers for `tools` tools, `anchors` anchors and up to `regions` regions.
     pub fn new(tools: usize, anchors: usize, regions: usize) -> Self {
         Self {
-            tool_forces: vec![Vec3::zeros(); tools],
-            anchor_displacements: vec![Vec3::zeros(); anchors],
-            anchor_forces: vec![Vec3::zeros(); anchors],
+            tool_forces: vec![Vec3::zeros(); tools], // rt-ok: sized once in new
+            anchor_displacements: vec![Vec3::zeros(); anchors], // rt-ok: sized once in new
+            anchor_forces: vec![Vec3::zeros(); anchors], // rt-ok: sized once in new
             regions: Vec::with_capacity(regions),
             faults: 0,
         }

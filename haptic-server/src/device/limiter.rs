@@ -131,7 +131,7 @@ impl<D: HapticDevice> ForceLimiter<D> {
         self.device.open()?;
         self.device.calibrate().map_err(|e: DeviceCalibrateError| {
             self.device.close();
-            DeviceOpenError::InvalidParameters(format!("calibration failed: {e}"))
+            DeviceOpenError::InvalidParameters(format!("calibration failed: {e}")) // rt-ok: setup
         })
     }
 

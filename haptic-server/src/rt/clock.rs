@@ -44,7 +44,7 @@ pub struct MockClock {
 impl MockClock {
     /// A clock at `start_ns` that wakes exactly on its deadlines.
     pub fn new(start_ns: u64) -> Self {
-        Self::with_lateness(start_ns, Vec::new())
+        Self::with_lateness(start_ns, Vec::new()) // rt-ok: constructor, before start
     }
 
     /// A clock that wakes `lateness_ns[k % len]` after its k-th deadline.
