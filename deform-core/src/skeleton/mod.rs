@@ -68,6 +68,26 @@
 //! dU_j(t) = |F|(t) h_j  (rule C)        h_j  = displacement gain [m/N]
 //! ```
 //!
+//! # Measured behaviour (paper objects, default parameters)
+//!
+//! - The compatible split makes every beam share the end displacement, so the beams of an
+//!   arch push against each other: on the half shell pressed 0.74 mm at its apex
+//!   (|F| = 12.3 N) the two nearest outer anchors each carry 20.2 N, their horizontal
+//!   components cancelling (the thrust of an arch; the sum is F to 1e-15). Anchor forces
+//!   fall with distance on the shell and, for straight beams, on the ellipsoid (the paper's
+//!   Fig. 8); on the ring the circular beams to the hole-side anchors, whose tangential
+//!   motion the other beams constrain, carry more than nearer straight beams, so the order
+//!   by distance holds only within a beam kind there (`press-ring` prints the data).
+//! - Scale of the anchor rules on the ring pressed 2 mm at the top (|F| = 40 N):
+//!   rule (A) moves the anchors at most 0.56 mm (bounded by d); rule (C) moves them up to
+//!   21 m (6.3 m with the tangential load off), because the beams are `w = 4 mm` rubber bars
+//!   (`E I = 6.4e-5 N m^2`) - outside linear theory, as curved-beam.md (e)9 warns. Rule (C)
+//!   is only meaningful with a calibrated `E I` (a wider `width_fraction`) or as ratios.
+//! - Build cost of one skeleton (`cargo bench -p deform-core --bench model`, release, this
+//!   2-core machine, median): 8 anchors 0.13-0.23 ms, 32 anchors 0.46-0.98 ms, 128 anchors
+//!   1.7-3.9 ms (ring - shell). A rebuild with more than ~30 anchors does not fit one 1 kHz
+//!   tick.
+//!
 //! # Units
 //!
 //! SI: \[m\], \[N\], \[Pa\], stiffness \[N/m\], compliance \[m/N\].
