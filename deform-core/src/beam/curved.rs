@@ -493,22 +493,11 @@ impl CurvedBeam {
         self.couple
     }
 
-    /// −C \[m/N\]: displacement at r0 along (−e_r, −e_θ) per force along (−e_r, −e_θ).
-    /// Work-conjugate only when the force acts at r0 ([`TangentialArm::Mid`]): then it is
-    /// exactly symmetric for the thin model and nearly symmetric for the exact one (see
-    /// [`crate::beam`]), with a positive definite symmetric part. With arm Outer the force
-    /// acts at b but the displacement is taken at r0, and this matrix is far from symmetric
-    /// (|C12 − C21|/√|C11 C22| up to 75-140 %): a skeleton loading the outer fibre must use
-    /// [`Self::load_point_conjugate_compliance`] instead.
-    pub fn conjugate_compliance(&self) -> Mat2 {
-        -self.compliance
-    }
-
     /// The 2x2 compliance at the load point \[m/N\]: (u, v) at (ρ, 0) per (F1, F2), ρ the arm
     /// radius, for arm [`TangentialArm::Outer`] (the contact point P on the outer fibre); for
     /// arms Mid and Centre it is [`Self::end_compliance`] (displacement at r0). With arm
     /// Outer this is the P-end compliance of the paper's construction: the displacement of
-    /// the point where the force acts, so its negative ([`Self::load_point_conjugate_compliance`])
+    /// the point where the force acts, so its negative ([`Self::conjugate_compliance`])
     /// is work-conjugate, nearly symmetric (exact) or exactly symmetric (thin), and definite.
     ///
     /// The difference from [`Self::end_compliance`] is the relative motion of the end face
@@ -519,10 +508,15 @@ impl CurvedBeam {
         self.load_point
     }
 
-    /// The work-conjugate load-point compliance −C_P \[m/N\] (see
-    /// [`Self::load_point_compliance`]): what a skeleton should symmetrise and invert for a
-    /// force applied on the outer fibre.
-    pub fn load_point_conjugate_compliance(&self) -> Mat2 {
+    /// The work-conjugate compliance −C_P \[m/N\]: displacement of the load point along
+    /// (−e_r, −e_θ) per force along (−e_r, −e_θ), C_P = [`Self::load_point_compliance`]
+    /// (for arm Outer the contact point (b, 0); for arms Mid and Centre the centroid, where
+    /// it is −[`Self::end_compliance`]). This is what a skeleton should symmetrise and invert:
+    /// exactly symmetric for the thin model (arms Mid, Outer), nearly symmetric for the exact
+    /// one, with a positive definite symmetric part (measured bounds in [`crate::beam`]).
+    /// Note that −[`Self::end_compliance`] with arm Outer (load at b, displacement at r0) is
+    /// not work-conjugate: asymmetric by 75-140 %, indefinite for short thin bars.
+    pub fn conjugate_compliance(&self) -> Mat2 {
         -self.load_point
     }
 

@@ -33,9 +33,11 @@
 //! SI: m, N, Pa, rad. Curved (curved-beam.md (a)): u radial, positive away from the centre O;
 //! v tangential, positive towards the clamp; F1 > 0 pushes the tip towards O (end resultant
 //! −F1 e_r); F2 > 0 acts along −e_θ; M counter-clockwise on the θ = 0 face. Loads are in N
-//! over the out-of-plane thickness t_z (the 2D solution uses F/t_z). The work-conjugate
-//! compliance for forces along (−e_r, −e_θ) is −C ([`CurvedBeam::conjugate_compliance`]).
-//! The tip displacement reported is that of the mid-radius point (r0, 0), for both models.
+//! over the out-of-plane thickness t_z (the 2D solution uses F/t_z). The tip displacement
+//! reported by [`CurvedBeam::end_compliance`] is that of the mid-radius point (r0, 0), for
+//! both models; [`CurvedBeam::load_point_compliance`] reports the point where the tangential
+//! force acts ((b, 0) for arm Outer), and the work-conjugate compliance for forces along
+//! (−e_r, −e_θ) is its negative ([`CurvedBeam::conjugate_compliance`]).
 //!
 //! # Typos of the paper corrected (curved-beam.md (c))
 //!
@@ -111,12 +113,12 @@
 //! Reciprocity. The work-conjugate compliance needs the displacement of the point where the
 //! force acts:
 //!
-//! * arm Mid, [`CurvedBeam::conjugate_compliance`] (force and displacement at r0): exactly
+//! * arm Mid, [`CurvedBeam::conjugate_compliance`] = −C (force and displacement at r0): exactly
 //!   symmetric for the thin model; for the exact one (the point clamp is not a reciprocal
 //!   support) the measured max over 205 spans in (0, 2π) of |C12 − C21|/√|C11 C22| is
 //!   3.68 % at t = (b−a)/a = 0.5, 2.03 % at 0.2, 1.18 % at 0.1, 0.141 % at 0.01 (reference:
 //!   ≤ 3.7 % for t ≤ 0.5). Symmetric part positive definite for every span, both models.
-//! * arm Outer, [`CurvedBeam::load_point_conjugate_compliance`] (force and displacement at
+//! * arm Outer, [`CurvedBeam::conjugate_compliance`] = −C_P (force and displacement at
 //!   the contact point (b, 0)): exactly symmetric and definite for the thin model; for the
 //!   exact one, over spans with L/h ≥ 4, asymmetry ≤ 1.28 % (t = 0.5), 0.47 % (0.1),
 //!   0.053 % (0.01); definite for L/h ≥ 0.5 (indefinite only below L/h ≈ 0.24).
@@ -124,7 +126,7 @@
 //!   θ = 0): within 4.2e-13 of the full field at (b, 0) for α ≥ 0.1 and z ∈ [1e-7, 0.9]
 //!   (measured; the field's own error dominates); for stubby bars (L/h ≲ 1) the face terms
 //!   cancel and the error grows like ε/(zα) of max|C|.
-//! * arm Outer with the displacement at r0 ([`CurvedBeam::conjugate_compliance`]) is not
+//! * arm Outer with the displacement at r0 (−[`CurvedBeam::end_compliance`]) is not
 //!   work-conjugate: asymmetric by 75-140 %, and for the thin model indefinite at short spans.
 //!   Do not symmetrise and invert it; use the load-point form. Symmetrise (C+Cᵀ)/2 before
 //!   inverting in every case.

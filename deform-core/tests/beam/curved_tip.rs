@@ -473,7 +473,7 @@ fn conjugate_compliance_has_a_positive_definite_symmetric_part_for_every_span() 
                 for t in [1e-3, 0.05, 0.2, 0.5] {
                     for span in span_grid() {
                         let beam = curved(1.0, 1.0 + t, span, clamp, arm, model);
-                        let c = beam.conjugate_compliance();
+                        let c = -beam.end_compliance();
                         let s = (c + c.transpose()) * 0.5;
                         let det = s.determinant();
                         assert!(
@@ -493,13 +493,12 @@ fn thin_model_with_the_outer_arm_is_indefinite_for_short_thin_bars() {
     // Documented limitation (see `deform_core::beam`): bending-only, inextensible, and the
     // load at b is not conjugate to v at r0; the exact model is definite for the same bar,
     // and so is the thin model's load-point form (displacement at b).
-    let thin = curved(1.0, 1.001, 0.03, Clamp::Radial, Outer, Thin).conjugate_compliance();
-    let exact = curved(1.0, 1.001, 0.03, Clamp::Radial, Outer, Exact).conjugate_compliance();
+    let thin = -curved(1.0, 1.001, 0.03, Clamp::Radial, Outer, Thin).end_compliance();
+    let exact = -curved(1.0, 1.001, 0.03, Clamp::Radial, Outer, Exact).end_compliance();
     let sym = |c: nalgebra::Matrix2<f64>| (c + c.transpose()) * 0.5;
     assert!(sym(thin).determinant() < 0.0);
     assert!(sym(exact).determinant() > 0.0 && exact[(0, 0)] > 0.0);
-    let thin_p =
-        curved(1.0, 1.001, 0.03, Clamp::Radial, Outer, Thin).load_point_conjugate_compliance();
+    let thin_p = curved(1.0, 1.001, 0.03, Clamp::Radial, Outer, Thin).conjugate_compliance();
     assert!(sym(thin_p).determinant() > 0.0 && thin_p[(0, 0)] > 0.0);
 }
 
@@ -519,7 +518,7 @@ proptest::proptest! {
             Material::new(1.0, mu, Plane::Stress).expect("material"));
         p.arm = if outer { Outer } else { Mid };
         p.clamp = CLAMPS[clamp];
-        let c = CurvedBeam::new(&p).expect("beam").conjugate_compliance();
+        let c = -CurvedBeam::new(&p).expect("beam").end_compliance();
         let s = (c + c.transpose()) * 0.5;
         proptest::prop_assert!(s[(0, 0)] > 0.0 && s.determinant() > 0.0, "{:?}", s);
     }
@@ -659,7 +658,7 @@ fn load_point_conjugate_compliance_is_symmetric_and_definite_with_the_outer_arm(
         let mut worst: f64 = 0.0;
         for span in span_grid() {
             let thin = curved(1.0, 1.0 + t, span, Clamp::Radial, Outer, Thin);
-            let c = thin.load_point_conjugate_compliance();
+            let c = thin.conjugate_compliance();
             assert!(
                 asymmetry(&c) < 1e-12,
                 "thin t {t} span {span}: {:e}",
@@ -672,7 +671,7 @@ fn load_point_conjugate_compliance_is_symmetric_and_definite_with_the_outer_arm(
             );
             for clamp in CLAMPS {
                 let beam = curved(1.0, 1.0 + t, span, clamp, Outer, Exact);
-                let c = beam.load_point_conjugate_compliance();
+                let c = beam.conjugate_compliance();
                 if beam.slenderness() >= 0.5 {
                     let s = (c + c.transpose()) * 0.5;
                     assert!(
