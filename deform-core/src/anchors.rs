@@ -587,10 +587,10 @@ fn pick(
     let c = centroid(object, kind);
     let first = out.len();
     let pos = object.positions();
+    // Every distinct extreme first; a requested count then keeps a well-spread subset
+    // (farthest-point sampling), so a count smaller than the directions does not keep only
+    // the first directions' extremes (the Fibonacci lattice starts at a pole).
     for u in directions(set, axes)? {
-        if count.is_some_and(|n| out.len() - first >= n) {
-            break;
-        }
         let best = candidates
             .iter()
             .copied()
@@ -613,6 +613,34 @@ fn pick(
                 normal: object.normals()[best as usize],
             });
         }
+    }
+    if let Some(n) = count
+        && out.len() - first > n
+    {
+        let distinct = out.split_off(first);
+        let mut keep = vec![false; distinct.len()];
+        keep[0] = true;
+        let mut gap: Vec<Real> = distinct
+            .iter()
+            .map(|a| (a.position - distinct[0].position).norm())
+            .collect();
+        for _ in 1..n {
+            let (far, _) = gap.iter().enumerate().filter(|(i, _)| !keep[*i]).fold(
+                (0, Real::NEG_INFINITY),
+                |b, (i, &g)| if g > b.1 { (i, g) } else { b },
+            );
+            keep[far] = true;
+            for (g, a) in gap.iter_mut().zip(&distinct) {
+                *g = g.min((a.position - distinct[far].position).norm());
+            }
+        }
+        out.extend(
+            distinct
+                .into_iter()
+                .zip(keep)
+                .filter(|(_, k)| *k)
+                .map(|(a, _)| a),
+        );
     }
     let found = out.len() - first;
     if let Some(n) = count
