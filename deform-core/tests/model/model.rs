@@ -422,11 +422,11 @@ fn build_at_vertex(
 
 #[test]
 fn every_vertex_as_contact_point_gives_finite_forces_and_displacements() {
-    // A skeleton per vertex and direction costs about 0.7 ms in a release build and 28 ms in a
-    // debug build (ring, 18 anchors). So: every vertex of all three objects under
-    // `cargo test --release`; in a debug build every 12th vertex of the ring and every 60th of
-    // the shell and the cylinder (every 120th for the second anchor rule), deterministic
-    // strides, to keep the suite quick.
+    // A skeleton per vertex and direction costs about 0.7 ms in a release build and 28-70 ms in
+    // a debug build (ring 18 anchors - shell). So: every vertex of all three objects (and every
+    // 5th for the second anchor rule) under `cargo test --release` (6 s here); in a debug build
+    // every 32nd vertex of the ring and every 200th of the shell and the cylinder (every 400th
+    // for the second anchor rule), deterministic strides, to keep the suite quick.
     let debug = cfg!(debug_assertions);
     for (name, object, params, _, _) in paper_objects().into_iter().take(3) {
         let model = BeamSkeletonModel::new(object.clone(), &params).unwrap();
@@ -455,9 +455,9 @@ fn every_vertex_as_contact_point_gives_finite_forces_and_displacements() {
             let stride = match (debug, name, rule) {
                 (false, _, AnchorRule::DepthShare { .. }) => 1,
                 (false, _, _) => 5,
-                (true, "ring", AnchorRule::DepthShare { .. }) => 12,
-                (true, _, AnchorRule::DepthShare { .. }) => 60,
-                (true, _, _) => 120,
+                (true, "ring", AnchorRule::DepthShare { .. }) => 32,
+                (true, _, AnchorRule::DepthShare { .. }) => 200,
+                (true, _, _) => 400,
             };
             let (mut tried, mut ok) = (0, 0);
             for v in (0..object.vertex_count()).step_by(stride) {
