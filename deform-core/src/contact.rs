@@ -280,6 +280,10 @@ pub struct ContactRegion {
     pub probe_curvature: Real,
     /// Index of the deepest vertex.
     pub deepest_vertex: u32,
+    /// The vertices of the rest-surface triangle that contains P.
+    pub face_vertices: [u32; 3],
+    /// Barycentric coordinates of P in that triangle (they sum to 1).
+    pub face_weights: [Real; 3],
     /// True in the update that created the region.
     pub created: bool,
     first: u32,
@@ -592,6 +596,8 @@ impl ContactTracker {
                 radius: 0.0,
                 probe_curvature: 0.0,
                 deepest_vertex: 0,
+                face_vertices: [0; 3],
+                face_weights: [1.0, 0.0, 0.0],
                 created: true,
                 first,
                 len,
@@ -695,15 +701,20 @@ impl ContactTracker {
         }
         // The normal at P: the vertex normals interpolated barycentrically (continuous as P
         // slides); the weighted region normal if the triangle is degenerate.
+        let mut face_vertices = [deepest; 3];
+        let mut face_weights = [1.0, 0.0, 0.0];
         let n_c = best_tri
             .and_then(|t| {
-                let [a, b, c] = self.triangles[t as usize].map(|i| i as usize);
+                let tri = self.triangles[t as usize];
+                let [a, b, c] = tri.map(|i| i as usize);
                 let w = barycentric(
                     &best,
                     &self.positions[a],
                     &self.positions[b],
                     &self.positions[c],
                 )?;
+                face_vertices = tri;
+                face_weights = w;
                 UnitVec3::try_new(
                     self.normals[a].into_inner() * w[0]
                         + self.normals[b].into_inner() * w[1]
@@ -727,6 +738,8 @@ impl ContactTracker {
         region.radius = (area / std::f64::consts::PI).sqrt().max(self.mean_edge);
         region.probe_curvature = self.probe_curv[deepest as usize];
         region.deepest_vertex = deepest;
+        region.face_vertices = face_vertices;
+        region.face_weights = face_weights;
         true
     }
 }

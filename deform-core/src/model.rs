@@ -10,6 +10,11 @@
 //! 1. detect and track the contact regions; they stay in formation order k = 1..K
 //! 2. for k in formation order:
 //!      A_j^(k) = A_j^0 + sum_{m<k} dU_j^(m)                   (§3.8, [paper])
+//!      d_k = reach of the probe below P_k + s_k along -n_k,
+//!          s_k = sum_j lambda_j(P_k) sum_{m<k} dU_j^(m)
+//!          (sequential_geometry: the surface at P_k moved by the anchor-driven field of the
+//!           regions m < k, lambda = the interpolation's Shepard weights; the local dents of
+//!           earlier regions are left out [our choice]; without it d_k is the rest depth)
 //!      on creation: freeze the force law of region k (Hertz-calibrated, force module)
 //!          kappa_e = mean curvature at the deepest vertex, kappa_r = probe curvature
 //!          D = depth_range or 0.3 t_min (object with a hole) / 0.1 bbox diagonal (solid)
@@ -53,6 +58,7 @@ use crate::contact::{ContactTracker, ContactTrackerBuildError, ToolState};
 use crate::force::{
     ForceCalibrateError, ForceLaw, ForceLawKind, HertzCalibration, effective_modulus,
 };
+use crate::interp::{InterpBuildError, InterpParameters, SurfaceInterpolator};
 use crate::math::{Point3, Real, UnitVec3, Vec3};
 use crate::mesh::ElasticObject;
 use crate::skeleton::{
@@ -111,6 +117,13 @@ pub struct ModelParameters {
     pub max_contacts: usize,
     /// Most tools. Default 5 (a hand).
     pub max_tools: usize,
+    /// Measure each region's depth against the surface moved by the regions formed before it
+    /// (§3.8 step 1). Default true (off: every depth is against the rest surface).
+    pub sequential_geometry: bool,
+    /// The surface interpolation (anchors per vertex, log or linear falloff): the model uses its
+    /// anchor weights for the sequential geometry update; the mesh worker uses the same
+    /// parameters for the whole surface. Default: the interpolation module's default.
+    pub interp: InterpParameters,
 }
 
 impl Default for ModelParameters {
@@ -132,6 +145,8 @@ impl Default for ModelParameters {
             min_length_fraction: s.min_length_fraction,
             max_contacts: 8,
             max_tools: 5,
+            sequential_geometry: true,
+            interp: InterpParameters::default(),
         }
     }
 }
@@ -170,6 +185,10 @@ pub enum ModelBuildError {
     /// The force law cannot be calibrated with these parameters. Fix: see the inner error.
     #[error("force law: {0}")]
     Force(#[from] ForceCalibrateError),
+    /// The interpolation weights (used by the sequential geometry update) could not be built.
+    /// Fix: see the inner error.
+    #[error("interpolation: {0}")]
+    Interp(#[from] InterpBuildError),
     /// A model parameter is out of range; the payload names it. Fix: `rebuild_tolerance >= 0`
     /// and finite, `max_tools` in 1..=65535, `depth_range > 0`.
     #[error("model parameter `{0}` is out of range")]
@@ -219,7 +238,8 @@ pub struct RegionReport {
     pub point: Point3,
     /// Outward region normal `n_c`.
     pub normal: UnitVec3,
-    /// Depth `d` \[m\].
+    /// Depth `d` \[m\] that the force law used: against the surface moved by the earlier
+    /// regions when `sequential_geometry` is on.
     pub depth: Real,
     /// Contact area \[m^2\].
     pub area: Real,
@@ -292,6 +312,7 @@ pub struct BeamSkeletonModel {
     anchor_normals: Vec<UnitVec3>,
     tracker: ContactTracker,
     builder: SkeletonBuilder,
+    interp: Option<SurfaceInterpolator>,
     slots: Vec<RegionState>,
     e_star: Real,
     depth_range: Real,
@@ -362,6 +383,11 @@ impl BeamSkeletonModel {
                 flat_radius,
             },
         )?;
+        let interp = if params.sequential_geometry {
+            Some(SurfaceInterpolator::new(&object, &anchors, &params.interp)?)
+        } else {
+            None
+        };
         let n = anchors.len();
         let rest_anchors: Vec<Point3> = anchors.as_slice().iter().map(|a| a.position).collect();
         let anchor_normals: Vec<UnitVec3> = anchors.as_slice().iter().map(|a| a.normal).collect();
@@ -381,6 +407,7 @@ impl BeamSkeletonModel {
             anchor_normals,
             tracker,
             builder,
+            interp,
             slots,
             e_star,
             depth_range,
@@ -527,7 +554,27 @@ impl BeamSkeletonModel {
                 }
                 rebuilt = true;
             }
-            let magnitude = slot.law.magnitude(region.depth);
+            let depth = match (&self.interp, tools.get(region.tool as usize)) {
+                (Some(interp), Some(tool)) if r > 0 => {
+                    // The surface at P moved by the regions formed before this one (§3.8).
+                    let shift = surface_shift(
+                        interp,
+                        self.object.support(),
+                        &region.face_vertices,
+                        &region.face_weights,
+                        &self.cumulative,
+                    );
+                    if shift == Vec3::zeros() {
+                        region.depth
+                    } else {
+                        let moved = region.point + shift;
+                        tool.probe
+                            .reach(&tool.world_t_tool, &moved, &(-region.normal.into_inner()))
+                    }
+                }
+                _ => region.depth,
+            };
+            let magnitude = slot.law.magnitude(depth);
             let direction = if slot.skeleton.is_valid() {
                 slot.skeleton.direction()
             } else {
@@ -549,7 +596,7 @@ impl BeamSkeletonModel {
                     tool: region.tool,
                     point: region.point,
                     normal: region.normal,
-                    depth: region.depth,
+                    depth,
                     area: region.area,
                     radius: region.radius,
                     force,
@@ -574,6 +621,30 @@ impl BeamSkeletonModel {
         out.anchor_displacements.copy_from_slice(&self.last_valid);
         out.anchor_forces.copy_from_slice(&self.last_valid_forces);
     }
+}
+
+/// The global (anchor-driven) displacement `sum_j lambda_j(x) U_j` of the rest-surface point
+/// with barycentric `weights` in the triangle `face` [m]; zero at support vertices.
+fn surface_shift(
+    interp: &SurfaceInterpolator,
+    support: &[bool],
+    face: &[u32; 3],
+    weights: &[Real; 3],
+    anchor_displacements: &[Vec3],
+) -> Vec3 {
+    let mut shift = Vec3::zeros();
+    for (&v, &b) in face.iter().zip(weights) {
+        if support.get(v as usize).copied().unwrap_or(true) {
+            continue;
+        }
+        let (index, lambda) = interp.weights(v as usize);
+        for (&j, &l) in index.iter().zip(lambda) {
+            if let Some(u) = anchor_displacements.get(j as usize) {
+                shift += u * (l * b);
+            }
+        }
+    }
+    shift
 }
 
 fn tool_is_finite(t: &ToolState) -> bool {

@@ -701,3 +701,52 @@ fn the_skeleton_is_rebuilt_only_when_p_moves_more_than_the_tolerance() {
         "tolerance 0 rebuilds whenever P moves: {count} of 21"
     );
 }
+
+#[test]
+fn a_later_region_is_measured_against_the_surface_moved_by_the_earlier_ones() {
+    // Two probes 0.45 rad (31 mm) apart on the ring's outer equator. The first press moves the
+    // anchors near it inwards, so the surface under the second probe has receded: with the
+    // sequential geometry update (§3.8) the second region is shallower and pushes less, and
+    // the order of formation decides which one that is.
+    let (pa, na) = ring_point(0.0);
+    let (pb, nb) = ring_point(0.45);
+    let run = |sequential: bool, a_first: bool| {
+        let params = ModelParameters {
+            sequential_geometry: sequential,
+            ..ModelParameters::default()
+        };
+        let mut model = BeamSkeletonModel::new(ring(), &params).unwrap();
+        let mut out = StepOutput::new(&model, 2);
+        let (a, b) = (press(&pa, &na, 2e-3), press(&pb, &nb, 2e-3));
+        let (a_off, b_off) = (press(&pa, &na, -1e-3), press(&pb, &nb, -1e-3));
+        let first = if a_first { [a, b_off] } else { [a_off, b] };
+        model.step(&first, &mut out);
+        model.step(&[a, b], &mut out);
+        assert_eq!(out.regions.len(), 2);
+        let depth_of = |tool: u16| out.regions.iter().find(|r| r.tool == tool).unwrap().depth;
+        (
+            depth_of(0),
+            depth_of(1),
+            out.tool_forces[0].norm(),
+            out.tool_forces[1].norm(),
+        )
+    };
+    let (da, db, fa, fb) = run(false, true);
+    assert!((da - db).abs() < 2e-4, "rest depths {da} {db}");
+    let (da_seq, db_seq, fa_seq, fb_seq) = run(true, true);
+    assert!(
+        (da_seq - da).abs() < 1e-12 && (fa_seq - fa).abs() < 1e-9 * fa,
+        "the first is unchanged"
+    );
+    assert!(
+        db_seq < db - 1e-5,
+        "the second is shallower: {db_seq} vs {db}"
+    );
+    assert!(fb_seq < fb);
+    let (da_rev, db_rev, _, _) = run(true, false);
+    assert!(
+        da_rev < da - 1e-5,
+        "formed second, A is now the shallower: {da_rev} vs {da}"
+    );
+    assert!((db_rev - db).abs() < 1e-12);
+}
