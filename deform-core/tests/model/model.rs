@@ -750,3 +750,57 @@ fn a_later_region_is_measured_against_the_surface_moved_by_the_earlier_ones() {
     );
     assert!((db_rev - db).abs() < 1e-12);
 }
+
+#[test]
+fn the_paper_ratio_split_is_selectable_and_reports_its_residual() {
+    use deform_core::skeleton::Distribution;
+    let params = ModelParameters {
+        distribution: Distribution::PaperRatio,
+        ..ModelParameters::default()
+    };
+    let mut model = BeamSkeletonModel::new(ring(), &params).unwrap();
+    let mut out = StepOutput::new(&model, 1);
+    model.step(&[top_press(2e-3)], &mut out);
+    assert!(!out.faults.any());
+    let region = out.regions[0];
+    let skeleton = model.skeleton_of(region.id).unwrap();
+    let report = skeleton.split_report();
+    // The residual is |f - sum g_j| for the unit force direction f, as reported.
+    let sum: Vec3 = skeleton.force_gains().iter().sum();
+    assert!((report.residual - (skeleton.direction() - sum).norm()).abs() < 1e-12);
+    let anchors: Vec3 = out.anchor_forces.iter().sum();
+    assert!((anchors - region.force).norm() <= report.residual * region.force.norm() + 1e-9);
+    // The ratio split keeps the trial-force ratios: nonzero gains, all finite.
+    assert!(skeleton.force_gains().iter().any(|g| g.norm() > 1e-3));
+}
+
+#[test]
+fn the_rendered_force_follows_the_frozen_law_of_the_region() {
+    use deform_core::force::{ForceLaw, ForceLawKind};
+    for kind in [ForceLawKind::Duffing, ForceLawKind::Linear] {
+        let params = ModelParameters {
+            force_law: kind,
+            ..ModelParameters::default()
+        };
+        let mut model = BeamSkeletonModel::new(ring(), &params).unwrap();
+        let mut out = StepOutput::new(&model, 1);
+        model.step(&[top_press(1e-3)], &mut out);
+        let id = out.regions[0].id;
+        let law = model.force_law_of(id).unwrap();
+        assert_eq!(
+            matches!(law, ForceLaw::Duffing { .. }),
+            kind == ForceLawKind::Duffing
+        );
+        for depth in [1.5e-3, 3e-3] {
+            model.step(&[top_press(depth)], &mut out);
+            assert_eq!(model.force_law_of(id), Some(law), "frozen at creation");
+            let r = out.regions[0];
+            assert!((out.tool_forces[0].norm() - law.magnitude(r.depth)).abs() < 1e-9);
+            assert!(
+                (r.depth - depth).abs() < 1e-6,
+                "depth {} vs {depth}",
+                r.depth
+            );
+        }
+    }
+}
