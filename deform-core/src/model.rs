@@ -303,6 +303,37 @@ struct RegionState {
 }
 
 /// The beam-skeleton deformation model of one elastic object.
+///
+/// # Example
+///
+/// Press the paper's ring 2 mm at its top with a 10 mm sphere:
+///
+/// ```
+/// use deform_core::contact::{Probe, ToolState};
+/// use deform_core::math::{Iso3, Vec3};
+/// use deform_core::mesh::generators;
+/// use deform_core::model::{BeamSkeletonModel, ModelParameters, StepOutput};
+///
+/// let ring = generators::ring(&Default::default()).unwrap(); // top at z = 0.140 m
+/// let mut model = BeamSkeletonModel::new(ring, &ModelParameters::default()).unwrap();
+/// let mut out = StepOutput::new(&model, 1);
+/// let tool = ToolState {
+///     world_t_tool: Iso3::translation(0.0, 0.0, 0.140 + 0.010 - 0.002),
+///     probe: Probe::Sphere { radius: 0.010 },
+///     velocity: Vec3::zeros(),
+/// };
+/// model.step(&[tool], &mut out);
+/// let region = out.regions[0];
+/// assert!((region.depth - 0.002).abs() < 1e-6);
+/// assert!(out.tool_forces[0].z > 0.0); // the user is pushed back up
+/// let sum: Vec3 = out.anchor_forces.iter().sum();
+/// assert!((sum - region.force).norm() < 1e-12 * region.force.norm());
+/// // Degenerate case: no contact, no force, no displacement.
+/// let away = ToolState { world_t_tool: Iso3::translation(0.0, 0.0, 1.0), ..tool };
+/// model.step(&[away], &mut out);
+/// assert_eq!(out.tool_forces[0], Vec3::zeros());
+/// assert!(out.anchor_displacements.iter().all(|u| *u == Vec3::zeros()));
+/// ```
 #[derive(Debug, Clone)]
 pub struct BeamSkeletonModel {
     object: ElasticObject,

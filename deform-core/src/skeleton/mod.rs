@@ -410,6 +410,38 @@ pub struct SkeletonInput {
 
 /// Builds skeletons for one object and one anchor count; owns every scratch buffer, so
 /// [`SkeletonBuilder::build`] allocates nothing.
+///
+/// # Example
+///
+/// The convex ellipsoid (60 x 60 x 40 mm, top at z = 0.080 m) pressed at its top: straight
+/// beams only, the beam forces sum to the unit force.
+///
+/// ```
+/// use deform_core::anchors::{AnchorParameters, AnchorSet};
+/// use deform_core::math::{Point3, UnitVec3, Vec3};
+/// use deform_core::mesh::generators;
+/// use deform_core::skeleton::{BeamKind, Skeleton, SkeletonBuilder, SkeletonInput, SkeletonParameters};
+///
+/// let solid = generators::ellipsoid(&Default::default()).unwrap();
+/// let anchors = AnchorSet::select(&solid, &AnchorParameters::default()).unwrap();
+/// let pos: Vec<Point3> = anchors.as_slice().iter().map(|a| a.position).collect();
+/// let nor: Vec<UnitVec3> = anchors.as_slice().iter().map(|a| a.normal).collect();
+/// let mut builder = SkeletonBuilder::new(&solid, pos.len(), &SkeletonParameters::default()).unwrap();
+/// let mut skeleton = Skeleton::new(pos.len());
+/// let input = SkeletonInput {
+///     point: Point3::new(0.0, 0.0, 0.080),
+///     normal: UnitVec3::new_normalize(Vec3::z()),
+///     direction: UnitVec3::new_normalize(-Vec3::z()),
+///     radius: 0.003,
+/// };
+/// builder.build(&solid, &pos, &nor, &input, &mut skeleton).unwrap();
+/// assert!(skeleton.beams().iter().all(|b| b.kind != BeamKind::Circular));
+/// let sum: Vec3 = skeleton.force_gains().iter().sum();
+/// assert!((sum + Vec3::z()).norm() < 1e-12);
+/// // Degenerate case: a contact point off the surface is refused.
+/// let off = SkeletonInput { point: Point3::new(0.0, 0.0, 0.1), ..input };
+/// assert!(builder.build(&solid, &pos, &nor, &off, &mut skeleton).is_err());
+/// ```
 #[derive(Debug, Clone)]
 pub struct SkeletonBuilder {
     params: SkeletonParameters,
