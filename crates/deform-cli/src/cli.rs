@@ -41,6 +41,216 @@ pub enum Command {
     /// Validate a scene file and show what it will simulate, or play it headless.
     #[command(subcommand)]
     Scene(SceneCommand),
+    /// List the shared-memory topics (iceoryx2 services): ours with publishers, subscribers
+    /// and history, others marked.
+    #[command(
+        long_about = "List every iceoryx2 service on this machine. Ours (payload types \
+    beamskel.*) come first with their publisher and subscriber counts and history size; services of \
+    other applications are marked \"(not ours)\".\n\n\
+    --json prints one JSON array of objects with the keys name, pattern, payload, publishers, \
+    subscribers, history, nodes, ours (publishers/subscribers are null for services not ours).\n\n\
+    Example: deform topics --prefix beamskel --json"
+    )]
+    Topics(TopicsArgs),
+    /// Print decoded samples of one topic (not hex), one per line.
+    #[command(
+        long_about = "Subscribe to one topic of a running scene and print its samples \
+    decoded: anchors (displacements, forces, contact regions), device (pose, commanded force), \
+    telemetry (tick statistics), scene (the snapshot's counts and effects) or mesh (vertex count, \
+    bounding box). A late subscriber first gets the newest sample (history 1).\n\n\
+    --json prints one JSON object per line: {\"topic\", \"received_ns\", \"sample\"}.\n\n\
+    Errors (exit 2): no such topic (start haptic-server, check --scene/--prefix), a protocol or \
+    layout mismatch (run every process from the same build), nothing published within --timeout-s.\n\n\
+    Example: deform echo anchors --count 3 --json --scene ring"
+    )]
+    Echo(EchoArgs),
+    /// Rate, inter-arrival jitter, latency and sequence gaps of one topic.
+    #[command(
+        long_about = "Measure one topic for --seconds after its first sample: rate [Hz], \
+    inter-arrival time p50/p99/p99.9/max and its standard deviation (jitter) [us], latency from the \
+    payload's time stamps (receive - publish time, and receive - device time = end to end) \
+    p50/p99/p99.9/max [us] (hdrhistogram), and sequence gaps (jumps > 1), missing samples and \
+    restarts (sequence going back). Times are CLOCK_MONOTONIC; latencies include up to one poll \
+    interval (--poll-us).\n\n\
+    Example: deform stats anchors --seconds 5 --json"
+    )]
+    Stats(StatsArgs),
+    /// Record every topic of a scene to a bincode file (versioned header).
+    #[command(
+        long_about = "Subscribe to the topics of one scene and write every sample with its \
+    receive time to FILE (format: shm_protocol::record, a versioned bincode header then one entry per \
+    sample). Topics that do not exist are skipped with a note. A progress line goes to stderr every \
+    second.\n\n\
+    Example: deform record --seconds 2 -o session.bskrec --scene ring"
+    )]
+    Record(RecordArgs),
+    /// Republish a recording so the worker and any other client see the session again.
+    #[command(
+        long_about = "Create the recorded scene's topics (under the recorded namespace, or \
+    --prefix/--scene) and publish the recorded samples with their recorded timing scaled by --speed. \
+    Samples go out unchanged, headers included, so a replayed frame equals the recorded one bit for bit. \
+    The scene snapshot goes out first; --lead-s and --wait-subscribers give a mesh worker time to attach \
+    before the first anchor frame. A running server of the same scene must be stopped first (or replay \
+    under another --prefix).\n\n\
+    Example: deform replay session.bskrec --speed 0.5"
+    )]
+    Replay(ReplayArgs),
+    /// Per-anchor force against time from a recording, as CSV and optionally a PNG plot.
+    #[command(
+        long_about = "Read the anchor frames of a recording and write one CSV row per frame: \
+    t_s (from the device time stamps), sequence, contact_force_n (sum of |F| over regions), then for \
+    each anchor J aJ_fx, aJ_fy, aJ_fz, aJ_n [N] - the data of the paper's Fig. 8. --plot draws |F| of \
+    every anchor against time.\n\n\
+    Example: deform export-forces session.bskrec -o forces.csv --plot forces.png"
+    )]
+    ExportForces(ExportForcesArgs),
+}
+
+/// The namespace of a running scene: `<prefix>/<scene>/<topic>`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct NamespaceArgs {
+    /// Scene name (the namespace component the server runs under).
+    #[arg(long, default_value = "ring")]
+    pub scene: String,
+    /// Service-name prefix.
+    #[arg(long, default_value = "beamskel")]
+    pub prefix: String,
+}
+
+/// A topic of a running scene.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum TopicArg {
+    /// Anchor displacements, forces, contact regions (every servo tick).
+    Anchors,
+    /// Device pose and commanded force (every servo tick).
+    Device,
+    /// Loop statistics (10 Hz).
+    Telemetry,
+    /// The scene snapshot (once, history 1).
+    Scene,
+    /// The deformed mesh (graphics rate, from mesh-worker).
+    Mesh,
+}
+
+/// `deform topics`.
+#[derive(Debug, clap::Args)]
+pub struct TopicsArgs {
+    /// Only services whose name starts with `<PREFIX>/`.
+    #[arg(long)]
+    pub prefix: Option<String>,
+    /// Print one JSON array.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `deform echo`.
+#[derive(Debug, clap::Args)]
+pub struct EchoArgs {
+    /// The topic.
+    #[arg(value_enum)]
+    pub topic: TopicArg,
+    /// Stop after N samples (0 = until the topic goes quiet for --timeout-s or Ctrl-C).
+    #[arg(long, default_value_t = 10)]
+    pub count: u64,
+    /// Give up when nothing arrives for this long [s].
+    #[arg(long, default_value_t = 5.0)]
+    pub timeout_s: f64,
+    /// One JSON object per line.
+    #[arg(long)]
+    pub json: bool,
+    /// Namespace.
+    #[command(flatten)]
+    pub ns: NamespaceArgs,
+}
+
+/// `deform stats`.
+#[derive(Debug, clap::Args)]
+pub struct StatsArgs {
+    /// The topic.
+    #[arg(value_enum)]
+    pub topic: TopicArg,
+    /// Measure for this long after the first sample [s].
+    #[arg(long, default_value_t = 5.0)]
+    pub seconds: f64,
+    /// Give up when no first sample arrives within this long [s].
+    #[arg(long, default_value_t = 5.0)]
+    pub timeout_s: f64,
+    /// Poll interval of the subscriber [us].
+    #[arg(long, default_value_t = 100)]
+    pub poll_us: u64,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+    /// Namespace.
+    #[command(flatten)]
+    pub ns: NamespaceArgs,
+}
+
+/// `deform record`.
+#[derive(Debug, clap::Args)]
+pub struct RecordArgs {
+    /// Record for this long [s].
+    #[arg(long)]
+    pub seconds: f64,
+    /// Output file.
+    #[arg(short = 'o', long = "output", value_name = "FILE")]
+    pub output: std::path::PathBuf,
+    /// Topics to record (comma-separated; default: all five).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub topics: Vec<TopicArg>,
+    /// Print a JSON summary.
+    #[arg(long)]
+    pub json: bool,
+    /// Namespace.
+    #[command(flatten)]
+    pub ns: NamespaceArgs,
+}
+
+/// `deform replay`.
+#[derive(Debug, clap::Args)]
+pub struct ReplayArgs {
+    /// The recording.
+    pub file: std::path::PathBuf,
+    /// Time scale: 1 = as recorded, 2 = twice as fast, 0 = as fast as possible.
+    #[arg(long, default_value_t = 1.0)]
+    pub speed: f64,
+    /// Replay under this prefix instead of the recorded one.
+    #[arg(long)]
+    pub prefix: Option<String>,
+    /// Replay under this scene name instead of the recorded one.
+    #[arg(long)]
+    pub scene: Option<String>,
+    /// Wait this long after publishing the scene before the first frame [s].
+    #[arg(long, default_value_t = 0.5)]
+    pub lead_s: f64,
+    /// Also wait until the anchors topic has this many subscribers.
+    #[arg(long, default_value_t = 0)]
+    pub wait_subscribers: usize,
+    /// Give up waiting for subscribers after this long [s].
+    #[arg(long, default_value_t = 10.0)]
+    pub timeout_s: f64,
+    /// Keep the topics up this long after the last sample [s].
+    #[arg(long, default_value_t = 0.5)]
+    pub linger_s: f64,
+    /// Also republish recorded meshes (off: a running mesh-worker makes its own).
+    #[arg(long)]
+    pub with_mesh: bool,
+    /// Print a JSON summary.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `deform export-forces`.
+#[derive(Debug, clap::Args)]
+pub struct ExportForcesArgs {
+    /// The recording.
+    pub file: std::path::PathBuf,
+    /// CSV output.
+    #[arg(short = 'o', long = "output", value_name = "CSV")]
+    pub output: std::path::PathBuf,
+    /// Also draw |F| per anchor against time into this PNG.
+    #[arg(long, value_name = "PNG")]
+    pub plot: Option<std::path::PathBuf>,
 }
 
 /// `deform scene ...`.

@@ -2,7 +2,14 @@
 use crate::cli::{Cli, Command};
 
 mod beam;
+mod echo;
+mod export_forces;
+mod record;
+mod replay;
 mod scene;
+mod shm;
+mod stats;
+mod topics;
 
 /// An error caused by the user's input (bad argument, value outside the model's domain, bad
 /// file): exit code 2. Every other error exits with 1.
@@ -15,6 +22,12 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Beam(args) => beam::run(&args),
         Command::Scene(cmd) => scene::run(&cmd),
+        Command::Topics(args) => topics::run(&args),
+        Command::Echo(args) => echo::run(&args),
+        Command::Stats(args) => stats::run(&args),
+        Command::Record(args) => record::run(&args),
+        Command::Replay(args) => replay::run(&args),
+        Command::ExportForces(args) => export_forces::run(&args),
     }
 }
 

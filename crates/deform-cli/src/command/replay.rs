@@ -1,0 +1,300 @@
+//! `deform replay FILE`: republishes a recording under its namespace (or another) with the
+//! recorded timing, scaled by `--speed`. Samples go out unchanged (headers included), so a
+//! replayed anchor frame equals the recorded one bit for bit.
+//!
+//! ```text
+//! pass 1: scan the file (topics present, first scene snapshot, time span)
+//! create the services of those topics; publish the scene; wait --lead-s (and, with
+//!   --wait-subscribers N, until the anchors topic has N subscribers) re-offering the scene
+//!   history, so a mesh worker can attach before the first anchor frame
+//! pass 2: publish each entry at t0 + (received_ns - first_received_ns) / speed
+//! ```
+use std::collections::BTreeSet;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use anyhow::Result;
+use iceoryx2::port::update_connections::UpdateConnections;
+use iceoryx2::prelude::{AllocationStrategy, PortFactory as _};
+use serde_json::json;
+use shm_protocol::record::{RecordReader, RecordedHeader, RecordedSample};
+use shm_protocol::service::{self as svc, ServiceCreateError};
+use shm_protocol::{
+    AnchorFrame, DeviceFrame, Header, MeshHeader, SceneHeader, ServiceNames, TelemetryFrame, Topic,
+};
+
+use super::InputError;
+use super::shm::{self, S};
+use crate::cli::ReplayArgs;
+
+struct Scan {
+    topics: BTreeSet<&'static str>,
+    scene: Option<(RecordedHeader, Vec<u8>)>,
+    entries: u64,
+    first_ns: u64,
+    last_ns: u64,
+}
+
+fn open(path: &Path) -> Result<RecordReader<std::io::BufReader<std::fs::File>>> {
+    RecordReader::open(path).map_err(|e| InputError(e.to_string()).into())
+}
+
+fn scan(path: &Path) -> Result<Scan> {
+    let mut r = open(path)?;
+    let mut s = Scan {
+        topics: BTreeSet::new(),
+        scene: None,
+        entries: 0,
+        first_ns: 0,
+        last_ns: 0,
+    };
+    while let Some(e) = r.next_entry().map_err(|e| InputError(e.to_string()))? {
+        if s.entries == 0 {
+            s.first_ns = e.received_ns;
+        }
+        s.last_ns = e.received_ns;
+        s.entries += 1;
+        let _ = s.topics.insert(e.sample.topic().as_str());
+        if let RecordedSample::Scene { header, blob } = e.sample
+            && s.scene.is_none()
+        {
+            s.scene = Some((header, blob));
+        }
+    }
+    Ok(s)
+}
+
+fn create_err(e: ServiceCreateError) -> anyhow::Error {
+    match e {
+        e @ ServiceCreateError::AlreadyServed { .. } => InputError(format!(
+            "{e} (replay under another namespace with --prefix, or stop the server first)"
+        ))
+        .into(),
+        e => e.into(),
+    }
+}
+
+type Pub<P, H> = iceoryx2::port::publisher::Publisher<S, P, H>;
+type Factory<P, H> = iceoryx2::service::port_factory::publish_subscribe::PortFactory<S, P, H>;
+
+/// A service handle and its publisher.
+type Port<P, H> = (Factory<P, H>, Pub<P, H>);
+
+#[derive(Default)]
+struct Publishers {
+    anchors: Option<Port<AnchorFrame, ()>>,
+    device: Option<Port<DeviceFrame, ()>>,
+    telemetry: Option<Port<TelemetryFrame, ()>>,
+    scene: Option<Port<[u8], SceneHeader>>,
+    mesh: Option<Port<[f32], MeshHeader>>,
+}
+
+fn pub_err(e: &dyn core::fmt::Debug) -> anyhow::Error {
+    anyhow::anyhow!("could not create a publisher: {e:?}")
+}
+
+pub fn run(args: &ReplayArgs) -> Result<()> {
+    if !(args.speed.is_finite() && args.speed >= 0.0) {
+        return Err(InputError(format!(
+            "--speed {} must be >= 0 (0 = as fast as possible)",
+            args.speed
+        ))
+        .into());
+    }
+    let scan = scan(&args.file)?;
+    if scan.entries == 0 {
+        return Err(InputError(format!("{} holds no samples", args.file.display())).into());
+    }
+    let header = open(&args.file)?.header().clone();
+    let names = ServiceNames::new(
+        args.prefix.as_deref().unwrap_or(&header.prefix),
+        args.scene.as_deref().unwrap_or(&header.scene),
+    )
+    .map_err(|e| InputError(e.to_string()))?;
+    let node = shm::node()?;
+    let mut p = Publishers::default();
+    let has = |t: Topic| scan.topics.contains(t.as_str());
+    // scene first: a worker rebuilds from it before it opens the anchors
+    if let Some((h, blob)) = &scan.scene {
+        let f = svc::create_scene::<S>(&node, &names).map_err(create_err)?;
+        let publ = f
+            .publisher_builder()
+            .initial_max_slice_len(blob.len().max(1))
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .create()
+            .map_err(|e| pub_err(&e))?;
+        send_scene(&publ, h, blob)?;
+        p.scene = Some((f, publ));
+    }
+    if has(Topic::Anchors) {
+        let f = svc::create::<S, AnchorFrame>(&node, &names).map_err(create_err)?;
+        let publ = f.publisher_builder().create().map_err(|e| pub_err(&e))?;
+        p.anchors = Some((f, publ));
+    }
+    if has(Topic::Device) {
+        let f = svc::create::<S, DeviceFrame>(&node, &names).map_err(create_err)?;
+        let publ = f.publisher_builder().create().map_err(|e| pub_err(&e))?;
+        p.device = Some((f, publ));
+    }
+    if has(Topic::Telemetry) {
+        let f = svc::create::<S, TelemetryFrame>(&node, &names).map_err(create_err)?;
+        let publ = f.publisher_builder().create().map_err(|e| pub_err(&e))?;
+        p.telemetry = Some((f, publ));
+    }
+    if args.with_mesh && has(Topic::Mesh) {
+        let f = svc::create_mesh::<S>(&node, &names).map_err(create_err)?;
+        let publ = f
+            .publisher_builder()
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .create()
+            .map_err(|e| pub_err(&e))?;
+        p.mesh = Some((f, publ));
+    }
+    eprintln!(
+        "deform replay: {} samples ({}) over {:.2} s under {}/{}",
+        scan.entries,
+        scan.topics.iter().copied().collect::<Vec<_>>().join(", "),
+        (scan.last_ns - scan.first_ns) as f64 * 1e-9,
+        names.prefix(),
+        names.scene()
+    );
+    // lead-in: re-offer the scene history and wait for subscribers
+    let lead_end = Instant::now() + Duration::from_secs_f64(args.lead_s.max(0.0));
+    let wait_end = Instant::now() + Duration::from_secs_f64(args.timeout_s.max(0.0));
+    loop {
+        if let Some((_, publ)) = &p.scene {
+            let _ = publ.update_connections();
+        }
+        let subs = p
+            .anchors
+            .as_ref()
+            .map_or(0, |(f, _)| f.dynamic_config().number_of_subscribers());
+        let now = Instant::now();
+        if now >= lead_end && subs >= args.wait_subscribers {
+            break;
+        }
+        if now >= wait_end && subs < args.wait_subscribers {
+            return Err(InputError(format!(
+                "only {subs} of {} subscribers on {} within {:.1} s",
+                args.wait_subscribers,
+                names.name(Topic::Anchors),
+                args.timeout_s
+            ))
+            .into());
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let mut r = open(&args.file)?;
+    let start = Instant::now();
+    let mut sent = 0u64;
+    let mut progress = shm::Progress::new("replay");
+    let mut last_offer = Instant::now();
+    let first_scene_hash = scan.scene.as_ref().map(|(h, _)| h.scene_hash);
+    while let Some(e) = r.next_entry().map_err(|e| InputError(e.to_string()))? {
+        if args.speed > 0.0 {
+            let at = start
+                + Duration::from_secs_f64(
+                    (e.received_ns - scan.first_ns) as f64 * 1e-9 / args.speed,
+                );
+            let now = Instant::now();
+            if at > now {
+                std::thread::sleep(at - now);
+            }
+        }
+        match &e.sample {
+            RecordedSample::Anchors(a) => {
+                if let Some((_, publ)) = &p.anchors {
+                    publ.send_copy(a.to_frame())
+                        .map_err(|e| anyhow::anyhow!("send failed: {e:?}"))?;
+                    sent += 1;
+                }
+            }
+            RecordedSample::Device(d) => {
+                if let Some((_, publ)) = &p.device {
+                    publ.send_copy(d.to_frame())
+                        .map_err(|e| anyhow::anyhow!("send failed: {e:?}"))?;
+                    sent += 1;
+                }
+            }
+            RecordedSample::Telemetry(t) => {
+                if let Some((_, publ)) = &p.telemetry {
+                    publ.send_copy(t.to_frame())
+                        .map_err(|e| anyhow::anyhow!("send failed: {e:?}"))?;
+                    sent += 1;
+                }
+            }
+            RecordedSample::Scene { header, blob } => {
+                // the first snapshot went out before the lead-in; later ones only if new
+                if Some(header.scene_hash) != first_scene_hash
+                    && let Some((_, publ)) = &p.scene
+                {
+                    send_scene(publ, header, blob)?;
+                    sent += 1;
+                }
+            }
+            RecordedSample::Mesh {
+                header,
+                anchor_sequence,
+                positions,
+            } => {
+                if let Some((_, publ)) = &p.mesh {
+                    let mut s = publ
+                        .loan_slice_uninit(positions.len())
+                        .map_err(|e| anyhow::anyhow!("loan failed: {e:?}"))?;
+                    *s.user_header_mut() = MeshHeader {
+                        header: Header::from(header),
+                        vertex_count: (positions.len() / 3) as u32,
+                        reserved: 0,
+                        anchor_sequence: *anchor_sequence,
+                    };
+                    s.write_from_slice(positions)
+                        .send()
+                        .map_err(|e| anyhow::anyhow!("send failed: {e:?}"))?;
+                    sent += 1;
+                }
+            }
+        }
+        if last_offer.elapsed() > Duration::from_millis(10) {
+            if let Some((_, publ)) = &p.scene {
+                let _ = publ.update_connections();
+            }
+            last_offer = Instant::now();
+        }
+        progress.tick(|| format!("{sent} of {} samples sent", scan.entries));
+    }
+    let linger_end = Instant::now() + Duration::from_secs_f64(args.linger_s.max(0.0));
+    while Instant::now() < linger_end {
+        if let Some((_, publ)) = &p.scene {
+            let _ = publ.update_connections();
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    if args.json {
+        println!(
+            "{}",
+            json!({ "file": args.file, "sent": sent, "entries": scan.entries,
+                    "seconds": start.elapsed().as_secs_f64(), "speed": args.speed })
+        );
+    } else {
+        println!(
+            "replayed {sent} samples in {:.2} s (speed {})",
+            start.elapsed().as_secs_f64(),
+            args.speed
+        );
+    }
+    Ok(())
+}
+
+fn send_scene(publ: &Pub<[u8], SceneHeader>, h: &RecordedHeader, blob: &[u8]) -> Result<()> {
+    let mut s = publ
+        .loan_slice_uninit(blob.len())
+        .map_err(|e| anyhow::anyhow!("loan failed: {e:?}"))?;
+    *s.user_header_mut() = SceneHeader {
+        header: Header::from(h),
+        blob_len: blob.len() as u64,
+    };
+    s.write_from_slice(blob)
+        .send()
+        .map_err(|e| anyhow::anyhow!("send failed: {e:?}"))?;
+    Ok(())
+}

@@ -1,0 +1,351 @@
+//! The inspector subcommands (`topics`, `echo`, `stats`, `record`, `replay`,
+//! `export-forces`) against the simulated publisher of the server's topics
+//! (`mesh_worker::testing::SimulatedServer`) over real iceoryx2 shared memory. Each test uses
+//! its own prefix; waits poll with deadlines; child processes are killed by a guard.
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::time::{Duration, Instant};
+
+use iceoryx2::prelude::*;
+use mesh_worker::scene::ring_snapshot;
+use mesh_worker::testing::{SimulatedServer, SimulatedServerParameters};
+use serde_json::Value;
+use shm_protocol::record::{RecordReader, RecordedAnchors, RecordedSample};
+use shm_protocol::{AnchorFrame, ServiceNames, service};
+
+static COUNTER: AtomicU32 = AtomicU32::new(0);
+
+fn unique_names() -> ServiceNames {
+    set_log_level_from_env_or(LogLevel::Error);
+    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+    ServiceNames::new(&format!("test-inspect-{}-{n}", std::process::id()), "ring").unwrap()
+}
+
+fn server(names: &ServiceNames) -> (SimulatedServer, usize, usize) {
+    let snapshot = ring_snapshot(24, 8).unwrap();
+    let (v, a) = (snapshot.positions.len(), snapshot.anchors.len());
+    let s =
+        SimulatedServer::start(SimulatedServerParameters::new(names.clone(), snapshot)).unwrap();
+    (s, v, a)
+}
+
+fn deform(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_deform"))
+        .args(args)
+        .output()
+        .expect("run deform")
+}
+
+fn ns(names: &ServiceNames) -> [&str; 4] {
+    ["--prefix", names.prefix(), "--scene", names.scene()]
+}
+
+fn stdout(o: &Output) -> String {
+    assert!(
+        o.status.success(),
+        "deform failed ({:?}): {}",
+        o.status,
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8(o.stdout.clone()).unwrap()
+}
+
+struct Guard(Child);
+
+impl Drop for Guard {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+#[test]
+fn topics_json_lists_our_services_with_their_ports() {
+    let names = unique_names();
+    let (_server, _, _) = server(&names);
+    let out = stdout(&deform(&["topics", "--prefix", names.prefix(), "--json"]));
+    let rows: Vec<Value> = serde_json::from_str(out.trim()).unwrap();
+    let find = |topic: &str| {
+        rows.iter()
+            .find(|r| r["name"] == format!("{}/ring/{topic}", names.prefix()))
+            .unwrap_or_else(|| panic!("{topic} missing from {out}"))
+    };
+    let anchors = find("anchors");
+    assert_eq!(anchors["payload"], "beamskel.AnchorFrame.v1");
+    assert_eq!(anchors["publishers"], 1);
+    assert_eq!(anchors["subscribers"], 0);
+    assert_eq!(anchors["ours"], true);
+    assert_eq!(anchors["history"], 1);
+    let scene = find("scene");
+    assert_eq!(scene["payload"], "beamskel.SceneHeader.v1 + [u8]");
+    for t in ["device", "telemetry"] {
+        assert_eq!(find(t)["publishers"], 1);
+    }
+    // every row has the documented keys
+    for r in &rows {
+        for k in ["name", "payload", "publishers", "subscribers", "ours"] {
+            assert!(r.get(k).is_some(), "{r}");
+        }
+    }
+    // no mesh topic without a worker
+    assert!(
+        !rows
+            .iter()
+            .any(|r| r["name"] == format!("{}/ring/mesh", names.prefix()))
+    );
+}
+
+#[test]
+fn echo_json_prints_decoded_samples_one_per_line() {
+    let names = unique_names();
+    let (_server, vertices, anchors) = server(&names);
+    let mut args = vec!["echo", "anchors", "--count", "3", "--json"];
+    args.extend(ns(&names));
+    let out = stdout(&deform(&args));
+    let lines: Vec<Value> = out
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 3);
+    let seqs: Vec<u64> = lines
+        .iter()
+        .map(|l| l["sample"]["header"]["sequence"].as_u64().unwrap())
+        .collect();
+    assert!(seqs.windows(2).all(|w| w[1] > w[0]), "{seqs:?}");
+    for l in &lines {
+        assert_eq!(l["topic"], "anchors");
+        let s = &l["sample"];
+        assert_eq!(s["anchor_count"].as_u64().unwrap() as usize, anchors);
+        assert_eq!(s["displacement"].as_array().unwrap().len(), anchors);
+        assert_eq!(s["contacts"].as_array().unwrap().len(), 1);
+        assert_eq!(s["contacts"][0]["radius"], 0.004);
+        assert!(s["header"]["device_time_ns"].as_u64().unwrap() > 0);
+    }
+    let mut args = vec!["echo", "scene", "--count", "1", "--json"];
+    args.extend(ns(&names));
+    let out = stdout(&deform(&args));
+    let scene: Value = serde_json::from_str(out.trim()).unwrap();
+    assert_eq!(
+        scene["sample"]["vertices"].as_u64().unwrap() as usize,
+        vertices
+    );
+    assert_eq!(
+        scene["sample"]["anchors"].as_u64().unwrap() as usize,
+        anchors
+    );
+    assert_eq!(scene["sample"]["name"], "ring");
+    // text mode: one line per sample
+    let mut args = vec!["echo", "device", "--count", "2"];
+    args.extend(ns(&names));
+    let out = stdout(&deform(&args));
+    assert_eq!(out.lines().count(), 2);
+    assert!(out.starts_with("device"), "{out}");
+}
+
+#[test]
+fn stats_json_measures_rate_latency_and_gaps() {
+    let names = unique_names();
+    let (server, _, _) = server(&names);
+    let mut args = vec!["stats", "anchors", "--seconds", "1", "--json"];
+    args.extend(ns(&names));
+    let out = stdout(&deform(&args));
+    let r: Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();
+    assert!(server.ticks() > 1000);
+    assert_eq!(r["topic"], "anchors");
+    let rate = r["rate_hz"].as_f64().unwrap();
+    // the simulated server paces 1 kHz with thread::sleep: never faster, a little slower
+    assert!(rate > 500.0 && rate < 1050.0, "{r}");
+    let samples = r["samples"].as_u64().unwrap();
+    assert!(samples > 500, "{r}");
+    for k in ["latency_us", "end_to_end_us", "interarrival_us"] {
+        for q in ["p50", "p99", "p999", "max"] {
+            assert!(r[k][q].as_u64().is_some(), "{k}.{q} in {r}");
+        }
+        assert!(r[k]["p50"].as_u64() <= r[k]["max"].as_u64());
+    }
+    assert!(r["latency_us"]["samples"].as_u64().unwrap() >= samples - 1);
+    assert_eq!(r["restarts"], 0);
+    // a subscriber with a 128-sample buffer polled every 100 us loses nothing
+    assert_eq!(r["missing"], 0, "{r}");
+    let (first, last) = (
+        r["first_sequence"].as_u64().unwrap(),
+        r["last_sequence"].as_u64().unwrap(),
+    );
+    assert!(last - first + 1 >= samples);
+}
+
+#[test]
+fn errors_are_one_line_with_exit_code_2() {
+    let names = unique_names(); // nothing serves it
+    let mut args = vec!["echo", "anchors", "--timeout-s", "0.2"];
+    args.extend(ns(&names));
+    let o = deform(&args);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("no such topic"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    let o = deform(&["stats", "anchors", "--seconds", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+    let o = deform(&["replay", "/nonexistent/file.bskrec"]);
+    assert_eq!(o.status.code(), Some(2));
+    let bogus = std::env::temp_dir().join(format!("not-a-recording-{}", std::process::id()));
+    std::fs::write(&bogus, b"plain text").unwrap();
+    let o = deform(&["export-forces", bogus.to_str().unwrap(), "-o", "/dev/null"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("not a beamskel recording"));
+    let _ = std::fs::remove_file(&bogus);
+    // a live topic that stays quiet: the scene of a server that never calls
+    // update_connections would be the real case; here a wrong topic of a live namespace
+    let names = unique_names();
+    let (_server, _, _) = server(&names);
+    let mut args = vec!["echo", "mesh", "--timeout-s", "0.2"];
+    args.extend(ns(&names));
+    let o = deform(&args);
+    assert_eq!(o.status.code(), Some(2), "no worker, no mesh topic");
+}
+
+#[test]
+fn record_replay_is_bit_exact_and_export_forces_writes_csv_and_png() {
+    let names = unique_names();
+    let dir = std::env::temp_dir().join(format!("inspect-rec-{}", std::process::id()));
+    let _ = std::fs::create_dir_all(&dir);
+    let file = dir.join("session.bskrec");
+    let anchors = {
+        let (_server, _, _) = server(&names);
+        let mut args = vec![
+            "record",
+            "--seconds",
+            "2",
+            "-o",
+            file.to_str().unwrap(),
+            "--json",
+        ];
+        args.extend(ns(&names));
+        let out = stdout(&deform(&args));
+        let summary: Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();
+        assert!(
+            summary["topics"]["anchors"].as_u64().unwrap() > 1000,
+            "{summary}"
+        );
+        assert_eq!(summary["topics"]["scene"], 1, "{summary}");
+        summary["topics"]["anchors"].as_u64().unwrap()
+    }; // the simulated server stops here
+    // what the file holds
+    let mut r = RecordReader::open(&file).unwrap();
+    assert_eq!(r.header().prefix, names.prefix());
+    let mut recorded: Vec<Vec<u8>> = Vec::new();
+    let mut topics = std::collections::BTreeSet::new();
+    while let Some(e) = r.next_entry().unwrap() {
+        topics.insert(e.sample.topic().as_str());
+        if let RecordedSample::Anchors(a) = &e.sample {
+            recorded.push(bincode::serde::encode_to_vec(a, bincode::config::standard()).unwrap());
+        }
+    }
+    assert_eq!(recorded.len() as u64, anchors);
+    assert!(topics.contains("device") && topics.contains("telemetry") && topics.contains("scene"));
+
+    // replay under another prefix; the test subscribes first, replay waits for it
+    let replay_names = unique_names();
+    let child = Command::new(env!("CARGO_BIN_EXE_deform"))
+        .args([
+            "replay",
+            file.to_str().unwrap(),
+            "--speed",
+            "4",
+            "--wait-subscribers",
+            "1",
+        ])
+        .args([
+            "--prefix",
+            replay_names.prefix(),
+            "--linger-s",
+            "0.3",
+            "--json",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut guard = Guard(child);
+    let node = NodeBuilder::new()
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let svc = loop {
+        match service::open::<_, AnchorFrame>(&node, &replay_names) {
+            Ok(s) => break s,
+            Err(_) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(5)),
+            Err(e) => panic!("replay never created its topics: {e}"),
+        }
+    };
+    let sub = svc.subscriber_builder().create().unwrap();
+    let mut replayed: Vec<Vec<u8>> = Vec::new();
+    while replayed.len() < recorded.len() {
+        assert!(
+            Instant::now() < deadline,
+            "replayed {} of {} frames",
+            replayed.len(),
+            recorded.len()
+        );
+        while let Some(s) = sub.receive().unwrap() {
+            let a = RecordedAnchors::from(s.payload());
+            replayed.push(bincode::serde::encode_to_vec(&a, bincode::config::standard()).unwrap());
+        }
+        std::thread::sleep(Duration::from_micros(300));
+    }
+    let status = loop {
+        if let Some(s) = guard.0.try_wait().unwrap() {
+            break s;
+        }
+        assert!(Instant::now() < deadline, "replay did not finish");
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    assert!(status.success());
+    assert_eq!(replayed.len(), recorded.len());
+    let first_diff = replayed.iter().zip(&recorded).position(|(a, b)| a != b);
+    assert_eq!(
+        first_diff, None,
+        "replayed anchor frames differ from the recording"
+    );
+
+    // export-forces: one row per anchor frame, 4 columns per anchor, and a PNG
+    let csv = dir.join("forces.csv");
+    let png = dir.join("forces.png");
+    let o = deform(&[
+        "export-forces",
+        file.to_str().unwrap(),
+        "-o",
+        csv.to_str().unwrap(),
+        "--plot",
+        png.to_str().unwrap(),
+    ]);
+    stdout(&o);
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(&head[..4], &["t_s", "sequence", "contact_force_n", "a0_fx"]);
+    let na = (head.len() - 3) / 4;
+    assert_eq!(head.len(), 3 + 4 * na);
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse::<f64>().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len() as u64, anchors);
+    assert!(
+        rows.windows(2).all(|w| w[1][0] >= w[0][0]),
+        "time increases"
+    );
+    assert!(rows.last().unwrap()[0] > 1.5, "two seconds of data");
+    // |F| column = norm of the components (simulated: fx only, = 0.1 k d (j+1))
+    for r in &rows {
+        let n = (r[3] * r[3] + r[4] * r[4] + r[5] * r[5]).sqrt();
+        assert!((r[6] - n).abs() <= 1e-12 * n.max(1.0));
+    }
+    assert!(
+        rows.iter().any(|r| r[2] > 0.1),
+        "the press shows in the contact force"
+    );
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    let _ = std::fs::remove_dir_all(&dir);
+}
