@@ -20,8 +20,10 @@
 //! * M is a counter-clockwise couple on the θ = 0 face.
 //! * Loads are in N (couple N·m) over the out-of-plane `thickness` t_z; the 2D solution uses
 //!   the per-unit-thickness loads F/t_z \[N/m\]. Stresses in Pa, displacements in m.
-//! * The reported tip displacement is that of the mid-radius point (r0, 0), r0 = (a+b)/2
-//!   (not of the outer fibre where the paper's contact point sits, curved-beam.md (c)10).
+//! * The tip displacement of [`CurvedBeam::end_compliance`] is that of the mid-radius point
+//!   (r0, 0), r0 = (a+b)/2 (curved-beam.md (c)10); [`CurvedBeam::load_point_compliance`]
+//!   gives the point where the tangential force acts ((b, 0), the paper's contact point, for
+//!   arm Outer), whose negative is the work-conjugate [`CurvedBeam::conjugate_compliance`].
 //!
 //! # Equations
 //!
