@@ -35,8 +35,11 @@
 //!   arc      minor span alpha = 2 asin(L/(2b)); the arc must run through material: the
 //!            mid-fibre points (radius b - w/2) at 1/4, 1/2, 3/4 of the span must be inside the
 //!            object; else the major arc 2 pi - alpha, else the other centre (minor, major),
-//!            else a straight beam  [our choice; this also builds the beams to inner anchors,
-//!            for which the paper gives no construction]
+//!            else (arc_plane_search, off by default) the same circle in the planes through P and A rotated
+//!            about P-A by k pi/8 (k = 1, 7, 2, 6, 3, 5, 4: nearest to the plane through F
+//!            first; b stays the one from the plane through F), else a
+//!            straight beam  [our choice; this also builds the beams to inner anchors, for
+//!            which the paper gives no construction]
 //!   frame    e1 = (P - C)/b (radial at P), e2 = unit tangent at P towards A along the arc
 //!   width    w = width_fraction x t_min (t_min = minimum wall thickness), a = b - w,
 //!            out-of-plane depth h_z = w  [our choice, §3.5 item 6]
@@ -83,6 +86,12 @@
 //!   21 m (6.3 m with the tangential load off), because the beams are `w = 4 mm` rubber bars
 //!   (`E I = 6.4e-5 N m^2`) - outside linear theory, as curved-beam.md (e)9 warns. Rule (C)
 //!   is only meaningful with a calibrated `E I` (a wider `width_fraction`) or as ratios.
+//! - Beam kinds over every vertex of the paper's objects as contact point (default anchors,
+//!   force along -n): of the anchors whose segment P-A leaves the object, 9 % (ring), 35 %
+//!   (shell), 19 % (cylinder) get a circular beam by the paper's plane rule; for the rest no
+//!   circle of radius b in that plane stays inside the material (the wall is 10-20 mm, the
+//!   circle follows the flatter curvature of P and A), so they get the straight fallback,
+//!   which crosses the hole. `arc_plane_search` raises the circular share to 40 %, 50 %, 28 %.
 //! - Build cost of one skeleton (`cargo bench -p deform-core --bench model`, release, this
 //!   2-core machine, median): 8 anchors 0.13-0.23 ms, 32 anchors 0.46-0.98 ms, 128 anchors
 //!   1.7-3.9 ms (ring - shell). A rebuild with more than ~30 anchors does not fit one 1 kHz
@@ -170,6 +179,13 @@ pub struct SkeletonParameters {
     /// The curved-beam theory. Default [`CurvedModel::Exact`] (the paper's plane-elasticity
     /// solution; `Thin` is the Castigliano beam).
     pub curved_model: CurvedModel,
+    /// When no arc in the plane through P, A and F runs through material, try the planes
+    /// through P and A rotated about P-A by k pi/8 (same radius b) [our choice]. Default false
+    /// (the paper's plane only). Measured over every vertex as contact point (release): the
+    /// share of non-segment beams that are circular rises from 9 % to 40 % (ring), 35 % to 50 %
+    /// (shell), 19 % to 28 % (cylinder), the rest being straight beams across the hole; a build
+    /// costs 1.0-1.45 ms instead of 0.39-0.60 ms.
+    pub arc_plane_search: bool,
 }
 
 impl Default for SkeletonParameters {
@@ -187,6 +203,7 @@ impl Default for SkeletonParameters {
             distribution: Distribution::Compatible,
             anchor_rule: AnchorRule::default(),
             curved_model: CurvedModel::Exact,
+            arc_plane_search: false,
         }
     }
 }
@@ -710,9 +727,46 @@ impl SkeletonBuilder {
         let Some(m) = self.beam_plane(&e, input, anchor_normal) else {
             return self.straight(chord, &e, StraightReason::NoPlane);
         };
+        // Other planes through P and A, rotated about P-A, when no arc of the first one runs
+        // through material [our choice]: nearest to the plane through F first.
+        // The radius b comes from the section by the plane through F [paper] and is kept for
+        // the rotated planes, which only search for a path through material.
+        let b = match self.radius_in_plane(object, anchor, &p, &m, chord) {
+            Ok(b) => b,
+            Err(reason) => return self.straight(chord, &e, reason),
+        };
+        let turns: &[u8] = if self.params.arc_plane_search {
+            &[0, 1, 7, 2, 6, 3, 5, 4]
+        } else {
+            &[0]
+        };
+        for &turn in turns {
+            let theta = Real::from(turn) * std::f64::consts::PI / 8.0;
+            let mk =
+                UnitVec3::new_normalize(m.into_inner() * theta.cos() + e.cross(&m) * theta.sin());
+            match self.arc_in_plane(object, anchor, anchor_normal, input, &mk, chord, &e, b) {
+                Ok(beam) => return beam,
+                Err(StraightReason::NoArc) => {}
+                Err(reason) => return self.straight(chord, &e, reason),
+            }
+        }
+        self.straight(chord, &e, StraightReason::NoArc)
+    }
+
+    /// The outer radius `b = 1/|rho_min| + epsilon` from the section by the plane with unit
+    /// normal `m` (module docs), or why the beam is straight.
+    fn radius_in_plane(
+        &mut self,
+        object: &ElasticObject,
+        anchor: &Point3,
+        p: &Point3,
+        m: &UnitVec3,
+        chord: Real,
+    ) -> Result<Real, StraightReason> {
+        let p = *p;
         // Section curvature at P and at A.
         let (rho_p, rho_a) = {
-            let section = object.section(&p, &m, &mut self.section);
+            let section = object.section(&p, m, &mut self.section);
             let mut near_p: Option<&[Point3]> = None;
             let mut near_a: Option<&[Point3]> = None;
             let (mut dp, mut da) = (Real::INFINITY, Real::INFINITY);
@@ -742,22 +796,41 @@ impl SkeletonBuilder {
             (None, None) => 0.0,
         };
         if rho_min.is_nan() || rho_min <= 0.0 || !rho_min.is_finite() {
-            return self.straight(chord, &e, StraightReason::Flat);
+            return Err(StraightReason::Flat);
         }
         let eps = self.params.epsilon;
         let mut b = 1.0 / rho_min + eps;
         if b > self.params.flat_ratio * chord {
-            return self.straight(chord, &e, StraightReason::Flat);
+            return Err(StraightReason::Flat);
         }
         if b < 0.5 * chord + eps.max(1e-12) {
             b = 0.5 * chord + eps.max(1e-9 * chord);
         }
+        Ok(b)
+    }
+
+    /// A circular beam of outer radius `b` from P to `anchor` in the plane with unit normal `m`
+    /// (module docs), or why none fits.
+    #[allow(clippy::too_many_arguments)]
+    fn arc_in_plane(
+        &mut self,
+        object: &ElasticObject,
+        anchor: &Point3,
+        anchor_normal: &UnitVec3,
+        input: &SkeletonInput,
+        m: &UnitVec3,
+        chord: Real,
+        e: &Vec3,
+        b: Real,
+    ) -> Result<BeamReport, StraightReason> {
+        let p = input.point;
+        let chord_vec = e * chord;
         let w = self.width;
         if w >= b {
-            return self.straight(chord, &e, StraightReason::BadBeam);
+            return Err(StraightReason::BadBeam);
         }
         // Centre candidates: opposite the mean outward normal first.
-        let q = m.cross(&e).normalize();
+        let q = m.cross(e).normalize();
         let mean_n = input.normal.into_inner() + anchor_normal.into_inner();
         let h = (b * b - 0.25 * chord * chord).max(0.0).sqrt();
         let mid = p + chord_vec * 0.5;
@@ -788,7 +861,7 @@ impl SkeletonBuilder {
                     self.depth,
                     span,
                 ) else {
-                    return self.straight(chord, &e, StraightReason::BadBeam);
+                    return Err(StraightReason::BadBeam);
                 };
                 let sym = (comp + comp.transpose()) * 0.5;
                 let frame = nalgebra::Matrix3x2::from_columns(&[e1, e2]);
@@ -800,7 +873,7 @@ impl SkeletonBuilder {
                     None
                 };
                 let Some(k2) = k2.filter(|k| k[(0, 0)] > 0.0 && k.determinant() >= 0.0) else {
-                    return self.straight(chord, &e, StraightReason::BadBeam);
+                    return Err(StraightReason::BadBeam);
                 };
                 let stiffness = frame * k2 * frame.transpose();
                 let e1_a = e1 * span.cos() + e2 * span.sin();
@@ -811,7 +884,7 @@ impl SkeletonBuilder {
                 } else {
                     e1_a * e1_a.transpose() * sym[(0, 0)]
                 };
-                return BeamReport {
+                return Ok(BeamReport {
                     kind: BeamKind::Circular,
                     straight_reason: StraightReason::Regular,
                     chord,
@@ -820,10 +893,10 @@ impl SkeletonBuilder {
                     centre: c,
                     stiffness,
                     release_compliance: release,
-                };
+                });
             }
         }
-        self.straight(chord, &e, StraightReason::NoArc)
+        Err(StraightReason::NoArc)
     }
 }
 

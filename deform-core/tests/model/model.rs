@@ -804,3 +804,51 @@ fn the_rendered_force_follows_the_frozen_law_of_the_region() {
         }
     }
 }
+
+#[test]
+fn the_arc_plane_search_finds_more_circular_beams_and_keeps_the_split_exact() {
+    use deform_core::skeleton::{BeamKind, Skeleton};
+    let object = ring();
+    let model = BeamSkeletonModel::new(object.clone(), &ModelParameters::default()).unwrap();
+    let anchors: Vec<Point3> = model
+        .anchors()
+        .as_slice()
+        .iter()
+        .map(|a| a.position)
+        .collect();
+    let normals: Vec<UnitVec3> = model
+        .anchors()
+        .as_slice()
+        .iter()
+        .map(|a| a.normal)
+        .collect();
+    let mut circular = [0usize; 2];
+    for (k, search) in [false, true].into_iter().enumerate() {
+        let sp = SkeletonParameters {
+            arc_plane_search: search,
+            ..SkeletonParameters::default()
+        };
+        let mut builder = SkeletonBuilder::new(&object, anchors.len(), &sp).unwrap();
+        let mut skeleton = Skeleton::new(anchors.len());
+        for v in (0..object.vertex_count()).step_by(97) {
+            let n = object.normals()[v];
+            let input = SkeletonInput {
+                point: object.positions()[v],
+                normal: n,
+                direction: UnitVec3::new_normalize(-n.into_inner()),
+                radius: 3e-3,
+            };
+            builder
+                .build(&object, &anchors, &normals, &input, &mut skeleton)
+                .unwrap();
+            circular[k] += skeleton
+                .beams()
+                .iter()
+                .filter(|b| b.kind == BeamKind::Circular)
+                .count();
+            let sum: Vec3 = skeleton.force_gains().iter().sum();
+            assert!((sum + n.into_inner()).norm() < 1e-12);
+        }
+    }
+    assert!(circular[1] > circular[0], "{circular:?}");
+}
