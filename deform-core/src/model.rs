@@ -54,6 +54,7 @@
 //! beam-skeleton.md §3 (pipeline) and DESIGN.md "The servo tick" (allocation-free, linearity).
 
 use crate::anchors::{AnchorParameters, AnchorSelectError, AnchorSet};
+use crate::beam::CurvedModel;
 use crate::contact::{ContactTracker, ContactTrackerBuildError, ToolState};
 use crate::force::{
     ForceCalibrateError, ForceLaw, ForceLawKind, HertzCalibration, effective_modulus,
@@ -113,6 +114,12 @@ pub struct ModelParameters {
     pub anchor_rule: AnchorRule,
     /// Anchor exclusion `L_min = max(3 a_c, fraction x bbox diagonal)`. Default 0.1.
     pub min_length_fraction: Real,
+    /// The curved-beam theory (exact plane elasticity or thin Castigliano beam). Default
+    /// exact (the paper's).
+    pub curved_model: CurvedModel,
+    /// Search rotated planes for a circular beam when the paper's plane has no arc through
+    /// material (see [`SkeletonParameters::arc_plane_search`]). Default false.
+    pub arc_plane_search: bool,
     /// Most simultaneous contact regions. Default 8.
     pub max_contacts: usize,
     /// Most tools. Default 5 (a hand).
@@ -143,6 +150,8 @@ impl Default for ModelParameters {
             distribution: s.distribution,
             anchor_rule: s.anchor_rule,
             min_length_fraction: s.min_length_fraction,
+            curved_model: s.curved_model,
+            arc_plane_search: s.arc_plane_search,
             max_contacts: 8,
             max_tools: 5,
             sequential_geometry: true,
@@ -165,6 +174,8 @@ impl ModelParameters {
             distribution: self.distribution,
             anchor_rule: self.anchor_rule,
             min_length_fraction: self.min_length_fraction,
+            curved_model: self.curved_model,
+            arc_plane_search: self.arc_plane_search,
             ..SkeletonParameters::default()
         }
     }
