@@ -199,3 +199,40 @@ proptest! {
         prop_assert!(d <= (s - p).norm() + 1e-12);
     }
 }
+
+/// A capsule along x through the ring's hole at the ring's centre height: it cuts the tube on
+/// both sides (x = +-50..60 mm), so one tool makes two regions; a radius of 52 mm makes it
+/// touch the whole hole surface, one connected region.
+fn capsule_through_hole(radius: f64) -> ToolState {
+    ToolState {
+        world_t_tool: Iso3::new(
+            Vec3::new(0.0, 0.0, 0.070),
+            Vec3::new(0.0, std::f64::consts::FRAC_PI_2, 0.0),
+        ),
+        probe: Probe::Capsule {
+            radius,
+            half_length: 0.055,
+        },
+        velocity: Vec3::zeros(),
+    }
+}
+
+#[test]
+fn a_merge_keeps_the_older_id_and_a_split_gives_the_rest_a_new_id() {
+    let o = ring();
+    let mut t = tracker(&o, 4);
+    let _ = t.update(&[capsule_through_hole(0.004)]);
+    assert_eq!(t.regions().len(), 2, "one tool, two separate patches");
+    let (old, young) = (t.regions()[0].id, t.regions()[1].id);
+    assert!(t.regions().iter().all(|r| r.tool == 0));
+    let ev = t.update(&[capsule_through_hole(0.052)]);
+    assert_eq!(t.regions().len(), 1, "the patches joined");
+    assert_eq!(t.regions()[0].id, old, "a merge keeps the older id");
+    assert_eq!((ev.created, ev.released), (0, 1));
+    let ev = t.update(&[capsule_through_hole(0.004)]);
+    assert_eq!(t.regions().len(), 2);
+    assert_eq!(ev.created, 1);
+    let ids: Vec<u32> = t.regions().iter().map(|r| r.id).collect();
+    assert_eq!(ids[0], old, "the old region stays first");
+    assert!(ids[1] > young, "the split-off part is a new region");
+}
