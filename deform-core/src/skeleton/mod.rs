@@ -93,8 +93,8 @@
 //!   circle follows the flatter curvature of P and A), so they get the straight fallback,
 //!   which crosses the hole. `arc_plane_search` raises the circular share to 40 %, 50 %, 28 %.
 //! - Build cost of one skeleton (`cargo bench -p deform-core --bench model`, release, this
-//!   2-core machine, median): 8 anchors 0.13-0.23 ms, 32 anchors 0.46-0.98 ms, 128 anchors
-//!   1.7-3.9 ms (ring - shell). A rebuild with more than ~30 anchors does not fit one 1 kHz
+//!   2-core machine, median): 8 anchors 0.11-0.27 ms, 32 anchors 0.41-1.0 ms, 128 anchors
+//!   1.5-3.9 ms (two runs; ring fastest, shell slowest). A rebuild with more than ~30 anchors does not fit one 1 kHz
 //!   tick.
 //!
 //! # Units
