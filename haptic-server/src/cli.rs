@@ -26,10 +26,10 @@ pub enum Command {
 /// `haptic-server baseline` arguments.
 #[derive(Debug, clap::Args)]
 pub struct BaselineArgs {
-    /// Loop rate [Hz].
+    /// Loop rate \[Hz\].
     #[arg(long, default_value_t = 1000.0)]
     pub rate_hz: f64,
-    /// Run time [s].
+    /// Run time \[s\].
     #[arg(long, default_value_t = 10.0)]
     pub duration_s: f64,
     /// Ask for SCHED_FIFO 80, mlockall and pinning to the last CPU.
@@ -58,7 +58,7 @@ pub struct RunArgs {
     /// Device driver.
     #[arg(long, value_enum, default_value_t = DeviceArg::Simulated)]
     pub device: DeviceArg,
-    /// Servo rate [Hz], 1..=10000.
+    /// Servo rate \[Hz\], 1..=10000.
     #[arg(long, default_value_t = 1000.0)]
     pub rate_hz: f64,
     /// Run for this many seconds, then stop cleanly; absent: until SIGINT/SIGTERM.

@@ -40,7 +40,7 @@ pub struct ServerConfig {
     pub scene_name: String,
     /// Service-name prefix. Default `"beamskel"`; tests use a unique one.
     pub prefix: String,
-    /// Run time [s]; `None` = until SIGINT/SIGTERM.
+    /// Run time \[s\]; `None` = until SIGINT/SIGTERM.
     pub duration_s: Option<Real>,
     /// Real-time setup to ask for. Default none (`--rt` asks for FIFO 80 + mlockall + pin).
     pub rt: RtRequest,
@@ -52,7 +52,7 @@ pub struct ServerConfig {
     pub ring: RingParameters,
     /// The model's knobs.
     pub model: ModelParameters,
-    /// Telemetry period [s]. Default 0.1 (10 Hz).
+    /// Telemetry period \[s\]. Default 0.1 (10 Hz).
     pub telemetry_period_s: Real,
 }
 

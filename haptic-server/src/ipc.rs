@@ -117,7 +117,7 @@ impl TickSink for IpcSink {
     }
 }
 
-/// Capacity of the servo -> publisher queue [frames]: 64 ms of slack at 1 kHz against a
+/// Capacity of the servo -> publisher queue \[frames\]: 64 ms of slack at 1 kHz against a
 /// 250 us poll, and 350 KiB of preallocated frames.
 pub const HANDOFF_CAPACITY: usize = 64;
 

@@ -40,11 +40,11 @@ pub const STAGE_FATAL: u32 = STAGE_NON_FINITE_OUTPUT | STAGE_OUTPUT_MISMATCH;
 /// The output buffers of a stage, sized once by [`StageOutput::new`].
 #[derive(Debug, Clone)]
 pub struct StageOutput {
-    /// Force ON each tool [N].
+    /// Force ON each tool \[N\].
     pub tool_forces: Vec<Vec3>,
-    /// Total displacement of each anchor [m].
+    /// Total displacement of each anchor \[m\].
     pub anchor_displacements: Vec<Vec3>,
-    /// Beam force at each anchor [N].
+    /// Beam force at each anchor \[N\].
     pub anchor_forces: Vec<Vec3>,
     /// Active regions, formation order; cleared and refilled within capacity.
     pub regions: Vec<ContactRegion>,

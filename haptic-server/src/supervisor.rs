@@ -100,17 +100,17 @@ impl RunError {
 pub struct RunSummary {
     /// Ticks run (including the ramp-down).
     pub ticks: u64,
-    /// Achieved tick rate [Hz].
+    /// Achieved tick rate \[Hz\].
     pub rate_hz: f64,
-    /// Configured tick rate [Hz].
+    /// Configured tick rate \[Hz\].
     pub configured_rate_hz: f64,
-    /// Lateness quantiles [us].
+    /// Lateness quantiles \[us\].
     pub lateness_us: LatencySummary,
-    /// Period quantiles [us].
+    /// Period quantiles \[us\].
     pub period_us: LatencySummary,
     /// Ticks that started more than one period late.
     pub overruns: u64,
-    /// Largest force written to the device [N].
+    /// Largest force written to the device \[N\].
     pub max_force_n: f64,
     /// Ticks with any fault bit.
     pub faults: u64,
@@ -120,7 +120,7 @@ pub struct RunSummary {
     pub ramped_to_zero: bool,
     /// Real-time refusals, one sentence each (empty without `--rt`).
     pub rt_refusals: Vec<String>,
-    /// Wall time of the loop [s].
+    /// Wall time of the loop \[s\].
     pub duration_s: f64,
 }
 

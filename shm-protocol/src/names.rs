@@ -69,7 +69,7 @@ pub enum ServiceNameError {
     TooLong {
         /// The full service name.
         name: String,
-        /// The limit [bytes].
+        /// The limit \[bytes\].
         max: usize,
     },
 }

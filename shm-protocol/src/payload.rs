@@ -56,9 +56,9 @@ pub struct Header {
     pub scene_hash: u64,
     /// Per-publisher sequence number, from 0.
     pub sequence: u64,
-    /// `CLOCK_MONOTONIC` time [ns] at which the device state behind this sample was read.
+    /// `CLOCK_MONOTONIC` time \[ns\] at which the device state behind this sample was read.
     pub device_time_ns: u64,
-    /// `CLOCK_MONOTONIC` time [ns] just before the sample was sent.
+    /// `CLOCK_MONOTONIC` time \[ns\] just before the sample was sent.
     pub publish_time_ns: u64,
 }
 
@@ -227,17 +227,17 @@ pub struct ContactRegion {
     pub rebuilt: u8,
     /// Reserved, 0.
     pub reserved: u8,
-    /// Equivalent contact point P [m].
+    /// Equivalent contact point P \[m\].
     pub point: [f64; 3],
     /// Outward surface normal at P (unit).
     pub normal: [f64; 3],
-    /// Penetration depth d [m], >= 0.
+    /// Penetration depth d \[m\], >= 0.
     pub depth: f64,
-    /// Contact area [m^2].
+    /// Contact area \[m^2\].
     pub area: f64,
-    /// Contact radius a_c [m].
+    /// Contact radius a_c \[m\].
     pub radius: f64,
-    /// Force exerted ON the object by the tool at this region [N].
+    /// Force exerted ON the object by the tool at this region \[N\].
     pub force: [f64; 3],
 }
 
@@ -256,9 +256,9 @@ pub struct AnchorFrame {
     pub faults: u32,
     /// Reserved, 0.
     pub reserved: u32,
-    /// Total displacement of each anchor [m].
+    /// Total displacement of each anchor \[m\].
     pub displacement: [[f64; 3]; MAX_ANCHORS],
-    /// Beam force at each anchor, summed over regions [N].
+    /// Beam force at each anchor, summed over regions \[N\].
     pub force: [[f64; 3]; MAX_ANCHORS],
     /// Active contact regions in formation order.
     pub contacts: [ContactRegion; MAX_CONTACTS],
@@ -325,17 +325,17 @@ pub struct DeviceFrame {
     pub forces_enabled: u32,
     /// The device fault bits of this tick (server-defined; 0 = none).
     pub faults: u32,
-    /// Device end-effector position in the world frame [m].
+    /// Device end-effector position in the world frame \[m\].
     pub position: [f64; 3],
     /// Device end-effector orientation, unit quaternion `[x, y, z, w]`.
     pub orientation: [f64; 4],
-    /// Estimated end-effector velocity [m/s].
+    /// Estimated end-effector velocity \[m/s\].
     pub velocity: [f64; 3],
-    /// Force written to the device this tick, after the limiter [N].
+    /// Force written to the device this tick, after the limiter \[N\].
     pub commanded_force: [f64; 3],
-    /// Torque written to the device this tick, after the limiter [N·m] (0 on 3-output devices).
+    /// Torque written to the device this tick, after the limiter \[N·m\] (0 on 3-output devices).
     pub commanded_torque: [f64; 3],
-    /// Positions of the tools (fingertips) driven by the device [m].
+    /// Positions of the tools (fingertips) driven by the device \[m\].
     pub tool_positions: [[f64; 3]; MAX_TOOLS],
 }
 
@@ -393,7 +393,7 @@ impl WirePayload for DeviceFrame {
 /// ```
 pub const HISTOGRAM_BUCKETS: usize = 136;
 
-/// Upper edge [ns] of histogram bucket `i` (see [`HISTOGRAM_BUCKETS`]); `u64::MAX` past the end.
+/// Upper edge \[ns\] of histogram bucket `i` (see [`HISTOGRAM_BUCKETS`]); `u64::MAX` past the end.
 ///
 /// # Example
 ///
@@ -430,15 +430,15 @@ pub struct TelemetryFrame {
     pub fault_bits: u32,
     /// Real-time setup granted: bit 0 SCHED_FIFO, bit 1 mlockall, bit 2 CPU affinity.
     pub rt_granted: u32,
-    /// Configured tick rate [Hz].
+    /// Configured tick rate \[Hz\].
     pub rate_hz: f64,
-    /// Achieved tick rate since start [Hz].
+    /// Achieved tick rate since start \[Hz\].
     pub achieved_rate_hz: f64,
-    /// Largest force magnitude written to the device [N].
+    /// Largest force magnitude written to the device \[N\].
     pub max_force_n: f64,
-    /// Lateness (wake-up minus deadline) p50, p99, p99.9, max [ns] (bucket upper edges).
+    /// Lateness (wake-up minus deadline) p50, p99, p99.9, max \[ns\] (bucket upper edges).
     pub lateness_ns: [u64; 4],
-    /// Period (tick start minus previous tick start) p50, p99, p99.9, max [ns].
+    /// Period (tick start minus previous tick start) p50, p99, p99.9, max \[ns\].
     pub period_ns: [u64; 4],
     /// Lateness histogram counts since start (see [`HISTOGRAM_BUCKETS`]).
     pub lateness_buckets: [u64; HISTOGRAM_BUCKETS],
@@ -493,7 +493,7 @@ impl WirePayload for TelemetryFrame {
 pub struct SceneHeader {
     /// Common header; `scene_hash` = FNV-1a of the blob.
     pub header: Header,
-    /// Length of the blob [bytes].
+    /// Length of the blob \[bytes\].
     pub blob_len: u64,
 }
 
@@ -503,7 +503,7 @@ impl WireLayout for SceneHeader {
     const FIELDS: &'static str = "header:Header;blob_len:u64;payload:[u8]";
 }
 
-/// User header of the `mesh` topic; the payload is `3 * vertex_count` `f32` coordinates [m].
+/// User header of the `mesh` topic; the payload is `3 * vertex_count` `f32` coordinates \[m\].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
 #[repr(C)]
 #[type_name("beamskel.MeshHeader.v1")]

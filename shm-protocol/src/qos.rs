@@ -31,7 +31,7 @@ use crate::names::Topic;
 pub struct Qos {
     /// Samples kept for late joiners.
     pub history: usize,
-    /// Per-subscriber buffer [samples].
+    /// Per-subscriber buffer \[samples\].
     pub subscriber_max_buffer: usize,
     /// Samples a subscriber may hold borrowed at once.
     pub subscriber_max_borrowed: usize,

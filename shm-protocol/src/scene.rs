@@ -13,7 +13,7 @@ pub const SNAPSHOT_VERSION: u32 = 1;
 /// One anchor of the loaded scene.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SceneAnchor {
-    /// Rest position [m].
+    /// Rest position \[m\].
     pub position: [f64; 3],
     /// Mesh vertex index of the anchor.
     pub vertex: u32,
@@ -30,7 +30,7 @@ pub struct SceneSnapshot {
     pub snapshot_version: u32,
     /// Scene name (the namespace component of the service names).
     pub name: String,
-    /// Rest vertex positions [m].
+    /// Rest vertex positions \[m\].
     pub positions: Vec<[f64; 3]>,
     /// Triangles (vertex indices, counter-clockwise seen from outside).
     pub triangles: Vec<[u32; 3]>,
@@ -42,7 +42,7 @@ pub struct SceneSnapshot {
     pub anchors: Vec<SceneAnchor>,
     /// Effects the pipeline was assembled from (e.g. `"contact_force"`, `"circular_beams"`).
     pub effects: Vec<String>,
-    /// Servo rate [Hz].
+    /// Servo rate \[Hz\].
     pub rate_hz: f64,
     /// Free-form `key = value` parameters for the record (material, force law, ...).
     pub parameters: Vec<(String, String)>,

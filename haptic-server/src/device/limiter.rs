@@ -12,7 +12,7 @@
 //!   written = g * F
 //! ```
 //!
-//! Units: [N], [N·m], [s]. The written force is always finite and never above `F_max`.
+//! Units: \[N\], \[N·m\], \[s\]. The written force is always finite and never above `F_max`.
 use super::{
     DeviceCalibrateError, DeviceFault, DeviceOpenError, DeviceState, ForceCommand, HapticDevice,
 };
@@ -21,16 +21,16 @@ use crate::math::{Real, Vec3};
 /// Limiter knobs.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LimiterParameters {
-    /// Force cap [N]; the effective cap is `min(this, info.max_force_n)`. Default infinity
+    /// Force cap \[N\]; the effective cap is `min(this, info.max_force_n)`. Default infinity
     /// (= the device's peak force).
     pub max_force_n: Real,
-    /// Time for the gain to go 0 -> 1 after enabling [s]. Default 0.5 s: a user holding the
+    /// Time for the gain to go 0 -> 1 after enabling \[s\]. Default 0.5 s: a user holding the
     /// stylus inside the object at start-up is not kicked.
     pub ramp_in_s: Real,
-    /// Time for the gain to go 1 -> 0 on a fault or stop [s]. Default 0.05 s: fast, but not a
+    /// Time for the gain to go 1 -> 0 on a fault or stop \[s\]. Default 0.05 s: fast, but not a
     /// step the hand feels as a jolt.
     pub ramp_out_s: Real,
-    /// Maximum rate of change of the force vector [N/s]. Default 5000 N/s (full 8.5 N in
+    /// Maximum rate of change of the force vector \[N/s\]. Default 5000 N/s (full 8.5 N in
     /// 1.7 ms, so a hard contact still feels hard at 1 kHz).
     pub slew_n_per_s: Real,
 }
@@ -49,13 +49,13 @@ impl Default for LimiterParameters {
 /// What one limited write did.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LimiterReport {
-    /// The command actually written (device frame) [N], [N·m].
+    /// The command actually written (device frame) \[N\], \[N·m\].
     pub written: ForceCommand,
     /// The magnitude clamp or slew limit changed the command.
     pub clamped: bool,
     /// The command was non-finite and was rejected.
     pub rejected: bool,
-    /// The ramp gain in [0, 1].
+    /// The ramp gain in \[0, 1\].
     pub gain: Real,
 }
 
@@ -116,7 +116,7 @@ impl<D: HapticDevice> ForceLimiter<D> {
         &self.device
     }
 
-    /// The effective force cap [N].
+    /// The effective force cap \[N\].
     pub fn max_force(&self) -> Real {
         self.max_force
     }
@@ -168,7 +168,7 @@ impl<D: HapticDevice> ForceLimiter<D> {
         self.mode == Mode::Disabled || (self.mode == Mode::RampingOut && self.gain <= 0.0)
     }
 
-    /// The current gain in [0, 1].
+    /// The current gain in \[0, 1\].
     pub fn gain(&self) -> Real {
         self.gain
     }

@@ -34,7 +34,7 @@ pub enum Clocking {
     /// The device's scheduler paces the loop at `rate_hz`; the server waits in
     /// [`HapticDevice::wait_frame`].
     DeviceClocked {
-        /// The device scheduler's rate [Hz].
+        /// The device scheduler's rate \[Hz\].
         rate_hz: Real,
     },
 }
@@ -48,19 +48,19 @@ pub struct DeviceInfo {
     pub dof_in: u8,
     /// Degrees of freedom actuated: 3 (force) or 6 (force + torque).
     pub dof_out: u8,
-    /// Radius of the sphere (about the device origin) the end effector can reach [m].
+    /// Radius of the sphere (about the device origin) the end effector can reach \[m\].
     pub workspace_radius_m: Real,
-    /// Peak force the device may be commanded [N].
+    /// Peak force the device may be commanded \[N\].
     pub max_force_n: Real,
-    /// Force the device can hold indefinitely [N].
+    /// Force the device can hold indefinitely \[N\].
     pub max_continuous_force_n: Real,
-    /// Peak torque on 6-output devices [N·m]; 0 on 3-output devices.
+    /// Peak torque on 6-output devices \[N·m\]; 0 on 3-output devices.
     pub max_torque_nm: Real,
-    /// Stiffness the device renders stably at 1 kHz [N/m].
+    /// Stiffness the device renders stably at 1 kHz \[N/m\].
     pub nominal_stiffness_n_per_m: Real,
-    /// Damping the device renders stably [N·s/m].
+    /// Damping the device renders stably \[N·s/m\].
     pub nominal_damping_n_s_per_m: Real,
-    /// Position resolution (encoder quantum at the end effector) [m].
+    /// Position resolution (encoder quantum at the end effector) \[m\].
     pub position_resolution_m: Real,
     /// How the loop is paced.
     pub clocking: Clocking,
@@ -96,11 +96,11 @@ impl DeviceInfo {
 /// The device state read in one tick (device frame, SI).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DeviceState {
-    /// `CLOCK_MONOTONIC` time of the reading [ns].
+    /// `CLOCK_MONOTONIC` time of the reading \[ns\].
     pub time_ns: u64,
-    /// End-effector pose in the device frame (translation [m], rotation).
+    /// End-effector pose in the device frame (translation \[m\], rotation).
     pub device_t_tool: Iso3,
-    /// End-effector velocity from the shared [`VelocityEstimator`] [m/s].
+    /// End-effector velocity from the shared [`VelocityEstimator`] \[m/s\].
     pub velocity: Vec3,
     /// Button bits (bit i = button i pressed).
     pub buttons: u32,
@@ -118,7 +118,7 @@ impl Default for DeviceState {
 }
 
 impl DeviceState {
-    /// The end-effector position [m] (device frame).
+    /// The end-effector position \[m\] (device frame).
     pub fn position(&self) -> Point3 {
         Point3::from(self.device_t_tool.translation.vector)
     }
@@ -127,9 +127,9 @@ impl DeviceState {
 /// A force (and torque) command in the device frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ForceCommand {
-    /// Force applied to the user's hand [N].
+    /// Force applied to the user's hand \[N\].
     pub force: Vec3,
-    /// Torque [N·m] (ignored by 3-output devices).
+    /// Torque \[N·m\] (ignored by 3-output devices).
     pub torque: Vec3,
 }
 
@@ -282,7 +282,7 @@ pub trait HapticDevice: Send {
     /// [`DeviceFault`].
     fn write(&mut self, command: &ForceCommand) -> Result<(), DeviceFault>;
     /// Device-clocked drivers: blocks until the device's next frame or `timeout_ns`,
-    /// returns the frame time [ns].
+    /// returns the frame time \[ns\].
     ///
     /// # Errors
     ///
@@ -338,7 +338,7 @@ impl VelocityEstimator {
         self.len = 0;
     }
 
-    /// Adds a position sample at `t_ns` and returns the velocity estimate [m/s].
+    /// Adds a position sample at `t_ns` and returns the velocity estimate \[m/s\].
     /// Non-finite positions and non-increasing times are ignored (the last estimate stands).
     ///
     /// # Example
@@ -374,7 +374,7 @@ impl VelocityEstimator {
         self.estimate()
     }
 
-    /// The current estimate [m/s].
+    /// The current estimate \[m/s\].
     pub fn estimate(&self) -> Vec3 {
         let n = self.len.min(self.window);
         if n < 2 {

@@ -7,7 +7,8 @@
 //! enable     hdEnable(HD_FORCE_OUTPUT) (inside the next frame, on the HD thread)
 //! callback   (HD servo thread, ~1 kHz, device-clocked)
 //!            hdBeginFrame(hHD)
-//!            hdGetDoublev(HD_CURRENT_TRANSFORM, m[16])      column-major, translation in mm
+//!            hdGetDoublev(HD_CURRENT_POSITION, p[3])        end-effector position [mm]
+//!            hdGetDoublev(HD_CURRENT_TRANSFORM, m[16])      column-major; its rotation is used
 //!            hdGetIntegerv(HD_CURRENT_BUTTONS, &b)
 //!            hdSetDoublev(HD_CURRENT_FORCE, f[3])           newtons (force needs no conversion)
 //!            hdEndFrame(hHD); hdGetError -> fault slot
@@ -48,7 +49,7 @@ struct Shared {
     /// Column-major 4x4 transform from HD (translation in mm), as f64 bits.
     transform: [AtomicU64; 16],
     buttons: AtomicU32,
-    /// Force to send [N] (device frame), as f64 bits.
+    /// Force to send \[N\] (device frame), as f64 bits.
     force: [AtomicU64; 3],
     /// Force output requested.
     enable: AtomicBool,
@@ -84,6 +85,7 @@ mod ffi {
     pub const HD_INVALID_HANDLE: Hhd = 0xFFFF_FFFF;
     pub const HD_SUCCESS: u32 = 0x0000;
     pub const HD_CURRENT_BUTTONS: HdEnum = 0x2000;
+    pub const HD_CURRENT_POSITION: HdEnum = 0x2050;
     pub const HD_CURRENT_TRANSFORM: HdEnum = 0x2052;
     pub const HD_CURRENT_FORCE: HdEnum = 0x2700;
     pub const HD_FORCE_OUTPUT: HdEnum = 0x4000;
@@ -128,16 +130,19 @@ unsafe extern "C" fn servo_callback(user: *mut core::ffi::c_void) -> ffi::HdCall
     }
     let hhd = shared.hhd.load(Ordering::Relaxed);
     let mut m = [0.0f64; 16];
+    let mut p = [0.0f64; 3];
     let mut buttons = 0i32;
     let f = [
         f64::from_bits(shared.force[0].load(Ordering::Relaxed)),
         f64::from_bits(shared.force[1].load(Ordering::Relaxed)),
         f64::from_bits(shared.force[2].load(Ordering::Relaxed)),
     ];
-    // SAFETY: called on the HD scheduler thread inside a frame; `m` holds the 16 doubles
-    // HD_CURRENT_TRANSFORM writes, `buttons` one int, `f` the 3 doubles HD_CURRENT_FORCE reads.
+    // SAFETY: called on the HD scheduler thread inside a frame; `p` holds the 3 doubles
+    // HD_CURRENT_POSITION writes, `m` the 16 of HD_CURRENT_TRANSFORM, `buttons` one int, `f`
+    // the 3 doubles HD_CURRENT_FORCE reads.
     let err = unsafe {
         ffi::hdBeginFrame(hhd);
+        ffi::hdGetDoublev(ffi::HD_CURRENT_POSITION, p.as_mut_ptr());
         ffi::hdGetDoublev(ffi::HD_CURRENT_TRANSFORM, m.as_mut_ptr());
         ffi::hdGetIntegerv(ffi::HD_CURRENT_BUTTONS, &mut buttons);
         if shared.enable.load(Ordering::Relaxed) {
@@ -152,6 +157,8 @@ unsafe extern "C" fn servo_callback(user: *mut core::ffi::c_void) -> ffi::HdCall
     if err.error_code != ffi::HD_SUCCESS {
         shared.error.store(err.error_code, Ordering::Relaxed);
     }
+    // the position query is authoritative for the translation
+    m[12..15].copy_from_slice(&p);
     let _ = shared.seq.fetch_add(1, Ordering::AcqRel);
     for (slot, v) in shared.transform.iter().zip(m) {
         slot.store(v.to_bits(), Ordering::Relaxed);

@@ -22,12 +22,12 @@ use super::{
 };
 use crate::math::{Iso3, Point3, Real, UnitVec3, Vec3};
 
-/// A keyframe: time [s] and position [m].
+/// A keyframe: time \[s\] and position \[m\].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Keyframe {
-    /// Time since the script started [s].
+    /// Time since the script started \[s\].
     pub t_s: Real,
-    /// Position [m] (device frame).
+    /// Position \[m\] (device frame).
     pub position: Point3,
 }
 
@@ -45,39 +45,39 @@ pub enum Script {
     },
     /// Press along `direction` by `travel`, hold, release, rest - repeating when `repeat`.
     PressHoldRelease {
-        /// Start and end position [m].
+        /// Start and end position \[m\].
         rest: Point3,
         /// Pressing direction.
         direction: UnitVec3,
-        /// Distance travelled from `rest` [m] (gap to the surface + indentation).
+        /// Distance travelled from `rest` \[m\] (gap to the surface + indentation).
         travel: Real,
-        /// Time to press [s].
+        /// Time to press \[s\].
         press_s: Real,
-        /// Time held at full travel [s].
+        /// Time held at full travel \[s\].
         hold_s: Real,
-        /// Time to release [s].
+        /// Time to release \[s\].
         release_s: Real,
-        /// Time at rest before the next press [s].
+        /// Time at rest before the next press \[s\].
         rest_s: Real,
         /// Repeat forever.
         repeat: bool,
     },
     /// Triangle wave between `from` and `to`.
     Sweep {
-        /// One end [m].
+        /// One end \[m\].
         from: Point3,
-        /// The other end [m].
+        /// The other end \[m\].
         to: Point3,
-        /// Time for a full there-and-back [s].
+        /// Time for a full there-and-back \[s\].
         period_s: Real,
     },
     /// `centre + amplitude * sin(2 pi frequency t)`.
     Sinusoid {
-        /// Centre [m].
+        /// Centre \[m\].
         centre: Point3,
-        /// Amplitude per axis [m].
+        /// Amplitude per axis \[m\].
         amplitude: Vec3,
-        /// Frequency [Hz].
+        /// Frequency \[Hz\].
         frequency_hz: Real,
     },
 }
@@ -242,7 +242,7 @@ pub struct SimulatedParameters {
     pub script: Script,
     /// Quantise positions to `info.position_resolution_m`. Default true.
     pub quantise: bool,
-    /// Standard deviation of Gaussian position noise per axis [m]. Default 0 (off).
+    /// Standard deviation of Gaussian position noise per axis \[m\]. Default 0 (off).
     pub noise_std_m: Real,
     /// Seed of the noise generator. Default 0x5eed.
     pub seed: u64,
@@ -342,12 +342,12 @@ impl SimulatedDevice {
         })
     }
 
-    /// The last force written [N].
+    /// The last force written \[N\].
     pub fn last_force(&self) -> Vec3 {
         self.last_force
     }
 
-    /// The largest force magnitude written [N].
+    /// The largest force magnitude written \[N\].
     pub fn max_force_seen(&self) -> Real {
         self.max_force_seen
     }

@@ -10,9 +10,9 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use super::sys;
 
-/// A time source with absolute-deadline sleep. All times are `CLOCK_MONOTONIC`-like [ns].
+/// A time source with absolute-deadline sleep. All times are `CLOCK_MONOTONIC`-like \[ns\].
 pub trait Clock: Send {
-    /// The current time [ns].
+    /// The current time \[ns\].
     fn now_ns(&self) -> u64;
     /// Sleeps until `deadline_ns` (returns at once if it has passed).
     fn sleep_until(&mut self, deadline_ns: u64);

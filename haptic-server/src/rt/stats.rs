@@ -16,7 +16,7 @@ const EDGES: [u64; HISTOGRAM_BUCKETS] = {
     e
 };
 
-/// The bucket a value [ns] falls into (values above the last edge go into the last bucket).
+/// The bucket a value \[ns\] falls into (values above the last edge go into the last bucket).
 pub fn bucket_of(v_ns: u64) -> usize {
     EDGES
         .partition_point(|&e| e < v_ns)
@@ -42,7 +42,7 @@ impl Default for AtomicHistogram {
 }
 
 impl AtomicHistogram {
-    /// Records one value [ns]. Wait-free.
+    /// Records one value \[ns\]. Wait-free.
     pub fn record(&self, v_ns: u64) {
         let _ = self.buckets[bucket_of(v_ns)].fetch_add(1, Ordering::Relaxed);
         let _ = self.max.fetch_max(v_ns, Ordering::Relaxed);
@@ -67,7 +67,7 @@ impl AtomicHistogram {
 pub struct HistogramSnapshot {
     /// Counts per bucket.
     pub buckets: [u64; HISTOGRAM_BUCKETS],
-    /// Exact largest value recorded [ns].
+    /// Exact largest value recorded \[ns\].
     pub max: u64,
 }
 
@@ -77,7 +77,7 @@ impl HistogramSnapshot {
         self.buckets.iter().sum()
     }
 
-    /// The `q`-quantile (0..=1) as the upper edge of its bucket [ns] (12.5 % resolution),
+    /// The `q`-quantile (0..=1) as the upper edge of its bucket \[ns\] (12.5 % resolution),
     /// capped by the exact maximum; 0 when empty.
     ///
     /// # Example
@@ -107,7 +107,7 @@ impl HistogramSnapshot {
         self.max
     }
 
-    /// p50, p99, p99.9 and max [ns].
+    /// p50, p99, p99.9 and max \[ns\].
     pub fn summary(&self) -> [u64; 4] {
         [
             self.quantile(0.5),
@@ -121,9 +121,9 @@ impl HistogramSnapshot {
 /// Everything the servo thread counts, shared with the supervisor through an `Arc`.
 #[derive(Debug, Default)]
 pub struct ServoStats {
-    /// Wake-up minus deadline [ns].
+    /// Wake-up minus deadline \[ns\].
     pub lateness: AtomicHistogram,
-    /// Tick start minus previous tick start [ns].
+    /// Tick start minus previous tick start \[ns\].
     pub period: AtomicHistogram,
     /// Ticks run.
     pub ticks: AtomicU64,
@@ -136,16 +136,16 @@ pub struct ServoStats {
     /// Largest force magnitude written, as `f64::to_bits` (non-negative floats order like
     /// their bits).
     pub max_force_bits: AtomicU64,
-    /// Time of the first tick [ns].
+    /// Time of the first tick \[ns\].
     pub first_tick_ns: AtomicU64,
-    /// Time of the newest tick [ns].
+    /// Time of the newest tick \[ns\].
     pub last_tick_ns: AtomicU64,
     /// Publishes that failed (loan or send error); the tick carries on.
     pub publish_failures: AtomicU64,
 }
 
 impl ServoStats {
-    /// Records the force magnitude written this tick [N].
+    /// Records the force magnitude written this tick \[N\].
     pub fn record_force(&self, n: f64) {
         if n.is_finite() && n >= 0.0 {
             let _ = self
@@ -154,19 +154,19 @@ impl ServoStats {
         }
     }
 
-    /// Largest force magnitude written [N].
+    /// Largest force magnitude written \[N\].
     pub fn max_force(&self) -> f64 {
         f64::from_bits(self.max_force_bits.load(Ordering::Relaxed))
     }
 
-    /// Time from the first to the newest tick [s].
+    /// Time from the first to the newest tick \[s\].
     pub fn achieved_duration_s(&self) -> f64 {
         let t0 = self.first_tick_ns.load(Ordering::Relaxed);
         let t1 = self.last_tick_ns.load(Ordering::Relaxed);
         t1.saturating_sub(t0) as f64 * 1e-9
     }
 
-    /// Achieved rate over the run [Hz] (0 before two ticks).
+    /// Achieved rate over the run \[Hz\] (0 before two ticks).
     pub fn achieved_rate_hz(&self) -> f64 {
         let n = self.ticks.load(Ordering::Relaxed);
         let t0 = self.first_tick_ns.load(Ordering::Relaxed);

@@ -43,7 +43,7 @@ pub const SERVO_COMMAND_REJECTED: u32 = 1 << 18;
 /// Servo configuration (everything `new` needs besides device, stage and sink).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ServoConfig {
-    /// Tick rate [Hz], 1..=10 000. Default 1000.
+    /// Tick rate \[Hz\], 1..=10 000. Default 1000.
     pub rate_hz: Real,
     /// Maps device coordinates into the world (object) frame. Default identity.
     pub world_t_device: Iso3,
@@ -53,7 +53,7 @@ pub struct ServoConfig {
     pub scene_hash: u64,
     /// Force limiter knobs.
     pub limiter: LimiterParameters,
-    /// Velocity estimator window [samples]. Default 8 (8 ms at 1 kHz).
+    /// Velocity estimator window \[samples\]. Default 8 (8 ms at 1 kHz).
     pub velocity_window: usize,
 }
 
@@ -120,7 +120,7 @@ pub enum ServoStartError {
 /// What one tick did (for tests; the loop only counts).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TickReport {
-    /// Force written (device frame) [N].
+    /// Force written (device frame) \[N\].
     pub force: Vec3,
     /// Fault bits of this tick (device `DeviceFault::bit`, `STAGE_*`, `SERVO_*`).
     pub faults: u32,
@@ -230,7 +230,7 @@ impl<D: HapticDevice, F: ForceStage, K: TickSink> Servo<D, F, K> {
         })
     }
 
-    /// Tick period [ns].
+    /// Tick period \[ns\].
     pub fn period_ns(&self) -> u64 {
         self.period_ns
     }
