@@ -94,8 +94,8 @@
 //!   which crosses the hole. `arc_plane_search` raises the circular share to 40 %, 50 %, 28 %.
 //! - Build cost of one skeleton (`cargo bench -p deform-core --bench model`, release, this
 //!   2-core machine, median): 8 anchors 0.11-0.27 ms, 32 anchors 0.41-1.0 ms, 128 anchors
-//!   1.5-3.9 ms (two runs; ring fastest, shell slowest). A rebuild with more than ~30 anchors does not fit one 1 kHz
-//!   tick.
+//!   1.5-3.9 ms (two runs; ring fastest, shell slowest). A rebuild with more than ~30
+//!   anchors does not fit one 1 kHz tick.
 //!
 //! # Units
 //!
