@@ -8,8 +8,8 @@
 //!   Live          -> new scene sample with another hash? rebuild
 //!                    drain `anchors` to the newest frame (older ones are dropped: skip ahead)
 //!                    new frame? interpolate every vertex, publish on `mesh`, maybe export
-//!                    no frame for stale_ms? say so once, keep the last shape, release the
-//!                    ports, clean up dead nodes -> Idle
+//!                    no frame for stale_ms? say so once, keep the last shape (in memory),
+//!                    release every port (mesh too), clean up dead nodes -> Idle
 //! ```
 //!
 //! Restart detection: a frame from another publisher (`sample.origin()`), a sequence number
@@ -245,6 +245,9 @@ pub async fn run(
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<S>()
         .map_err(|e| WorkerRunError::Node(format!("{e:?}")))?;
+    // A worker killed earlier may have left its node behind; its mesh publisher would hold
+    // one of the topic's two publisher slots.
+    let cleaned = node.try_cleanup_dead_nodes();
     let period = Duration::from_secs_f64(1.0 / p.fps);
     let end = p.duration.map(|d| Instant::now() + d);
     let mut w = Worker {
@@ -269,7 +272,7 @@ pub async fn run(
             scenes_loaded: 0,
             restarts: 0,
             stale_events: 0,
-            dead_nodes_cleaned: 0,
+            dead_nodes_cleaned: cleaned.cleanups,
             rejected_frames: 0,
             exported: 0,
             vertices: 0,
@@ -597,13 +600,15 @@ impl Worker {
         Ok(())
     }
 
-    /// Lets go of the server's services (so a new server can create them) and cleans up dead
-    /// nodes; keeps the scene, the weights and the mesh publisher (the last shape stays the
-    /// newest sample on `mesh`).
+    /// Lets go of every service, `mesh` included (the server creates them all at start-up and
+    /// cannot while a live process still holds a dead server's services), and cleans up dead
+    /// nodes. Keeps the scene, its weights and the last shape in memory; the `mesh` topic
+    /// comes back with the new server.
     fn release(&mut self, why: &str) {
         self.link = Link::Idle {
             next_try: Instant::now() + RETRY,
         };
+        self.mesh = None;
         let c = self.node.try_cleanup_dead_nodes();
         self.summary.dead_nodes_cleaned += c.cleanups;
         tracing::info!(

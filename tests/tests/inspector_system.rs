@@ -1,0 +1,252 @@
+//! The `deform` inspector against the real haptic server (simulated PHANTOM): `topics`,
+//! `echo` and `stats` read the running server and their JSON holds the expected fields and
+//! values; a two-second recording replays bit for bit, and a mesh worker follows the replay.
+//!
+//! Binaries are found (and built once if missing) by `system_tests::workspace_binary`.
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+use shm_protocol::record::{RecordReader, RecordedAnchors, RecordedSample};
+use shm_protocol::service;
+use shm_protocol::{AnchorFrame, ServiceNames};
+use system_tests::{unique_prefix, workspace_binary};
+
+mod worker_support;
+use worker_support::{Proc, RATE_HZ, node, rest_positions, until};
+
+fn deform(args: &[&str]) -> Output {
+    Command::new(workspace_binary("deform-cli", "deform"))
+        .args(args)
+        .output()
+        .expect("run deform")
+}
+
+fn ok_stdout(o: &Output) -> String {
+    assert!(
+        o.status.success(),
+        "deform failed ({:?}): {}",
+        o.status,
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8(o.stdout.clone()).unwrap()
+}
+
+#[test]
+fn topics_echo_and_stats_read_the_running_server() {
+    let prefix = unique_prefix("insp");
+    let names = ServiceNames::new(&prefix, "ring").unwrap();
+    let mut server = Proc::server(&prefix, &["--duration-s", "30"]);
+    let node = node();
+    let rest = rest_positions(&node, &names);
+    let ns = ["--prefix", prefix.as_str(), "--scene", "ring"];
+
+    let out = ok_stdout(&deform(&["topics", "--prefix", &prefix, "--json"]));
+    let rows: Vec<Value> = serde_json::from_str(out.trim()).unwrap();
+    let row = |t: &str| {
+        rows.iter()
+            .find(|r| r["name"] == format!("{prefix}/ring/{t}"))
+            .unwrap_or_else(|| panic!("no {t} in {out}"))
+            .clone()
+    };
+    for (t, payload) in [
+        ("anchors", "beamskel.AnchorFrame.v1"),
+        ("device", "beamskel.DeviceFrame.v1"),
+        ("telemetry", "beamskel.TelemetryFrame.v1"),
+        ("scene", "beamskel.SceneHeader.v1 + [u8]"),
+        ("mesh", "beamskel.MeshHeader.v1 + [f32]"),
+    ] {
+        let r = row(t);
+        assert_eq!(r["payload"], payload, "{r}");
+        assert_eq!(r["ours"], true);
+        assert_eq!(r["history"], 1);
+    }
+    for t in ["anchors", "device", "telemetry", "scene"] {
+        assert!(
+            row(t)["publishers"].as_u64().unwrap() >= 1,
+            "{t} has no publisher"
+        );
+    }
+    assert_eq!(row("mesh")["publishers"], 0, "no worker runs");
+
+    let mut args = vec!["echo", "anchors", "--count", "5", "--json"];
+    args.extend(ns);
+    let out = ok_stdout(&deform(&args));
+    let lines: Vec<Value> = out
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 5);
+    let seqs: Vec<u64> = lines
+        .iter()
+        .map(|l| l["sample"]["header"]["sequence"].as_u64().unwrap())
+        .collect();
+    assert!(seqs.windows(2).all(|w| w[1] > w[0]), "{seqs:?}");
+    let na = lines[0]["sample"]["anchor_count"].as_u64().unwrap() as usize;
+    assert!(na > 0);
+    assert_eq!(
+        lines[0]["sample"]["displacement"].as_array().unwrap().len(),
+        na
+    );
+
+    let mut args = vec!["echo", "scene", "--count", "1", "--json"];
+    args.extend(ns);
+    let scene: Value = serde_json::from_str(ok_stdout(&deform(&args)).trim()).unwrap();
+    assert_eq!(
+        scene["sample"]["vertices"].as_u64().unwrap() as usize,
+        rest.len()
+    );
+    assert_eq!(scene["sample"]["anchors"].as_u64().unwrap() as usize, na);
+
+    let mut args = vec!["echo", "telemetry", "--count", "1", "--json"];
+    args.extend(ns);
+    let tele: Value = serde_json::from_str(ok_stdout(&deform(&args)).trim()).unwrap();
+    assert_eq!(
+        tele["sample"]["rate_hz"].as_f64().unwrap(),
+        RATE_HZ.parse::<f64>().unwrap()
+    );
+
+    let mut args = vec!["stats", "anchors", "--seconds", "2", "--json"];
+    args.extend(ns);
+    let out = ok_stdout(&deform(&args));
+    let s: Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();
+    let rate = s["rate_hz"].as_f64().unwrap();
+    let nominal: f64 = RATE_HZ.parse().unwrap();
+    assert!(
+        (rate - nominal).abs() < 0.2 * nominal,
+        "anchors at {rate:.1} Hz: {s}"
+    );
+    assert!(s["samples"].as_u64().unwrap() as f64 > 1.5 * nominal, "{s}");
+    assert_eq!(s["restarts"], 0);
+    for k in ["latency_us", "end_to_end_us", "interarrival_us"] {
+        assert!(
+            s[k]["p50"].as_u64().unwrap() <= s[k]["p999"].as_u64().unwrap(),
+            "{s}"
+        );
+        assert!(
+            s[k]["p999"].as_u64().unwrap() <= s[k]["max"].as_u64().unwrap(),
+            "{s}"
+        );
+    }
+    eprintln!("deform stats anchors against the server: {s}");
+    server.assert_running();
+    server.signal("-TERM");
+    let (code, _) = server.finish(Duration::from_secs(30));
+    assert_eq!(code, 0);
+}
+
+#[test]
+fn a_recorded_session_replays_bit_for_bit_and_the_worker_follows_the_replay() {
+    let prefix = unique_prefix("rec");
+    let names = ServiceNames::new(&prefix, "ring").unwrap();
+    let server = Proc::server(&prefix, &["--duration-s", "30"]);
+    let node = node();
+    let rest = rest_positions(&node, &names);
+    let dir = std::env::temp_dir().join(format!("systest-rec-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join(format!("{prefix}.bskrec"));
+    let out = ok_stdout(&deform(&[
+        "record",
+        "--seconds",
+        "2",
+        "-o",
+        file.to_str().unwrap(),
+        "--prefix",
+        &prefix,
+        "--json",
+    ]));
+    let summary: Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();
+    assert!(
+        summary["topics"]["anchors"].as_u64().unwrap() > 500,
+        "{summary}"
+    );
+    server.signal("-TERM");
+    let (code, _) = server.finish(Duration::from_secs(30));
+    assert_eq!(code, 0);
+
+    let mut reader = RecordReader::open(&file).unwrap();
+    let mut recorded = Vec::new();
+    let mut pressed = false;
+    while let Some(e) = reader.next_entry().unwrap() {
+        if let RecordedSample::Anchors(a) = e.sample {
+            pressed |= a.contact_count > 0;
+            recorded.push(bincode::serde::encode_to_vec(&a, bincode::config::standard()).unwrap());
+        }
+    }
+    assert_eq!(
+        recorded.len() as u64,
+        summary["topics"]["anchors"].as_u64().unwrap()
+    );
+
+    // Replay under a fresh prefix to this test's subscriber and a mesh worker.
+    let replay_prefix = unique_prefix("replay");
+    let replay_names = ServiceNames::new(&replay_prefix, "ring").unwrap();
+    let worker = Proc::worker(&replay_prefix, &["--fps", "30"]);
+    let replay = Proc::deform(&[
+        "replay",
+        file.to_str().unwrap(),
+        "--prefix",
+        &replay_prefix,
+        "--wait-subscribers",
+        "2",
+        "--timeout-s",
+        "60",
+        "--linger-s",
+        "1",
+    ]);
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let svc = until(deadline, "the replayed anchors topic", || {
+        service::open::<_, AnchorFrame>(&node, &replay_names).ok()
+    });
+    let sub = svc.subscriber_builder().create().unwrap();
+    let mut replayed = Vec::new();
+    // the worker creates the mesh topic when it goes live (during the replay's lead-in)
+    let mut mesh = None;
+    let mut meshes = 0usize;
+    while replayed.len() < recorded.len() {
+        if mesh.is_none() {
+            mesh = service::open_mesh(&node, &replay_names)
+                .ok()
+                .map(|m| (m.subscriber_builder().create().unwrap(), m));
+        }
+        if let Some((m, _)) = &mesh {
+            while let Some(x) = m.receive().unwrap() {
+                assert_eq!(x.user_header().vertex_count as usize, rest.len());
+                meshes += 1;
+            }
+        }
+        assert!(
+            Instant::now() < deadline,
+            "{} of {} frames replayed:\n{}",
+            replayed.len(),
+            recorded.len(),
+            replay.log()
+        );
+        while let Some(s) = sub.receive().unwrap() {
+            let a = RecordedAnchors::from(s.payload());
+            replayed.push(bincode::serde::encode_to_vec(&a, bincode::config::standard()).unwrap());
+        }
+        std::thread::sleep(Duration::from_micros(300));
+    }
+    assert_eq!(replayed.len(), recorded.len());
+    let first_diff = replayed.iter().zip(&recorded).position(|(a, b)| a != b);
+    assert_eq!(
+        first_diff, None,
+        "a replayed frame differs from the recorded one"
+    );
+    // the worker rebuilt the scene from the replayed snapshot and followed the replay
+    // (2 s at 30 fps: about 60 meshes)
+    assert!(
+        meshes >= 10,
+        "only {meshes} meshes during the replay:\n{}",
+        worker.log()
+    );
+    eprintln!("{meshes} meshes during the replay (the recording holds a press: {pressed})");
+    let (code, _) = replay.finish_plain(Duration::from_secs(60));
+    assert_eq!(code, 0);
+    worker.signal("-TERM");
+    let (code, v) = worker.finish(Duration::from_secs(30));
+    assert_eq!(code, 0);
+    assert!(v["frames"].as_u64().unwrap() >= 5, "{v}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,0 +1,160 @@
+//! The mesh worker against the real haptic server, both as separate processes with the
+//! simulated PHANTOM, observed from this process over real iceoryx2 shared memory.
+//!
+//! Binaries: `system_tests::workspace_binary` finds `haptic-server` and `mesh-worker` next to
+//! this test executable's `target/<profile>/` directory and builds them once with the same
+//! cargo if they are missing. Every test uses its own prefix, waits on conditions with
+//! deadlines, and kills every child it started when it fails (a guard with `Drop`). The
+//! server runs at 500 Hz so a debug build keeps up on a loaded 2-core machine.
+use std::time::{Duration, Instant};
+
+use shm_protocol::service;
+use shm_protocol::{ServiceNames, TelemetryFrame};
+use system_tests::unique_prefix;
+
+mod worker_support;
+use worker_support::{Proc, RATE_HZ, collect_mesh, node, now_ns, rest_positions, until};
+
+#[test]
+fn worker_follows_the_server_at_its_rate_and_deforms_under_the_press() {
+    let prefix = unique_prefix("mw-rate");
+    let names = ServiceNames::new(&prefix, "ring").unwrap();
+    let mut server = Proc::server(&prefix, &["--duration-s", "12"]);
+    let node = node();
+    let rest = rest_positions(&node, &names);
+    let mut worker = Proc::worker(&prefix, &["--fps", "30", "--duration-s", "8"]);
+    // 4 s of frames: the server's scripted press-hold-release passes under the probe
+    let frames = collect_mesh(&node, &names, &rest, 120, Duration::from_secs(60), 0);
+    server.assert_running();
+    worker.assert_running();
+    let (code, v) = worker.finish(Duration::from_secs(30));
+    assert_eq!(code, 0, "{v}");
+    let tail = &frames[frames.len() - 91..];
+    let rate = 90.0 / ((tail[90].0 - tail[0].0) as f64 * 1e-9);
+    assert!(
+        (rate - 30.0).abs() <= 1.5,
+        "mesh at {rate:.2} Hz, want 30 within 5 %; worker: {v}"
+    );
+    assert!(
+        frames.windows(2).all(|w| w[1].1 > w[0].1),
+        "each mesh comes from a newer anchor frame"
+    );
+    let deepest = frames.iter().map(|f| f.2).fold(0.0, f64::max);
+    assert!(
+        deepest > 1e-4,
+        "largest vertex displacement {deepest:e} m: no deformation seen"
+    );
+    let fps = v["fps"].as_f64().unwrap();
+    assert!((fps - 30.0).abs() <= 1.5, "worker reports {fps:.2} fps");
+    assert!(v["latency_samples"].as_u64().unwrap() > 100, "{v}");
+    let p50 = v["latency_p50_us"].as_u64().unwrap();
+    assert!(p50 > 0 && p50 <= v["latency_max_us"].as_u64().unwrap());
+    assert_eq!(v["scenes_loaded"], 1);
+    assert_eq!(v["vertices"].as_u64().unwrap() as usize, rest.len());
+    eprintln!(
+        "worker: {} frames, {} skipped, {fps:.2} fps, latency p50 {p50} us p99 {} us",
+        v["frames"], v["skipped"], v["latency_p99_us"]
+    );
+}
+
+#[test]
+fn killing_the_worker_leaves_the_server_undisturbed_and_a_new_worker_resumes() {
+    let prefix = unique_prefix("mw-kill");
+    let names = ServiceNames::new(&prefix, "ring").unwrap();
+    let server = Proc::server(&prefix, &["--duration-s", "14"]);
+    let node = node();
+    let rest = rest_positions(&node, &names);
+    let telemetry = service::open::<_, TelemetryFrame>(&node, &names).unwrap();
+    let t_sub = telemetry.subscriber_builder().create().unwrap();
+    // the newest telemetry frame: (ticks, overruns, lateness p99 [ns], time of the newest tick [ns])
+    let newest = |within: Duration| {
+        let deadline = Instant::now() + within;
+        until(deadline, "a telemetry frame", || {
+            let mut last = None;
+            while let Some(s) = t_sub.receive().unwrap() {
+                let f = s.payload();
+                last = Some((
+                    f.ticks,
+                    f.overruns,
+                    f.lateness_ns[1],
+                    f.header.device_time_ns,
+                ));
+            }
+            last
+        })
+    };
+    let rate = |a: (u64, u64, u64, u64), b: (u64, u64, u64, u64)| {
+        (b.0 - a.0) as f64 / ((b.3 - a.3) as f64 * 1e-9)
+    };
+    let first = Proc::worker(&prefix, &["--fps", "30"]);
+    let _ = collect_mesh(&node, &names, &rest, 10, Duration::from_secs(60), 0);
+    // baseline: the server's tick rate over ~1 s with the worker running
+    let base = newest(Duration::from_secs(5));
+    let before = until(
+        Instant::now() + Duration::from_secs(10),
+        "a second of telemetry",
+        || {
+            let t = newest(Duration::from_secs(5));
+            (t.3 >= base.3 + 1_000_000_000).then_some(t)
+        },
+    );
+    first.signal("-KILL");
+    let killed_ns = now_ns();
+    assert_eq!(first.wait_killed(), None, "SIGKILL leaves no exit code");
+    // a restarted worker resumes on the same topics
+    let _second = Proc::worker(&prefix, &["--fps", "30"]);
+    let resumed = collect_mesh(&node, &names, &rest, 10, Duration::from_secs(60), killed_ns);
+    assert!(resumed[0].0 > killed_ns);
+    let after = newest(Duration::from_secs(5));
+    // The servo loop kept ticking through the kill and the restart at the rate it had
+    // before (it never waits on a reader). 0.7: slack for this shared 2-core machine.
+    let (r0, r1) = (rate(base, before), rate(before, after));
+    assert!(
+        r1 >= 0.7 * r0,
+        "server ticked at {r0:.0} Hz before and {r1:.0} Hz across the worker's kill"
+    );
+    eprintln!(
+        "server: {r0:.0} Hz before, {r1:.0} Hz across the kill (nominal {RATE_HZ}); overruns {} -> {} -> {}; lateness p99 {} -> {} -> {} ns",
+        base.1, before.1, after.1, base.2, before.2, after.2
+    );
+    let (code, v) = server.finish(Duration::from_secs(60));
+    assert_eq!(code, 0, "{v}");
+    assert_eq!(v["ramped_to_zero"], serde_json::Value::Bool(true));
+}
+
+#[test]
+fn killing_the_server_makes_the_worker_report_it_stale_and_resume_with_a_new_one() {
+    let prefix = unique_prefix("mw-stale");
+    let names = ServiceNames::new(&prefix, "ring").unwrap();
+    let server = Proc::server(&prefix, &[]);
+    let node = node();
+    let rest = rest_positions(&node, &names);
+    let worker = Proc::worker(&prefix, &["--fps", "30", "--stale-ms", "400"]);
+    let _ = collect_mesh(&node, &names, &rest, 5, Duration::from_secs(60), 0);
+    server.signal("-KILL");
+    assert_eq!(server.wait_killed(), None, "SIGKILL leaves no exit code");
+    let killed = Instant::now();
+    until(
+        Instant::now() + Duration::from_secs(10),
+        "the worker's stale report",
+        || worker.has("server stale").then_some(()),
+    );
+    assert!(
+        killed.elapsed() >= Duration::from_millis(400),
+        "reported stale before its --stale-ms"
+    );
+    // A new server starts on the same names (the worker let go of the dead one's topics).
+    let mut second = Proc::server(&prefix, &[]);
+    let started = now_ns();
+    let frames = collect_mesh(&node, &names, &rest, 10, Duration::from_secs(60), started);
+    second.assert_running();
+    assert!(frames.iter().all(|f| f.0 > started));
+    worker.signal("-TERM");
+    let (code, v) = worker.finish(Duration::from_secs(30));
+    assert_eq!(code, 0, "SIGTERM ends the worker cleanly: {v}");
+    assert!(v["stale_events"].as_u64().unwrap() >= 1, "{v}");
+    assert!(v["frames"].as_u64().unwrap() >= 15, "{v}");
+    second.signal("-TERM");
+    let (code, _) = second.finish(Duration::from_secs(30));
+    assert_eq!(code, 0);
+}
