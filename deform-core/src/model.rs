@@ -310,6 +310,7 @@ struct RegionState {
     id: u32,
     law: ForceLaw,
     skeleton: Skeleton,
+    built_point: Point3,
     built_offsets: Vec<Vec3>,
 }
 
@@ -438,6 +439,7 @@ impl BeamSkeletonModel {
                 id: u32::MAX,
                 law: ForceLaw::Linear { k1: 0.0 },
                 skeleton: Skeleton::new(n),
+                built_point: Point3::origin(),
                 built_offsets: vec![Vec3::zeros(); n],
             })
             .collect();
@@ -566,8 +568,8 @@ impl BeamSkeletonModel {
                 slot.skeleton.clear();
                 rebuilt = true;
             }
-            let moved = !slot.skeleton.is_valid()
-                || (slot.skeleton.point() - region.point).norm() > tol
+            // A failed build is retried only when P or the anchors moved, not every tick.
+            let moved = (slot.built_point - region.point).norm() > tol
                 || slot
                     .built_offsets
                     .iter()
@@ -578,23 +580,25 @@ impl BeamSkeletonModel {
                     self.anchor_pos[j] = self.rest_anchors[j] + self.cumulative[j];
                     slot.built_offsets[j] = self.cumulative[j];
                 }
+                slot.built_point = region.point;
                 let input = SkeletonInput {
                     point: region.point,
                     normal: region.normal,
                     direction: UnitVec3::new_unchecked(-region.normal.into_inner()),
                     radius: region.radius,
                 };
-                let built = self.builder.build(
+                // On failure the skeleton is left cleared (zero gains): checked just below.
+                let _ = self.builder.build(
                     &self.object,
                     &self.anchor_pos,
                     &self.anchor_normals,
                     &input,
                     &mut slot.skeleton,
                 );
-                if built.is_err() {
-                    out.faults.skeleton_failed = true;
-                }
                 rebuilt = true;
+            }
+            if !slot.skeleton.is_valid() {
+                out.faults.skeleton_failed = true;
             }
             let depth = match (&self.interp, tools.get(region.tool as usize)) {
                 (Some(interp), Some(tool)) if r > 0 => {
@@ -625,9 +629,7 @@ impl BeamSkeletonModel {
             let force = direction * magnitude;
             for j in 0..n {
                 self.forces[j] += slot.skeleton.force_gains()[j] * magnitude;
-                self.cumulative[j] += slot
-                    .skeleton
-                    .anchor_displacement(j, magnitude, region.depth);
+                self.cumulative[j] += slot.skeleton.anchor_displacement(j, magnitude, depth);
             }
             if let Some(f) = out.tool_forces.get_mut(region.tool as usize) {
                 *f -= force;

@@ -852,3 +852,32 @@ fn the_arc_plane_search_finds_more_circular_beams_and_keeps_the_split_exact() {
     }
     assert!(circular[1] > circular[0], "{circular:?}");
 }
+
+#[test]
+fn a_region_without_admissible_anchors_renders_its_force_and_moves_nothing() {
+    // Both anchors lie next to the top (closer than L_min = 0.1 x bbox diagonal = 20 mm).
+    let params = ModelParameters {
+        anchors: AnchorChoice::Explicit(vec![ring_vertex(24, 1), ring_vertex(23, 0)]),
+        ..ModelParameters::default()
+    };
+    let mut model = BeamSkeletonModel::new(ring(), &params).unwrap();
+    let mut out = StepOutput::new(&model, 1);
+    for depth in [1e-3, 2e-3] {
+        model.step(&[top_press(depth)], &mut out);
+        assert!(out.faults.skeleton_failed);
+        assert!(
+            out.tool_forces[0].norm() > 1.0,
+            "the user still feels the contact"
+        );
+        assert!(
+            out.anchor_displacements
+                .iter()
+                .chain(&out.anchor_forces)
+                .all(|u| *u == Vec3::zeros())
+        );
+    }
+    assert!(
+        !out.regions[0].rebuilt,
+        "a failed build is not retried while P stays"
+    );
+}
