@@ -108,7 +108,7 @@ fn region_forms_every_tick(bencher: divan::Bencher) {
     let mut k = 0u64;
     bencher.bench_local(|| {
         k += 1;
-        run.step_to(if k % 2 == 0 { 0.25 } else { 0.75 });
+        run.step_to(if k.is_multiple_of(2) { 0.25 } else { 0.75 });
     });
 }
 
