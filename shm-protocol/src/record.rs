@@ -68,7 +68,7 @@ pub struct RecordHeader {
     pub prefix: String,
     /// Scene name recorded.
     pub scene: String,
-    /// `CLOCK_MONOTONIC` [ns] when recording started.
+    /// `CLOCK_MONOTONIC` \[ns\] when recording started.
     pub started_ns: u64,
 }
 
@@ -379,7 +379,7 @@ pub enum RecordedSample {
         header: RecordedHeader,
         /// [`MeshHeader::anchor_sequence`].
         anchor_sequence: u64,
-        /// Deformed positions `[x0, y0, z0, ...]` [m].
+        /// Deformed positions `[x0, y0, z0, ...]` \[m\].
         positions: Vec<f32>,
     },
 }
@@ -410,7 +410,7 @@ impl RecordedSample {
 /// One entry of a recording.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RecordEntry {
-    /// `CLOCK_MONOTONIC` [ns] when the recorder received the sample.
+    /// `CLOCK_MONOTONIC` \[ns\] when the recorder received the sample.
     pub received_ns: u64,
     /// The sample.
     pub sample: RecordedSample,

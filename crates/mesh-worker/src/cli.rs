@@ -27,10 +27,10 @@ pub struct WorkerArgs {
     /// Service-name prefix (tests use a unique one).
     #[arg(long, default_value = DEFAULT_PREFIX)]
     pub prefix: String,
-    /// Graphics rate [Hz].
+    /// Graphics rate, in Hz.
     #[arg(long, default_value_t = 60.0)]
     pub fps: f64,
-    /// Declare the server stale after this long without an anchor frame [ms].
+    /// Declare the server stale after this long without an anchor frame, in milliseconds.
     #[arg(long, default_value_t = 500)]
     pub stale_ms: u64,
     /// Write deformed meshes into this directory (must exist).

@@ -1,7 +1,7 @@
 //! `CLOCK_MONOTONIC` in nanoseconds, the time base of every header on the wire.
 use iceoryx2_bb_posix::clock::{ClockType, Time};
 
-/// `CLOCK_MONOTONIC` now [ns]; 0 if the clock cannot be read (never on Linux).
+/// `CLOCK_MONOTONIC` now \[ns\]; 0 if the clock cannot be read (never on Linux).
 ///
 /// # Example
 ///

@@ -1,5 +1,5 @@
 //! Writing deformed meshes to files: Wavefront OBJ or ASCII PLY, one file per exported frame,
-//! named `<scene>-<frame:06>.<ext>` (vertex positions [m], triangles counter-clockwise seen
+//! named `<scene>-<frame:06>.<ext>` (vertex positions in metres, triangles counter-clockwise seen
 //! from outside, 1-based indices in OBJ).
 use std::fmt::Write as _;
 use std::io::Write;
@@ -52,7 +52,7 @@ pub fn frame_path(dir: &Path, scene: &str, frame: u64, format: ExportFormat) -> 
     dir.join(format!("{scene}-{frame:06}.{}", format.extension()))
 }
 
-/// Renders a mesh (`positions` flattened `[x0, y0, z0, ...]` [m]) in `format`.
+/// Renders a mesh (`positions` flattened `[x0, y0, z0, ...]` \[m\]) in `format`.
 ///
 /// # Example
 ///

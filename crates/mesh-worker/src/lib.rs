@@ -11,7 +11,7 @@
 //! scene topic  --(once, history 1)--> DeformedScene::new (weights: O(N_a E log V))
 //! anchors topic --(1 kHz, newest)---> DeformedScene::apply (O(V k) + contacts)
 //!                                      -> mesh topic: [f32; 3V] + MeshHeader
-//!                                         (anchor sequence, device + publish time [ns])
+//!                                         (anchor sequence, device + publish time \[ns\])
 //! ```
 //!
 //! Units: metres on the wire (f32 positions), nanoseconds `CLOCK_MONOTONIC` for times.

@@ -9,7 +9,7 @@
 //!   U_j      = frame.displacement[j]                 (snapshot order -> interpolator order)
 //!   contact k: point P_k, displacement -d_k n_k, radius a_k  (frame.contacts[..contact_count])
 //!   u(x)     = SurfaceInterpolator::apply(U, contacts)        (deform_core::interp)
-//!   x'       = x + u(x), written as f32 [m] for the `mesh` topic
+//!   x'       = x + u(x), written as f32 \[m\] for the `mesh` topic
 //! ```
 //!
 //! Interpolation settings follow the snapshot's effects: `log_falloff` picks the logarithmic
@@ -206,12 +206,12 @@ impl DeformedScene {
         self.displacement.len()
     }
 
-    /// The displacement of every vertex from the last [`apply`](Self::apply) [m].
+    /// The displacement of every vertex from the last [`apply`](Self::apply) \[m\].
     pub fn displacement(&self) -> &[Vec3] {
         &self.displacement
     }
 
-    /// The largest vertex displacement of the last frame [m].
+    /// The largest vertex displacement of the last frame \[m\].
     pub fn max_displacement(&self) -> Real {
         self.displacement
             .iter()
@@ -244,7 +244,7 @@ impl DeformedScene {
             .apply(&self.anchor_disp, &self.contacts, &mut self.displacement);
     }
 
-    /// Writes the deformed positions `x + u` as `[x0, y0, z0, x1, ...]` `f32` [m] into `out`
+    /// Writes the deformed positions `x + u` as `[x0, y0, z0, x1, ...]` `f32` \[m\] into `out`
     /// (up to its length).
     pub fn write_positions(&self, out: &mut [f32]) {
         let rest = self.object.positions();

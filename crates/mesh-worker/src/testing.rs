@@ -14,7 +14,7 @@
 //! U_j(t)    = -depth(t) * 0.3 * n_contact                 every anchor, for a visible shape
 //! ```
 //!
-//! Time stamps are real `CLOCK_MONOTONIC` [ns]; sequence numbers start at 0.
+//! Time stamps are real `CLOCK_MONOTONIC` \[ns\]; sequence numbers start at 0.
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::thread::JoinHandle;
@@ -37,9 +37,9 @@ pub struct SimulatedServerParameters {
     pub names: ServiceNames,
     /// The scene it serves.
     pub snapshot: SceneSnapshot,
-    /// Tick rate [Hz]. Default in [`SimulatedServerParameters::new`]: 1000.
+    /// Tick rate \[Hz\]. Default in [`SimulatedServerParameters::new`]: 1000.
     pub rate_hz: f64,
-    /// Largest press depth [m]. Default 3 mm.
+    /// Largest press depth \[m\]. Default 3 mm.
     pub max_depth_m: f64,
 }
 

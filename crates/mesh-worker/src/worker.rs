@@ -1,7 +1,7 @@
 //! The worker loop: a tokio task at graphics rate over iceoryx2 `ipc_threadsafe` ports.
 //!
 //! ```text
-//! every 1/fps [s] (tokio interval, MissedTickBehavior::Skip):
+//! every 1/fps \[s\] (tokio interval, MissedTickBehavior::Skip):
 //!   Idle          -> every 100 ms try to open `scene`; a subscriber gets the history sample
 //!   AwaitingScene -> scene sample? decode, rebuild (blocking pool), open `anchors` -> Live
 //!                    nothing for stale_ms -> release the ports -> Idle
@@ -22,7 +22,7 @@
 //! worker only ever wants the newest.
 //!
 //! Latency: `mesh.header.publish_time_ns - anchor.header.device_time_ns` (both
-//! `CLOCK_MONOTONIC`) per published mesh, in an hdrhistogram [µs]; frames whose device time
+//! `CLOCK_MONOTONIC`) per published mesh, in an hdrhistogram \[µs\]; frames whose device time
 //! is 0 (not stamped) are not counted.
 //!
 //! The worker never blocks the server: it only reads, and every topic uses safe overflow.
@@ -63,7 +63,7 @@ pub struct ExportParameters {
 pub struct WorkerParameters {
     /// The namespace (`<prefix>/<scene>/...`).
     pub names: ServiceNames,
-    /// Graphics rate [Hz]. Default 60 (a display's refresh rate).
+    /// Graphics rate \[Hz\]. Default 60 (a display's refresh rate).
     pub fps: f64,
     /// No anchor frame for this long means the server is gone. Default 500 ms: 500 missed
     /// ticks at 1 kHz, far above any scheduling hiccup seen on the build machines (< 20 ms).
@@ -97,13 +97,13 @@ pub struct WorkerSummary {
     pub frames: u64,
     /// Graphics deadlines missed (module docs).
     pub skipped: u64,
-    /// Achieved publish rate over the run [Hz] (0 with fewer than 2 frames).
+    /// Achieved publish rate over the run \[Hz\] (0 with fewer than 2 frames).
     pub fps: f64,
-    /// End-to-end latency device sample -> mesh publish, median [µs].
+    /// End-to-end latency device sample -> mesh publish, median \[µs\].
     pub latency_p50_us: u64,
-    /// 99th percentile [µs].
+    /// 99th percentile \[µs\].
     pub latency_p99_us: u64,
-    /// Maximum [µs].
+    /// Maximum \[µs\].
     pub latency_max_us: u64,
     /// Frames that contributed to the latency figures.
     pub latency_samples: u64,
@@ -121,7 +121,7 @@ pub struct WorkerSummary {
     pub exported: u64,
     /// Vertices of the current scene (0 if none was loaded).
     pub vertices: usize,
-    /// Largest vertex displacement of the last frame [m].
+    /// Largest vertex displacement of the last frame \[m\].
     pub max_displacement_m: f64,
 }
 

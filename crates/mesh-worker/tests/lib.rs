@@ -255,7 +255,7 @@ fn worker_exports_every_nth_frame_as_obj_and_ends_on_sigint() {
     let dir: PathBuf = std::env::temp_dir().join(format!("mw-export-{}-{}", std::process::id(), 0));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    let _server =
+    let server =
         SimulatedServer::start(SimulatedServerParameters::new(names.clone(), snapshot)).unwrap();
     let worker = Worker::spawn(
         &names,
@@ -278,6 +278,16 @@ fn worker_exports_every_nth_frame_as_obj_and_ends_on_sigint() {
     let frames = json["frames"].as_u64().unwrap();
     let exported = json["exported"].as_u64().unwrap();
     assert_eq!(exported, frames / 5, "{json}");
+    // SIGINT left nothing behind: with the server gone too, the mesh topic no longer exists
+    drop(server);
+    let node = NodeBuilder::new()
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .unwrap();
+    assert!(matches!(
+        service::open_mesh(&node, &names),
+        Err(shm_protocol::service::ServiceOpenError::NotFound { .. })
+    ));
     assert!(dir.join("ring-000005.obj").exists());
     assert!(!dir.join("ring-000004.obj").exists());
     let text = std::fs::read_to_string(&first).unwrap();
