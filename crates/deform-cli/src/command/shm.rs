@@ -67,7 +67,7 @@ pub fn open_error(e: ServiceOpenError, names: &ServiceNames) -> anyhow::Error {
     }
 }
 
-/// `CLOCK_MONOTONIC` [ns] (the time base of every header).
+/// `CLOCK_MONOTONIC` \[ns\] (the time base of every header).
 pub fn now_ns() -> u64 {
     match Time::now_with_clock(ClockType::Monotonic) {
         Ok(t) => t
@@ -174,7 +174,7 @@ pub fn scene_json(h: &Header, blob: &[u8]) -> Value {
     }
 }
 
-/// A mesh sample as JSON: header, counts, bounding box [m].
+/// A mesh sample as JSON: header, counts, bounding box \[m\].
 pub fn mesh_json(h: &MeshHeader, positions: &[f32]) -> Value {
     let mut lo = [f32::INFINITY; 3];
     let mut hi = [f32::NEG_INFINITY; 3];

@@ -22,7 +22,7 @@ use super::InputError;
 use super::shm::{self, TopicReader};
 use crate::cli::StatsArgs;
 
-/// Percentiles of one histogram [us].
+/// Percentiles of one histogram \[us\].
 #[derive(Debug, Serialize)]
 struct Percentiles {
     p50: u64,
