@@ -380,3 +380,58 @@ fn rebuilt_scene_matches_direct_interpolation_in_any_anchor_order() {
     assert_eq!(out[3 * v..3 * v + 3], [x.x as f32, x.y as f32, x.z as f32]);
     assert_eq!(scene.position_coordinate(3 * v + 1), x.y as f32);
 }
+
+/// A new publisher on the anchors topic (what a restarted server looks like while the worker
+/// still holds the topic) is detected by its publisher identity and its sequence reset; the
+/// scene stays (same hash), no stale event, and meshes keep coming from the new frames.
+#[test]
+fn worker_detects_a_new_publisher_as_a_restart() {
+    use shm_protocol::{AnchorFrame, Header};
+    let names = unique_names();
+    let snapshot = ring_snapshot(20, 8).unwrap();
+    let rest = snapshot.positions.clone();
+    let hash = snapshot.encode().unwrap().1;
+    let anchors = snapshot.anchors.len() as u32;
+    let server =
+        SimulatedServer::start(SimulatedServerParameters::new(names.clone(), snapshot)).unwrap();
+    let worker = Worker::spawn(&names, &["--fps", "30", "--stale-ms", "2000"]);
+    let _ = collect_mesh(&names, &rest, Duration::from_secs(30), 3);
+    // the "restarted server": another publisher on the same anchors service, from sequence 0
+    let node = NodeBuilder::new()
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .unwrap();
+    let svc = service::open::<_, AnchorFrame>(&node, &names).unwrap();
+    let publ = svc.publisher_builder().create().unwrap();
+    drop(server); // the old publisher goes away; the topic lives on (worker and test hold it)
+    let mut frame = AnchorFrame {
+        header: Header::for_payload::<AnchorFrame>(hash),
+        anchor_count: anchors,
+        ..AnchorFrame::default()
+    };
+    frame.displacement[0] = [0.0, 0.0, 0.002];
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let mut seq = 0;
+    while !worker.stderr_has("server restarted") {
+        assert!(
+            Instant::now() < deadline,
+            "no restart detected:\n{}",
+            worker.stderr_text()
+        );
+        frame.header.sequence = seq;
+        publ.send_copy(frame).unwrap();
+        seq += 1;
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    worker.signal("-TERM");
+    let (code, json) = worker.finish(Duration::from_secs(10));
+    assert_eq!(code, 0);
+    assert!(json["restarts"].as_u64().unwrap() >= 1, "{json}");
+    assert_eq!(json["stale_events"], 0, "{json}");
+    assert_eq!(json["scenes_loaded"], 1, "same scene: the weights are kept");
+    // the new frames (2 mm on anchor 0) shaped the last mesh
+    assert!(
+        json["max_displacement_m"].as_f64().unwrap() > 1e-4,
+        "{json}"
+    );
+}
