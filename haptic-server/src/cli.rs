@@ -52,15 +52,15 @@ pub enum DeviceArg {
 /// `haptic-server run` arguments.
 #[derive(Debug, clap::Args)]
 pub struct RunArgs {
-    /// Scene file (TOML). Not supported yet: the server rejects it; omit for the default ring.
+    /// Scene file (TOML, e.g. scenes/ring.toml); absent: the built-in paper's ring.
     #[arg(long)]
     pub scene: Option<PathBuf>,
-    /// Device driver.
-    #[arg(long, value_enum, default_value_t = DeviceArg::Simulated)]
-    pub device: DeviceArg,
-    /// Servo rate \[Hz\], 1..=10000.
-    #[arg(long, default_value_t = 1000.0)]
-    pub rate_hz: f64,
+    /// Device driver (default: the scene's, else simulated).
+    #[arg(long, value_enum)]
+    pub device: Option<DeviceArg>,
+    /// Servo rate \[Hz\], 1..=10000 (default: the scene's, else 1000).
+    #[arg(long)]
+    pub rate_hz: Option<f64>,
     /// Run for this many seconds, then stop cleanly; absent: until SIGINT/SIGTERM.
     #[arg(long)]
     pub duration_s: Option<f64>,
@@ -73,7 +73,7 @@ pub struct RunArgs {
     /// Service-name prefix (namespace override, e.g. for tests).
     #[arg(long, default_value = shm_protocol::names::DEFAULT_PREFIX)]
     pub prefix: String,
-    /// Scene name (the namespace component after the prefix).
-    #[arg(long, default_value = "ring")]
-    pub scene_name: String,
+    /// Scene name, the namespace component after the prefix (default: the scene's, else "ring").
+    #[arg(long)]
+    pub scene_name: Option<String>,
 }

@@ -13,18 +13,28 @@
 //! cycle                press 0.4 s, hold 0.4 s, release 0.4 s, rest 0.3 s (1.5 s)
 //! ```
 //!
-//! Scene files (`--scene FILE`) are not supported by the server yet: `run` rejects them with
-//! a clear error (the TOML scene format is a later issue).
+//! With `--scene FILE` the server serves a TOML scene (`deform_core::scene`, strict parser with
+//! file:line errors): its object, material, anchors, model knobs and effects (the pipeline
+//! holds exactly the effects the scene calls for), its servo rate, and its device. Supported
+//! here: ONE device-driven tool; the `simulated` driver plays the scene's motion (the device
+//! origin is mapped to the motion's start point, so the motion stays inside the PHANTOM's
+//! workspace) with the scene's noise and quantisation; `openhaptics` maps the device origin
+//! to the motion's start (or the world origin). Not yet: several tools (grasp scenes), script-
+//! driven tools, the `replay` driver - these are rejected with a clear error.
+use std::path::{Path, PathBuf};
+
 use deform_core::contact::Probe;
 use deform_core::mesh::generators::RingParameters;
 use deform_core::model::ModelParameters;
+use deform_core::scene::{DrivenBy, DriverKind, Scene};
 
-use crate::device::SimulatedParameters;
-use crate::math::{Iso3, Real};
+use crate::device::{Script, SimulatedParameters};
+use crate::math::{Iso3, Point3, Real};
 use crate::rt::{RtRequest, ServoConfig};
 
 /// Which device driver to use.
 #[derive(Debug, Clone, PartialEq)]
+#[allow(clippy::large_enum_variant)] // built once per run; boxing buys nothing
 pub enum DeviceChoice {
     /// The simulated PHANTOM with a scripted motion.
     Simulated(SimulatedParameters),
@@ -48,10 +58,8 @@ pub struct ServerConfig {
     pub device: DeviceChoice,
     /// The tick (rate, world_T_device, probe, limiter).
     pub servo: ServoConfig,
-    /// The object (the paper's ring).
-    pub ring: RingParameters,
-    /// The model's knobs.
-    pub model: ModelParameters,
+    /// The object and its model.
+    pub object: ObjectSource,
     /// Telemetry period \[s\]. Default 0.1 (10 Hz).
     pub telemetry_period_s: Real,
 }
@@ -70,10 +78,112 @@ impl ServerConfig {
                 probe: Probe::Sphere { radius: 0.010 },
                 ..ServoConfig::default()
             },
-            ring: RingParameters::default(),
-            model: ModelParameters::default(),
+            object: ObjectSource::Ring {
+                ring: RingParameters::default(),
+                model: ModelParameters::default(),
+            },
             telemetry_period_s: 0.1,
         }
+    }
+}
+
+/// Where the object comes from.
+#[derive(Debug, Clone, PartialEq)]
+#[allow(clippy::large_enum_variant)] // built once per run; boxing buys nothing
+pub enum ObjectSource {
+    /// The built-in default: the paper's ring with default model parameters.
+    Ring {
+        /// Ring dimensions.
+        ring: RingParameters,
+        /// Model knobs.
+        model: ModelParameters,
+    },
+    /// A scene file.
+    Scene {
+        /// The parsed scene.
+        scene: Box<Scene>,
+        /// Folder relative mesh paths are resolved against.
+        base_dir: PathBuf,
+    },
+}
+
+/// Why a scene cannot be served.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SceneConfigError {
+    /// The file does not parse or validate (the message names file, line and fix).
+    #[error("{0}")]
+    Load(String),
+    /// The scene asks for something the server does not do yet. Fix: see the message.
+    #[error("{file}: {what} is not supported by haptic-server yet")]
+    Unsupported {
+        /// The scene file.
+        file: String,
+        /// What.
+        what: &'static str,
+    },
+}
+
+impl ServerConfig {
+    /// The configuration serving the scene file at `path`.
+    ///
+    /// # Errors
+    ///
+    /// [`SceneConfigError`].
+    pub fn from_scene(path: &Path) -> Result<Self, SceneConfigError> {
+        let scene = Scene::load(path).map_err(|e| SceneConfigError::Load(e.to_string()))?;
+        let file = path.display().to_string();
+        let unsupported = |what| SceneConfigError::Unsupported {
+            file: file.clone(),
+            what,
+        };
+        if scene.tools.len() != 1 {
+            return Err(unsupported("a scene with more than one tool"));
+        }
+        if scene.tools[0].driven_by != DrivenBy::Device {
+            return Err(unsupported("a script-driven tool"));
+        }
+        let probe = scene
+            .probes()
+            .first()
+            .copied()
+            .ok_or_else(|| unsupported("a scene without a tool"))?;
+        let origin = scene
+            .device
+            .motion
+            .as_ref()
+            .map_or([0.0; 3], |m| m.position(0.0));
+        let origin = Point3::new(origin[0], origin[1], origin[2]);
+        let mut c = Self::default_ring();
+        let device = match scene.device.driver {
+            DriverKind::Simulated => {
+                let spec = scene
+                    .device
+                    .motion
+                    .clone()
+                    .ok_or_else(|| unsupported("a simulated device without a motion"))?;
+                let mut p = SimulatedParameters {
+                    script: Script::Motion { spec, origin },
+                    noise_std_m: scene.device.noise_m,
+                    ..SimulatedParameters::default()
+                };
+                if scene.device.quantisation_m > 0.0 {
+                    p.info.position_resolution_m = scene.device.quantisation_m;
+                }
+                DeviceChoice::Simulated(p)
+            }
+            DriverKind::Openhaptics => DeviceChoice::OpenHaptics(None),
+            DriverKind::Replay => return Err(unsupported("the replay driver")),
+        };
+        c.scene_name.clone_from(&scene.name);
+        c.device = device;
+        c.servo.rate_hz = scene.rates.servo_hz;
+        c.servo.probe = probe;
+        c.servo.world_t_device = Iso3::translation(origin.x, origin.y, origin.z);
+        c.object = ObjectSource::Scene {
+            base_dir: path.parent().map_or_else(PathBuf::new, Path::to_path_buf),
+            scene: Box::new(scene),
+        };
+        Ok(c)
     }
 }
 

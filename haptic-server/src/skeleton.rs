@@ -16,6 +16,7 @@
 use deform_core::contact::ToolState;
 use deform_core::mesh::ElasticObject;
 use deform_core::model::{BeamSkeletonModel, ModelBuildError, ModelParameters, StepOutput};
+use deform_core::pipeline::ServoPipeline;
 use shm_protocol::ContactRegion;
 
 use crate::math::Vec3;
@@ -42,6 +43,8 @@ pub const STAGE_FATAL: u32 = STAGE_NON_FINITE_OUTPUT | STAGE_OUTPUT_MISMATCH;
 pub struct StageOutput {
     /// Force ON each tool \[N\].
     pub tool_forces: Vec<Vec3>,
+    /// Torque ON each tool \[N·m\] (zero unless the scene's `torque` effect is on).
+    pub tool_torques: Vec<Vec3>,
     /// Total displacement of each anchor \[m\].
     pub anchor_displacements: Vec<Vec3>,
     /// Beam force at each anchor \[N\].
@@ -57,6 +60,7 @@ impl StageOutput {
     pub fn new(tools: usize, anchors: usize, regions: usize) -> Self {
         Self {
             tool_forces: vec![Vec3::zeros(); tools], // rt-ok: sized once in new
+            tool_torques: vec![Vec3::zeros(); tools], // rt-ok: sized once in new
             anchor_displacements: vec![Vec3::zeros(); anchors], // rt-ok: sized once in new
             anchor_forces: vec![Vec3::zeros(); anchors], // rt-ok: sized once in new
             regions: Vec::with_capacity(regions),
@@ -122,52 +126,116 @@ impl ForceStage for ModelStage {
 
     fn step(&mut self, tools: &[ToolState], out: &mut StageOutput) {
         self.model.step(tools, &mut self.out);
-        let o = &self.out;
-        let f = o.faults;
-        out.faults = (if f.non_finite_input {
-            STAGE_NON_FINITE_INPUT
-        } else {
-            0
-        }) | (if f.non_finite_output {
-            STAGE_NON_FINITE_OUTPUT
-        } else {
-            0
-        }) | (if f.contacts_exceeded {
-            STAGE_CONTACTS_EXCEEDED
-        } else {
-            0
-        }) | (if f.tools_exceeded {
-            STAGE_TOOLS_EXCEEDED
-        } else {
-            0
-        }) | (if f.skeleton_failed {
-            STAGE_SKELETON_FAILED
-        } else {
-            0
-        }) | (if f.output_mismatch {
-            STAGE_OUTPUT_MISMATCH
-        } else {
-            0
-        });
-        copy_into(&mut out.tool_forces, &o.tool_forces);
-        copy_into(&mut out.anchor_displacements, &o.anchor_displacements);
-        copy_into(&mut out.anchor_forces, &o.anchor_forces);
-        out.regions.clear();
-        let cap = out.regions.capacity();
-        for r in o.regions.iter().take(cap) {
-            out.regions.push(ContactRegion {
-                id: r.id,
-                tool: r.tool,
-                rebuilt: u8::from(r.rebuilt),
-                reserved: 0,
-                point: [r.point.x, r.point.y, r.point.z],
-                normal: [r.normal.x, r.normal.y, r.normal.z],
-                depth: r.depth,
-                area: r.area,
-                radius: r.radius,
-                force: [r.force.x, r.force.y, r.force.z],
-            });
+        export(&self.out, out);
+    }
+}
+
+/// A scene's stage: the beam-skeleton model plus exactly the force effects the scene calls
+/// for (`deform_core::pipeline::ServoPipeline`: contact damping, friction, torque).
+pub struct PipelineStage {
+    pipeline: ServoPipeline,
+    out: StepOutput,
+    torques: Vec<Vec3>,
+    tools: usize,
+}
+
+impl core::fmt::Debug for PipelineStage {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("PipelineStage")
+            .field("stages", &self.pipeline.stage_names())
+            .finish_non_exhaustive()
+    }
+}
+
+impl PipelineStage {
+    /// Wraps `pipeline`, sizing its output for `tools` tools.
+    pub fn new(pipeline: ServoPipeline, tools: usize) -> Self {
+        let out = StepOutput::new(pipeline.model(), tools);
+        Self {
+            pipeline,
+            out,
+            torques: vec![Vec3::zeros(); tools], // rt-ok: sized once in new
+            tools,
         }
+    }
+
+    /// The model.
+    pub fn model(&self) -> &BeamSkeletonModel {
+        self.pipeline.model()
+    }
+
+    /// The names of the effect stages assembled (in order).
+    pub fn stage_names(&self) -> Vec<&'static str> {
+        self.pipeline.stage_names()
+    }
+}
+
+impl ForceStage for PipelineStage {
+    fn anchor_count(&self) -> usize {
+        self.pipeline.model().anchors().len()
+    }
+
+    fn max_regions(&self) -> usize {
+        self.pipeline.model().parameters().max_contacts
+    }
+
+    fn max_tools(&self) -> usize {
+        self.tools
+    }
+
+    fn step(&mut self, tools: &[ToolState], out: &mut StageOutput) {
+        self.pipeline.tick(tools, &mut self.out, &mut self.torques);
+        export(&self.out, out);
+        copy_into(&mut out.tool_torques, &self.torques);
+    }
+}
+
+/// Copies a model step's output into the server's buffers (allocation-free).
+fn export(o: &StepOutput, out: &mut StageOutput) {
+    let f = o.faults;
+    out.faults = (if f.non_finite_input {
+        STAGE_NON_FINITE_INPUT
+    } else {
+        0
+    }) | (if f.non_finite_output {
+        STAGE_NON_FINITE_OUTPUT
+    } else {
+        0
+    }) | (if f.contacts_exceeded {
+        STAGE_CONTACTS_EXCEEDED
+    } else {
+        0
+    }) | (if f.tools_exceeded {
+        STAGE_TOOLS_EXCEEDED
+    } else {
+        0
+    }) | (if f.skeleton_failed {
+        STAGE_SKELETON_FAILED
+    } else {
+        0
+    }) | (if f.output_mismatch {
+        STAGE_OUTPUT_MISMATCH
+    } else {
+        0
+    });
+    copy_into(&mut out.tool_forces, &o.tool_forces);
+    copy_into(&mut out.anchor_displacements, &o.anchor_displacements);
+    copy_into(&mut out.anchor_forces, &o.anchor_forces);
+    out.regions.clear();
+    let cap = out.regions.capacity();
+    for r in o.regions.iter().take(cap) {
+        out.regions.push(ContactRegion {
+            id: r.id,
+            tool: r.tool,
+            rebuilt: u8::from(r.rebuilt),
+            reserved: 0,
+            point: [r.point.x, r.point.y, r.point.z],
+            normal: [r.normal.x, r.normal.y, r.normal.z],
+            depth: r.depth,
+            area: r.area,
+            radius: r.radius,
+            force: [r.force.x, r.force.y, r.force.z],
+        });
     }
 }
 

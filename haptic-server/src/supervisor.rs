@@ -37,21 +37,23 @@ use shm_protocol::{
     TelemetryFrame, WirePayload,
 };
 
-use crate::config::{DeviceChoice, ServerConfig};
+use crate::config::{DeviceChoice, ObjectSource, ServerConfig};
 use crate::device::{HapticDevice, SimulatedDevice};
 use crate::ipc::{HandoffSink, IpcSink, frame_queue, run_publisher};
 use crate::rt::setup::{self, RtGranted};
 use crate::rt::stats::ServoStats;
 use crate::rt::{LoopControl, LoopEnd, MonotonicClock, Servo, run_loop};
-use crate::skeleton::{ForceStage, ModelStage};
+use crate::skeleton::{ForceStage, ModelStage, PipelineStage};
+use deform_core::model::{BeamSkeletonModel, ModelParameters};
+use deform_core::pipeline::ServoPipeline;
 
 /// Why `run` failed. Bad-input variants map to exit code 2 ([`RunError::is_bad_input`]).
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
-    /// Scene files are not supported by the server yet. Fix: omit `--scene` (the paper's ring
-    /// is served by default).
-    #[error("scene files are not supported yet ({0}); omit --scene to serve the paper's ring")]
-    SceneFileUnsupported(String),
+    /// The scene file cannot be served. Fix: see the message (it names the file, the line
+    /// and what would be valid).
+    #[error("scene: {0}")]
+    Scene(#[from] crate::config::SceneConfigError),
     /// The scene name or prefix cannot form service names. Fix: see the inner error.
     #[error("bad service namespace: {0}")]
     Names(#[from] ServiceNameError),
@@ -86,7 +88,7 @@ impl RunError {
     pub fn is_bad_input(&self) -> bool {
         matches!(
             self,
-            RunError::SceneFileUnsupported(_)
+            RunError::Scene(_)
                 | RunError::Names(_)
                 | RunError::BadConfig(_)
                 | RunError::DriverMissing(_)
@@ -195,8 +197,12 @@ pub fn run(config: &ServerConfig) -> Result<RunSummary, RunError> {
 }
 
 /// Builds the scene snapshot of a model stage.
-pub fn snapshot_of(stage: &ModelStage, config: &ServerConfig) -> SceneSnapshot {
-    let model = stage.model();
+pub fn snapshot_of(
+    model: &BeamSkeletonModel,
+    config: &ServerConfig,
+    effects: Vec<String>,
+    parameters: Vec<(String, String)>,
+) -> SceneSnapshot {
     let obj = model.object();
     let mesh = obj.mesh();
     SceneSnapshot {
@@ -227,26 +233,22 @@ pub fn snapshot_of(stage: &ModelStage, config: &ServerConfig) -> SceneSnapshot {
                 normal: [a.normal.x, a.normal.y, a.normal.z],
             })
             .collect(),
-        effects: effects_of(config),
+        effects,
         rate_hz: config.servo.rate_hz,
-        parameters: vec![
-            ("object".into(), "ring".into()),
-            (
-                "youngs_modulus_pa".into(),
-                config.model.youngs_modulus.to_string(),
-            ),
-            (
-                "poisson_ratio".into(),
-                config.model.poisson_ratio.to_string(),
-            ),
-            ("force_law".into(), format!("{:?}", config.model.force_law)),
-            ("probe".into(), format!("{:?}", config.servo.probe)),
-        ],
+        parameters,
     }
 }
 
-fn effects_of(config: &ServerConfig) -> Vec<String> {
-    let m = &config.model;
+fn model_parameters_record(m: &ModelParameters, config: &ServerConfig) -> Vec<(String, String)> {
+    vec![
+        ("youngs_modulus_pa".into(), m.youngs_modulus.to_string()),
+        ("poisson_ratio".into(), m.poisson_ratio.to_string()),
+        ("force_law".into(), format!("{:?}", m.force_law)),
+        ("probe".into(), format!("{:?}", config.servo.probe)),
+    ]
+}
+
+fn effects_of(m: &ModelParameters) -> Vec<String> {
     let mut v = vec!["contact_force".to_owned(), "straight_beams".to_owned()];
     if m.circular_beams {
         v.push("circular_beams".into());
@@ -284,13 +286,54 @@ pub fn run_with_device<D: HapticDevice + 'static>(
         )));
     }
     set_log_level_from_env_or(LogLevel::Error);
-    let names = ServiceNames::new(&config.prefix, &config.scene_name)?;
+    // fail on a bad namespace before the (slow) model build
+    let _ = ServiceNames::new(&config.prefix, &config.scene_name)?;
 
-    // The object, the model and the scene snapshot (allocation is fine here).
-    let object = ring(&config.ring).map_err(|e| RunError::Model(e.to_string()))?;
-    let stage =
-        ModelStage::new(object, &config.model, 1).map_err(|e| RunError::Model(e.to_string()))?;
-    let snapshot = snapshot_of(&stage, config);
+    // The object, the model (or the scene's pipeline) and the scene snapshot.
+    match &config.object {
+        ObjectSource::Ring { ring: r, model } => {
+            let object = ring(r).map_err(|e| RunError::Model(e.to_string()))?;
+            let stage =
+                ModelStage::new(object, model, 1).map_err(|e| RunError::Model(e.to_string()))?;
+            let mut parameters = model_parameters_record(model, config);
+            parameters.insert(0, ("object".into(), "ring".into()));
+            let snapshot = snapshot_of(stage.model(), config, effects_of(model), parameters);
+            serve(config, device, stage, snapshot)
+        }
+        ObjectSource::Scene { scene, base_dir } => {
+            let object = scene
+                .build_object(base_dir)
+                .map_err(|e| RunError::Model(e.to_string()))?;
+            let params = scene.model_parameters(&object);
+            let model = BeamSkeletonModel::new(object, &params)
+                .map_err(|e| RunError::Model(e.to_string()))?;
+            let pipeline = ServoPipeline::new(model, &scene.effects, scene.effect_coefficients());
+            let stage = PipelineStage::new(pipeline, 1);
+            let mut parameters = model_parameters_record(&params, config);
+            parameters.insert(0, ("object".into(), scene.object.kind().into()));
+            parameters.push(("stages".into(), stage.stage_names().join(",")));
+            let effects = scene
+                .effects
+                .enabled()
+                .into_iter()
+                .map(str::to_owned)
+                .collect();
+            let snapshot = snapshot_of(stage.model(), config, effects, parameters);
+            serve(config, device, stage, snapshot)
+        }
+    }
+}
+
+/// Serves `stage` with `device`: creates the services, publishes the snapshot, runs the
+/// servo and publisher threads, supervises, and summarises.
+fn serve<D: HapticDevice + 'static, F: ForceStage + 'static>(
+    config: &ServerConfig,
+    device: D,
+    stage: F,
+    snapshot: SceneSnapshot,
+) -> Result<RunSummary, RunError> {
+    let rate = config.servo.rate_hz;
+    let names = ServiceNames::new(&config.prefix, &config.scene_name)?;
     let (blob, scene_hash) = snapshot
         .encode()
         .map_err(|e| RunError::Model(e.to_string()))?;

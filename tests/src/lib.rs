@@ -2,8 +2,10 @@
 //!
 //! A test binary lives in `<target>/<profile>/deps/`; the workspace's binaries live in
 //! `<target>/<profile>/`. `cargo test --workspace` builds every binary before any test runs,
-//! so the binary is normally there; when a single package is tested (`cargo test -p
-//! system-tests`) the helper builds it once with the same cargo, profile and target dir.
+//! so the binary is there and fresh; when a single package is tested (`cargo test -p
+//! system-tests`) and the binary is missing, the helper builds it once with the same cargo,
+//! profile and target dir. (A binary that exists is used as is: after changing the server,
+//! run `cargo test --workspace` or build `haptic-server` first.)
 #![forbid(unsafe_code)]
 
 use std::path::{Path, PathBuf};

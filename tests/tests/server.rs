@@ -254,20 +254,21 @@ fn sigterm_ramps_down_and_leaves_no_service_behind() {
 #[test]
 fn bad_input_exits_with_code_2_and_a_readable_line() {
     let bin = workspace_binary("haptic-server", "haptic-server");
-    let out = Command::new(&bin)
+    let missing = Command::new(&bin)
         .args([
             "run",
             "--scene",
-            "scenes/ring.toml",
+            "/nonexistent/scene.toml",
             "--prefix",
             &unique_prefix("bad"),
         ])
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("scene files are not supported yet"), "{err}");
-    let out = Command::new(&bin)
+    assert_eq!(missing.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&missing.stderr);
+    assert!(err.contains("/nonexistent/scene.toml"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "one readable line: {err}");
+    let rate = Command::new(&bin)
         .args([
             "run",
             "--rate-hz",
@@ -277,6 +278,35 @@ fn bad_input_exits_with_code_2_and_a_readable_line() {
         ])
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("1..=10000"));
+    assert_eq!(rate.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&rate.stderr).contains("1..=10000"));
+}
+
+#[test]
+fn the_shipped_ring_scene_is_served() {
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/ring.toml");
+    let bin = workspace_binary("haptic-server", "haptic-server");
+    let prefix = unique_prefix("scene");
+    // the scene presses from t = 0 (1 s press), so 2 s see the probe pushing back
+    let out = Command::new(&bin)
+        .args([
+            "run",
+            "--scene",
+            scene,
+            "--prefix",
+            &prefix,
+            "--duration-s",
+            "2",
+        ])
+        .args(["--rate-hz", &RATE_HZ.to_string(), "--json"])
+        .env("RUST_LOG", "warn")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let v: serde_json::Value = serde_json::from_str(stdout.lines().last().unwrap()).unwrap();
+    let f = v["max_force_n"].as_f64().unwrap();
+    assert!(f > 0.1 && f <= MAX_FORCE_N, "max force {f} N");
+    assert_eq!(v["faults"].as_u64(), Some(0));
 }

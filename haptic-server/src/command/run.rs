@@ -8,21 +8,29 @@ use crate::supervisor::{self, RunError, RunSummary};
 ///
 /// # Errors
 ///
-/// [`RunError::SceneFileUnsupported`] for `--scene`.
+/// [`RunError::Scene`] for a scene file that does not load or is not supported.
 pub fn config_from(args: &RunArgs) -> Result<ServerConfig, RunError> {
-    if let Some(path) = &args.scene {
-        return Err(RunError::SceneFileUnsupported(path.display().to_string()));
-    }
-    let mut c = ServerConfig::default_ring();
+    let mut c = match &args.scene {
+        Some(path) => ServerConfig::from_scene(path)?,
+        None => ServerConfig::default_ring(),
+    };
     c.prefix.clone_from(&args.prefix);
-    c.scene_name.clone_from(&args.scene_name);
-    c.servo.rate_hz = args.rate_hz;
+    if let Some(n) = &args.scene_name {
+        c.scene_name.clone_from(n);
+    }
+    if let Some(r) = args.rate_hz {
+        c.servo.rate_hz = r;
+    }
     c.duration_s = args.duration_s;
     if args.rt {
         c.rt = RtRequest::full();
     }
-    if args.device == DeviceArg::Openhaptics {
-        c.device = DeviceChoice::OpenHaptics(None);
+    match args.device {
+        Some(DeviceArg::Openhaptics) => c.device = DeviceChoice::OpenHaptics(None),
+        Some(DeviceArg::Simulated) if matches!(c.device, DeviceChoice::OpenHaptics(_)) => {
+            c.device = DeviceChoice::Simulated(crate::device::SimulatedParameters::default());
+        }
+        _ => {}
     }
     Ok(c)
 }

@@ -71,6 +71,14 @@ pub enum Script {
         /// Time for a full there-and-back \[s\].
         period_s: Real,
     },
+    /// A scene file's scripted motion (object frame), played relative to `origin` (the world
+    /// point the server maps the device origin to): `p(t) = motion(t) - origin`.
+    Motion {
+        /// The scene's motion.
+        spec: deform_core::scene::MotionSpec,
+        /// World point of the device origin \[m\].
+        origin: Point3,
+    },
     /// `centre + amplitude * sin(2 pi frequency t)`.
     Sinusoid {
         /// Centre \[m\].
@@ -156,6 +164,11 @@ impl Script {
                     return Err("sweep ends must be finite and period > 0".into());
                 }
             }
+            Script::Motion { origin, .. } => {
+                if !finite_p(origin) {
+                    return Err("motion origin must be finite".into());
+                }
+            }
             Script::Sinusoid {
                 centre,
                 amplitude,
@@ -223,6 +236,10 @@ impl Script {
                 let ph = (t.max(0.0) / period_s).fract();
                 let s = if ph < 0.5 { 2.0 * ph } else { 2.0 - 2.0 * ph };
                 from + (to - from) * s
+            }
+            Script::Motion { spec, origin } => {
+                let p = spec.position(t);
+                Point3::new(p[0] - origin.x, p[1] - origin.y, p[2] - origin.z)
             }
             Script::Sinusoid {
                 centre,

@@ -362,10 +362,19 @@ impl<D: HapticDevice, F: ForceStage, K: TickSink> Servo<D, F, K> {
         } else {
             self.limiter.resume();
         }
-        let device_force = self.config.world_t_device.rotation.inverse() * world_force;
+        let mut world_torque = self
+            .out
+            .tool_torques
+            .first()
+            .copied()
+            .unwrap_or_else(Vec3::zeros);
+        if !world_torque.iter().all(|x| x.is_finite()) {
+            world_torque = Vec3::zeros();
+        }
+        let device_r_world = self.config.world_t_device.rotation.inverse();
         let cmd = ForceCommand {
-            force: device_force,
-            torque: Vec3::zeros(),
+            force: device_r_world * world_force,
+            torque: device_r_world * world_torque,
         };
         let written = match self.limiter.write(t, &cmd) {
             Ok(r) => {
