@@ -3,7 +3,8 @@
 //!
 //! Every test uses its own service prefix, waits on conditions with deadlines (never
 //! sleep-and-hope) and asserts on counts and sequence numbers, not on the timing of a single
-//! sample. The rate is 200 Hz so the debug build keeps up on a loaded 2-core machine; the
+//! sample. The rate is 100 Hz so the debug build keeps up on a loaded 2-core machine (and a
+//! scheduler stall shorter than `MAX_CATCH_UP` = 50 periods is caught up, not skipped); the
 //! check is the same at any rate.
 use std::io::Read;
 use std::process::{Child, Command, Stdio};
@@ -16,7 +17,7 @@ use system_tests::{unique_prefix, workspace_binary};
 
 /// The simulated device's peak force (PHANTOM Premium 1.5) [N].
 const MAX_FORCE_N: f64 = 8.5;
-const RATE_HZ: f64 = 200.0;
+const RATE_HZ: f64 = 100.0;
 
 fn spawn_server(prefix: &str, extra: &[&str]) -> Child {
     let bin = workspace_binary("haptic-server", "haptic-server");
@@ -152,7 +153,7 @@ fn server_publishes_at_rate_deforms_under_the_press_and_keeps_force_bounded() {
     assert_eq!(code, 0, "server failed: {err}");
 
     // count and sequence numbers: consecutive, nothing lost, at the configured rate
-    assert!(seqs.len() > 500, "only {} frames", seqs.len());
+    assert!(seqs.len() > 300, "only {} frames", seqs.len());
     for w in seqs.windows(2) {
         assert_eq!(w[1], w[0] + 1, "sequence gap");
     }

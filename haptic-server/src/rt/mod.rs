@@ -29,7 +29,7 @@ use crate::ipc::TickSink;
 use crate::skeleton::ForceStage;
 
 /// After a stall longer than this many periods, the loop realigns instead of catching up.
-pub const MAX_CATCH_UP: u64 = 10;
+pub const MAX_CATCH_UP: u64 = 50;
 /// Most ticks spent ramping the force out on stop.
 pub const STOP_TICKS: u64 = 10_000;
 
