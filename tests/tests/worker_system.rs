@@ -101,21 +101,34 @@ fn killing_the_worker_leaves_the_server_undisturbed_and_a_new_worker_resumes() {
     first.signal("-KILL");
     let killed_ns = now_ns();
     assert_eq!(first.wait_killed(), None, "SIGKILL leaves no exit code");
+    // one second with the worker dead
+    let dead = until(
+        Instant::now() + Duration::from_secs(10),
+        "a second of telemetry after the kill",
+        || {
+            let t = newest(Duration::from_secs(5));
+            (t.3 >= before.3 + 1_000_000_000).then_some(t)
+        },
+    );
+    // The servo loop kept ticking through the kill at the rate it had before (it never
+    // waits on a reader). 0.7: slack for this shared 2-core machine.
+    let (r0, r1) = (rate(base, before), rate(before, dead));
+    assert!(
+        r1 >= 0.7 * r0,
+        "server ticked at {r0:.0} Hz before and {r1:.0} Hz after the worker's SIGKILL"
+    );
     // a restarted worker resumes on the same topics
     let _second = Proc::worker(&prefix, &["--fps", "30"]);
     let resumed = collect_mesh(&node, &names, &rest, 10, Duration::from_secs(60), killed_ns);
     assert!(resumed[0].0 > killed_ns);
     let after = newest(Duration::from_secs(5));
-    // The servo loop kept ticking through the kill and the restart at the rate it had
-    // before (it never waits on a reader). 0.7: slack for this shared 2-core machine.
-    let (r0, r1) = (rate(base, before), rate(before, after));
-    assert!(
-        r1 >= 0.7 * r0,
-        "server ticked at {r0:.0} Hz before and {r1:.0} Hz across the worker's kill"
-    );
+    let r2 = rate(dead, after);
+    // Reported, not asserted: the new worker's start-up (scene rebuild and weights, a debug
+    // build here) competes with the server for the two cores.
     eprintln!(
-        "server: {r0:.0} Hz before, {r1:.0} Hz across the kill (nominal {RATE_HZ}); overruns {} -> {} -> {}; lateness p99 {} -> {} -> {} ns",
-        base.1, before.1, after.1, base.2, before.2, after.2
+        "server: {r0:.0} Hz with the worker, {r1:.0} Hz after its SIGKILL, {r2:.0} Hz while a new worker starts (nominal {RATE_HZ}); \
+         overruns {} -> {} -> {} -> {}; lateness p99 {} -> {} -> {} -> {} ns",
+        base.1, before.1, dead.1, after.1, base.2, before.2, dead.2, after.2
     );
     let (code, v) = server.finish(Duration::from_secs(60));
     assert_eq!(code, 0, "{v}");
