@@ -9,7 +9,7 @@
 //! ring top             world (0, 0, 0.140) m
 //! world_T_device       translation (0, 0, 0.150): device origin = sphere touching the top
 //! probe rest           device (0, 0, +0.010): 10 mm gap
-//! full press           device (0, 0, -0.0005): 0.5 mm indentation (about 4 N), held 0.4 s
+//! full press           device (0, 0, -0.0003): 0.3 mm indentation (5.6 N), held 0.4 s
 //! cycle                press 0.4 s, hold 0.4 s, release 0.4 s, rest 0.3 s (1.5 s)
 //! ```
 //!

@@ -106,6 +106,10 @@ fn servo_presses_the_ring_and_anchors_return_after_release() {
     );
     // the user is pushed back up (+z) while pressing down, never above the device maximum
     let f_hold = frames[600].1.commanded_force;
+    let f_norm = Vec3::new(f_hold[0], f_hold[1], f_hold[2]).norm();
+    // 0.3 mm into the ring: 5.6 N from the default model's force law (well inside the clamp,
+    // so the test sees the physics, not the limiter)
+    assert!(f_norm > 3.0 && f_norm < MAX_FORCE, "hold force {f_norm} N");
     assert!(
         f_hold[2] > 0.0,
         "force on the tool points out of the ring: {f_hold:?}"

@@ -97,14 +97,14 @@ fn smoothstep(x: Real) -> Real {
 
 impl Script {
     /// The default scene's probe motion: start 10 mm above the device origin (where the
-    /// server maps the top of the ring), press down 10.5 mm (0.5 mm into the ring: about 4 N
-    /// by the Hertz-calibrated law, below the PHANTOM's 8.5 N peak), hold 0.4 s,
+    /// server maps the top of the ring), press down 10.3 mm (0.3 mm into the ring: 5.6 N by the
+    /// default model's Hertz-calibrated law, below the PHANTOM's 8.5 N peak), hold 0.4 s,
     /// release, rest 0.3 s; a 1.5 s cycle, repeating.
     pub fn default_press() -> Self {
         Script::PressHoldRelease {
             rest: Point3::new(0.0, 0.0, 0.010),
             direction: UnitVec3::new_normalize(Vec3::new(0.0, 0.0, -1.0)),
-            travel: 0.0105,
+            travel: 0.0103,
             press_s: 0.4,
             hold_s: 0.4,
             release_s: 0.4,
@@ -491,11 +491,11 @@ mod tests {
         let s = Script::default_press();
         let rest = s.position(0.0);
         assert!((rest.z - 0.010).abs() < 1e-15);
-        // middle of the hold: 10 mm - 10.5 mm = -0.5 mm
-        assert!((s.position(0.6).z + 0.0005).abs() < 1e-12);
+        // middle of the hold: 10 mm - 10.3 mm = -0.3 mm
+        assert!((s.position(0.6).z + 0.0003).abs() < 1e-12);
         // rest phase and the next cycle's start
         assert!((s.position(1.3).z - 0.010).abs() < 1e-12);
-        assert!((s.position(1.5 + 0.6).z + 0.0005).abs() < 1e-12);
+        assert!((s.position(1.5 + 0.6).z + 0.0003).abs() < 1e-12);
     }
 
     #[test]
