@@ -183,6 +183,50 @@ pub fn conformance_limited_writes<Sut: HapticDevice>(make: impl FnOnce() -> Sut)
     Ok(())
 }
 
+/// The clocking mode is honest: a self-clocked device refuses `wait_frame` with
+/// `NotDeviceClocked`; a device-clocked one delivers frames with increasing times (checked
+/// only when `hardware` is true, since it needs the device's scheduler running).
+///
+/// # Errors
+///
+/// The first broken rule.
+pub fn conformance_clocking<Sut: HapticDevice>(
+    make: impl FnOnce() -> Sut,
+    hardware: bool,
+) -> Outcome {
+    let mut d = make();
+    match d.info().clocking {
+        super::Clocking::SelfClocked => {
+            d.open().map_err(|e| format!("open failed: {e}"))?;
+            let r = d.wait_frame(1_000_000);
+            d.close();
+            ensure(
+                r == Err(DeviceFault::NotDeviceClocked),
+                "a self-clocked device must refuse wait_frame with NotDeviceClocked",
+            )
+        }
+        super::Clocking::DeviceClocked { rate_hz } => {
+            ensure(
+                rate_hz.is_finite() && rate_hz > 0.0,
+                "device rate must be > 0",
+            )?;
+            if !hardware {
+                return Ok(());
+            }
+            d.open().map_err(|e| format!("open failed: {e}"))?;
+            let timeout = (20.0e9 / rate_hz) as u64;
+            let t0 = d
+                .wait_frame(timeout)
+                .map_err(|e| format!("first frame: {e}"))?;
+            let t1 = d
+                .wait_frame(timeout)
+                .map_err(|e| format!("second frame: {e}"))?;
+            d.close();
+            ensure(t1 > t0, "frame times must increase")
+        }
+    }
+}
+
 /// Runs every conformance check with fresh devices from `make`.
 ///
 /// # Errors
@@ -192,5 +236,6 @@ pub fn conformance_all<Sut: HapticDevice>(mut make: impl FnMut() -> Sut) -> Outc
     conformance_info(&mut make).map_err(|e| format!("info: {e}"))?;
     conformance_lifecycle(&mut make).map_err(|e| format!("lifecycle: {e}"))?;
     conformance_readings(&mut make, 3000).map_err(|e| format!("readings: {e}"))?;
+    conformance_clocking(&mut make, false).map_err(|e| format!("clocking: {e}"))?;
     conformance_limited_writes(&mut make).map_err(|e| format!("limited writes: {e}"))
 }
