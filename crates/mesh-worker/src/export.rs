@@ -112,3 +112,38 @@ pub fn write(
             source,
         })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const TRI: [f32; 9] = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.5];
+
+    #[test]
+    fn ply_header_counts_match_the_body() {
+        let text = render(&TRI, &[[0, 1, 2], [2, 1, 0]], ExportFormat::Ply);
+        let (head, body) = text.split_once("end_header\n").unwrap();
+        assert!(head.starts_with("ply\nformat ascii 1.0\n"));
+        assert!(head.contains("element vertex 3\n"));
+        assert!(head.contains("element face 2\n"));
+        let lines: Vec<&str> = body.lines().collect();
+        assert_eq!(lines.len(), 5);
+        assert_eq!(lines[2], "0 1 0.5");
+        assert_eq!(lines[3], "3 0 1 2"); // PLY indices are 0-based
+    }
+
+    #[test]
+    fn obj_indices_are_one_based_and_write_reports_the_path() {
+        let text = render(&TRI, &[[0, 1, 2]], ExportFormat::Obj);
+        assert_eq!(text.lines().filter(|l| l.starts_with("v ")).count(), 3);
+        assert!(text.contains("\nv 0 1 0.5\n"));
+        let err = write(
+            Path::new("/nonexistent-dir/x.obj"),
+            &TRI,
+            &[[0, 1, 2]],
+            ExportFormat::Obj,
+        )
+        .unwrap_err();
+        assert!(err.to_string().contains("/nonexistent-dir/x.obj"));
+    }
+}

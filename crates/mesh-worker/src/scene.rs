@@ -331,3 +331,59 @@ pub fn ring_snapshot(
         ],
     ))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn snapshot_parameters_override_anchors_per_vertex() {
+        let mut s = ring_snapshot(16, 6).unwrap();
+        assert_eq!(interp_parameters(&s).anchors_per_vertex, 8);
+        s.parameters
+            .push(("interp.anchors_per_vertex".into(), " 3 ".into()));
+        assert_eq!(interp_parameters(&s).anchors_per_vertex, 3);
+        s.parameters[0].1 = "0".into(); // invalid: keep the default
+        assert_eq!(interp_parameters(&s).anchors_per_vertex, 8);
+        assert_eq!(interp_parameters(&s).max_contacts, MAX_CONTACTS); // multi_contact
+    }
+
+    #[test]
+    fn bad_snapshots_are_typed_errors() {
+        let mut s = ring_snapshot(16, 6).unwrap();
+        s.surface[3] = 7;
+        assert!(matches!(
+            DeformedScene::new(&s, 0, None),
+            Err(SceneRebuildError::SurfaceTag { vertex: 3, tag: 7 })
+        ));
+        let mut s = ring_snapshot(16, 6).unwrap();
+        let v = s.anchors[0].vertex;
+        s.anchors[1].vertex = v; // duplicate anchor vertex
+        assert!(matches!(
+            DeformedScene::new(&s, 0, None),
+            Err(SceneRebuildError::Anchors(_))
+        ));
+        let mut s = ring_snapshot(16, 6).unwrap();
+        s.support.fill(true);
+        assert!(matches!(
+            DeformedScene::new(&s, 0, None),
+            Err(SceneRebuildError::Object(_))
+        ));
+    }
+
+    #[test]
+    fn missing_frame_entries_count_as_zero() {
+        let s = ring_snapshot(16, 6).unwrap();
+        let mut scene = DeformedScene::new(&s, 0, None).unwrap();
+        let mut f = AnchorFrame {
+            anchor_count: 0, // displacements present but not valid
+            ..AnchorFrame::default()
+        };
+        f.displacement[0] = [1.0, 1.0, 1.0];
+        scene.apply(&f);
+        assert_eq!(scene.max_displacement(), 0.0);
+        f.anchor_count = 1;
+        scene.apply(&f);
+        assert!(scene.max_displacement() > 0.0);
+    }
+}
