@@ -171,3 +171,35 @@ fn killing_the_server_makes_the_worker_report_it_stale_and_resume_with_a_new_one
     let (code, _) = second.finish(Duration::from_secs(30));
     assert_eq!(code, 0);
 }
+
+#[test]
+fn a_cleanly_restarted_server_is_picked_up_at_once() {
+    let prefix = unique_prefix("mw-restart");
+    let names = ServiceNames::new(&prefix, "ring").unwrap();
+    let mut first = Proc::server(&prefix, &[]);
+    let node = node();
+    let rest = rest_positions(&node, &names);
+    // a long stale time: only the clean-stop path can explain a quick pick-up
+    let worker = Proc::worker(&prefix, &["--fps", "30", "--stale-ms", "60000"]);
+    let _ = collect_mesh(&node, &names, &rest, 5, Duration::from_secs(60), 0);
+    first.assert_running();
+    first.signal("-TERM");
+    let (code, _) = first.finish(Duration::from_secs(30));
+    assert_eq!(code, 0);
+    until(
+        Instant::now() + Duration::from_secs(10),
+        "the worker's stopped report",
+        || worker.has("server stopped").then_some(()),
+    );
+    let mut second = Proc::server(&prefix, &[]);
+    let started = now_ns();
+    let frames = collect_mesh(&node, &names, &rest, 10, Duration::from_secs(60), started);
+    second.assert_running();
+    assert!(frames.iter().all(|f| f.0 > started));
+    worker.signal("-TERM");
+    let (code, v) = worker.finish(Duration::from_secs(30));
+    assert_eq!(code, 0, "{v}");
+    assert_eq!(v["stale_events"], 1, "{v}");
+    second.signal("-TERM");
+    assert_eq!(second.finish(Duration::from_secs(30)).0, 0);
+}

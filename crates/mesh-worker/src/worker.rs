@@ -10,6 +10,8 @@
 //!                    new frame? interpolate every vertex, publish on `mesh`, maybe export
 //!                    no frame for stale_ms? say so once, keep the last shape (in memory),
 //!                    release every port (mesh too), clean up dead nodes -> Idle
+//!                    (at once, 50 ms after the last frame, when no publisher is left on
+//!                    `anchors`: the server exited cleanly)
 //! ```
 //!
 //! Restart detection: a frame from another publisher (`sample.origin()`), a sequence number
@@ -33,6 +35,7 @@ use hdrhistogram::Histogram;
 use iceoryx2::identifiers::UniquePublisherId;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::PortFactory as _;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 use shm_protocol::service::{self, ServiceCreateError, ServiceOpenError};
@@ -46,6 +49,9 @@ type S = ipc_threadsafe::Service;
 
 /// How often the worker retries opening the scene while no server is up.
 const RETRY: Duration = Duration::from_millis(100);
+/// With no anchor frame for this long and no publisher left on `anchors`, the server has
+/// exited (cleanly) and the worker lets go at once instead of waiting for `--stale-ms`.
+const STOPPED_AFTER: Duration = Duration::from_millis(50);
 
 /// Exporting deformed meshes to files.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -111,7 +117,7 @@ pub struct WorkerSummary {
     pub scenes_loaded: u64,
     /// Server restarts detected (new publisher, sequence reset or new scene hash).
     pub restarts: u64,
-    /// Times the server went stale.
+    /// Times the server went stale (no frame for the stale time) or stopped (no publisher).
     pub stale_events: u64,
     /// Dead iceoryx2 nodes cleaned up.
     pub dead_nodes_cleaned: u64,
@@ -172,7 +178,7 @@ enum Link {
     },
     Live {
         scene: SceneLink,
-        _anchors_svc: PortFactory<S, AnchorFrame, ()>,
+        anchors_svc: PortFactory<S, AnchorFrame, ()>,
         anchors: Subscriber<S, AnchorFrame, ()>,
         last_data: Instant,
         origin: Option<UniquePublisherId>,
@@ -437,7 +443,7 @@ impl Worker {
         if let Link::AwaitingScene { scene, .. } = old {
             self.link = Link::Live {
                 scene,
-                _anchors_svc: anchors_svc,
+                anchors_svc,
                 anchors,
                 last_data: Instant::now(),
                 origin: None,
@@ -499,6 +505,7 @@ impl Worker {
         let mut restarted = false;
         if let Link::Live {
             anchors,
+            anchors_svc,
             last_data,
             origin,
             last_sequence,
@@ -526,6 +533,19 @@ impl Worker {
                 *last_sequence = Some(seq);
                 self.frame = *f;
                 got = true;
+            }
+            // A server that exited cleanly has removed its publisher: no need to wait for
+            // the stale time (a killed one still counts until its node is cleaned up).
+            if !got
+                && now - *last_data > STOPPED_AFTER
+                && anchors_svc.dynamic_config().number_of_publishers() == 0
+            {
+                self.summary.stale_events += 1;
+                tracing::warn!(
+                    "server stopped (no publisher on anchors); keeping the last shape and waiting for a new server"
+                );
+                self.release("server stopped");
+                return Ok(());
             }
             if !got && now - *last_data > self.p.stale {
                 let ms = self.p.stale.as_millis();

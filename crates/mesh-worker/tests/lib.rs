@@ -211,7 +211,7 @@ fn worker_publishes_deformed_mesh_at_its_rate() {
 }
 
 #[test]
-fn worker_reports_stale_server_and_resumes_with_a_new_scene() {
+fn worker_reports_a_stopped_server_and_resumes_with_a_new_scene() {
     let names = unique_names();
     let first = ring_snapshot(24, 8).unwrap();
     let rest = first.positions.clone();
@@ -220,13 +220,16 @@ fn worker_reports_stale_server_and_resumes_with_a_new_scene() {
     let worker = Worker::spawn(&names, &["--fps", "30", "--stale-ms", "300"]);
     let frames = collect_mesh(&names, &rest, Duration::from_secs(30), 5);
     assert_eq!(frames[0].2 as usize, rest.len());
-    let stopped = Instant::now();
     drop(server);
-    wait_for("the stale report", Duration::from_secs(10), || {
-        worker.stderr_has("server stale")
+    // A server that exits cleanly leaves no publisher: the worker notices before its stale
+    // time (a killed server is the stale case: tests/tests/worker_system.rs).
+    wait_for("the stopped report", Duration::from_secs(10), || {
+        worker.stderr_has("server stopped")
     });
-    // It says so after the stale time, not before.
-    assert!(stopped.elapsed() >= Duration::from_millis(300));
+    assert!(
+        !worker.stderr_has("server stale"),
+        "a clean stop is reported as such, not as stale"
+    );
     let second = ring_snapshot(30, 10).unwrap();
     let rest2 = second.positions.clone();
     assert_ne!(rest.len(), rest2.len());
