@@ -150,13 +150,16 @@ fn stats_json_measures_rate_latency_and_gaps() {
     args.extend(ns(&names));
     let out = stdout(&deform(&args));
     let r: Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();
-    assert!(server.ticks() > 1000);
     assert_eq!(r["topic"], "anchors");
     let rate = r["rate_hz"].as_f64().unwrap();
     // the simulated server paces 1 kHz with thread::sleep: never faster, a little slower
     assert!(rate > 500.0 && rate < 1050.0, "{r}");
     let samples = r["samples"].as_u64().unwrap();
     assert!(samples > 500, "{r}");
+    assert!(
+        server.ticks() >= samples,
+        "more samples than the server sent: {r}"
+    );
     for k in ["latency_us", "end_to_end_us", "interarrival_us"] {
         for q in ["p50", "p99", "p999", "max"] {
             assert!(r[k][q].as_u64().is_some(), "{k}.{q} in {r}");
