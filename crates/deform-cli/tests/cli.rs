@@ -477,7 +477,11 @@ fn beam_bad_input_is_one_line_on_stderr_exit_2_nothing_on_stdout() {
 fn help_answers_the_conventions() {
     let out = deform(&["beam", "--help"]);
     assert!(out.status.success());
-    let text = String::from_utf8_lossy(&out.stdout);
+    // clap wraps the help to the terminal width: compare with whitespace folded.
+    let text = String::from_utf8_lossy(&out.stdout)
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ");
     for needle in [
         "theta = 0",
         "towards the clamp",
