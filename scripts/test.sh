@@ -3,4 +3,4 @@
 # multi-process system tests, which build and start the real binaries).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo test --workspace "$@"
+cargo test --workspace --no-fail-fast "$@"
