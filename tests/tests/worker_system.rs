@@ -147,14 +147,31 @@ fn killing_the_server_makes_the_worker_report_it_stale_and_resume_with_a_new_one
     server.signal("-KILL");
     assert_eq!(server.wait_killed(), None, "SIGKILL leaves no exit code");
     let killed = Instant::now();
-    until(
+    // "server stale" after --stale-ms; or "server stopped" (no publisher left) when another
+    // iceoryx2 process - e.g. a worker of a parallel test starting up - cleaned up the dead
+    // server's node first (dead-node cleanup is machine-wide).
+    let how = until(
         Instant::now() + Duration::from_secs(10),
         "the worker's stale report",
-        || worker.has("server stale").then_some(()),
+        || {
+            if worker.has("server stale") {
+                Some("stale")
+            } else if worker.has("server stopped") {
+                Some("stopped")
+            } else {
+                None
+            }
+        },
     );
-    assert!(
-        killed.elapsed() >= Duration::from_millis(400),
-        "reported stale before its --stale-ms"
+    if how == "stale" {
+        assert!(
+            killed.elapsed() >= Duration::from_millis(400),
+            "reported stale before its --stale-ms"
+        );
+    }
+    eprintln!(
+        "killed server reported as {how} after {:.0} ms",
+        killed.elapsed().as_secs_f64() * 1e3
     );
     // A new server starts on the same names (the worker let go of the dead one's topics).
     let mut second = Proc::server(&prefix, &[]);

@@ -438,3 +438,41 @@ fn worker_detects_a_new_publisher_as_a_restart() {
         "{json}"
     );
 }
+
+/// A server that still holds its publisher but sends nothing (hung, or killed and not yet
+/// cleaned up) is declared stale after `--stale-ms`, not before, and said so once.
+#[test]
+fn a_silent_publisher_is_declared_stale_after_the_stale_time() {
+    use shm_protocol::AnchorFrame;
+    let names = unique_names();
+    let snapshot = ring_snapshot(16, 6).unwrap();
+    let rest = snapshot.positions.clone();
+    let server =
+        SimulatedServer::start(SimulatedServerParameters::new(names.clone(), snapshot)).unwrap();
+    let worker = Worker::spawn(&names, &["--fps", "30", "--stale-ms", "400"]);
+    let _ = collect_mesh(&names, &rest, Duration::from_secs(30), 3);
+    let node = NodeBuilder::new()
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .unwrap();
+    let svc = service::open::<_, AnchorFrame>(&node, &names).unwrap();
+    let silent = svc.publisher_builder().create().unwrap();
+    drop(server);
+    let quiet = Instant::now();
+    wait_for("the stale report", Duration::from_secs(10), || {
+        worker.stderr_has("server stale")
+    });
+    assert!(
+        quiet.elapsed() >= Duration::from_millis(400),
+        "stale before --stale-ms"
+    );
+    assert!(
+        !worker.stderr_has("server stopped"),
+        "a publisher is still there"
+    );
+    worker.signal("-TERM");
+    let (code, json) = worker.finish(Duration::from_secs(10));
+    assert_eq!(code, 0);
+    assert_eq!(json["stale_events"], 1, "said once: {json}");
+    drop(silent);
+}
