@@ -340,11 +340,7 @@ impl HeadlessRun {
     pub fn interpolate(&mut self) -> &[Vec3] {
         self.contacts.clear();
         self.contacts
-            .extend(self.out.regions.iter().map(|r| ContactInfluence {
-                point: r.point,
-                displacement: -r.depth * r.normal.into_inner(),
-                radius: r.radius,
-            }));
+            .extend(self.out.regions.iter().map(|r| r.influence()));
         self.interp.apply(
             &self.out.anchor_displacements,
             &self.contacts,
