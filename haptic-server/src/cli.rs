@@ -47,6 +47,9 @@ pub enum DeviceArg {
     Simulated,
     /// A real PHANTOM through OpenHaptics (needs the `openhaptics` feature and the SDK).
     Openhaptics,
+    /// Plays the device motion of a recording (`deform record`) back, tick for tick; needs
+    /// --recording FILE.
+    Replay,
 }
 
 /// `haptic-server run` arguments.
@@ -55,9 +58,16 @@ pub struct RunArgs {
     /// Scene file (TOML, e.g. scenes/ring.toml); absent: the built-in paper's ring.
     #[arg(long)]
     pub scene: Option<PathBuf>,
-    /// Device driver (default: the scene's, else simulated).
+    /// Device driver (default: the scene's, else simulated; --recording implies replay).
     #[arg(long, value_enum)]
     pub device: Option<DeviceArg>,
+    /// The recording the replay driver plays (a file written by `deform record`): each tick
+    /// reads the next recorded device sample (position, orientation, velocity, buttons), in
+    /// the world frame (world_T_device = identity). When the recording ends: with
+    /// --duration-s the last pose is held (reported once) until the duration ends; without
+    /// --duration-s the run stops there (reported once).
+    #[arg(long, value_name = "FILE")]
+    pub recording: Option<PathBuf>,
     /// Servo rate \[Hz\], 1..=10000 (default: the scene's, else 1000).
     #[arg(long)]
     pub rate_hz: Option<f64>,

@@ -15,13 +15,18 @@
 //!
 //! With `--scene FILE` the server serves a TOML scene (`deform_core::scene`, strict parser with
 //! file:line errors): its object, material, anchors, model knobs and effects (the pipeline
-//! holds exactly the effects the scene calls for), its servo rate, and its device. Supported
-//! here: ONE device-driven tool; the `simulated` driver plays the scene's motion (the device
-//! origin is mapped to the motion's start point, so the motion stays inside the PHANTOM's
+//! holds exactly the effects the scene calls for), its servo rate, and its device. Exactly
+//! one tool is device-driven (its force goes to the device); every other tool is
+//! script-driven (`driven_by = "script"`, the fingers of a scripted hand) and follows
+//! `Scene::scripted_tool_position(i, t)` on the servo's own clock
+//! ([`ScriptedTools`]). The `simulated` driver plays the scene's motion (the device origin
+//! is mapped to the motion's start point, so the motion stays inside the PHANTOM's
 //! workspace) with the scene's noise and quantisation; `openhaptics` maps the device origin
-//! to the motion's start (or the world origin). Not yet: several tools (grasp scenes), script-
-//! driven tools, the `replay` driver - these are rejected with a clear error.
+//! to the motion's start (or the world origin); `replay` (with `--recording FILE`) plays a
+//! recorded session back with `world_T_device` = identity (the recorded positions are world
+//! positions). A scene with no device-driven tool, or more than one, is rejected.
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use deform_core::contact::Probe;
 use deform_core::mesh::generators::RingParameters;
@@ -30,6 +35,7 @@ use deform_core::scene::{DrivenBy, DriverKind, Scene};
 
 use crate::device::{Script, SimulatedParameters};
 use crate::math::{Iso3, Point3, Real};
+use crate::rt::tick::ScriptedTools;
 use crate::rt::{RtRequest, ServoConfig};
 
 /// Which device driver to use.
@@ -41,6 +47,9 @@ pub enum DeviceChoice {
     /// A real PHANTOM through OpenHaptics (feature `openhaptics`); the HD device name
     /// (`None` = the default device).
     OpenHaptics(Option<String>),
+    /// A recorded session played back (`device::ReplayDevice`); the recording (`None`: not
+    /// given yet - `run` then refuses with the fix, `--recording FILE`).
+    Replay(Option<PathBuf>),
 }
 
 /// Everything `haptic-server run` needs.
@@ -136,15 +145,25 @@ impl ServerConfig {
             file: file.clone(),
             what,
         };
-        if scene.tools.len() != 1 {
-            return Err(unsupported("a scene with more than one tool"));
-        }
-        if scene.tools[0].driven_by != DrivenBy::Device {
-            return Err(unsupported("a script-driven tool"));
-        }
+        let device_tools: Vec<usize> = scene
+            .tools
+            .iter()
+            .enumerate()
+            .filter(|(_, t)| t.driven_by == DrivenBy::Device)
+            .map(|(i, _)| i)
+            .collect();
+        let device_tool = match device_tools.as_slice() {
+            [i] => *i,
+            [] => return Err(unsupported("a scene without a device-driven tool")),
+            _ => {
+                return Err(unsupported(
+                    "more than one device-driven tool (one PHANTOM drives one tool)",
+                ));
+            }
+        };
         let probe = scene
             .probes()
-            .first()
+            .get(device_tool)
             .copied()
             .ok_or_else(|| unsupported("a scene without a tool"))?;
         let origin = scene
@@ -172,13 +191,23 @@ impl ServerConfig {
                 DeviceChoice::Simulated(p)
             }
             DriverKind::Openhaptics => DeviceChoice::OpenHaptics(None),
-            DriverKind::Replay => return Err(unsupported("the replay driver")),
+            DriverKind::Replay => DeviceChoice::Replay(None),
         };
         c.scene_name.clone_from(&scene.name);
         c.device = device;
         c.servo.rate_hz = scene.rates.servo_hz;
         c.servo.probe = probe;
-        c.servo.world_t_device = Iso3::translation(origin.x, origin.y, origin.z);
+        c.servo.world_t_device = if matches!(c.device, DeviceChoice::Replay(_)) {
+            Iso3::identity()
+        } else {
+            Iso3::translation(origin.x, origin.y, origin.z)
+        };
+        if scene.tools.len() > 1 {
+            c.servo.scripted = Some(ScriptedTools {
+                scene: Arc::new(scene.clone()),
+                device_tool,
+            });
+        }
         c.object = ObjectSource::Scene {
             base_dir: path.parent().map_or_else(PathBuf::new, Path::to_path_buf),
             scene: Box::new(scene),

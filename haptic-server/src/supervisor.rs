@@ -193,7 +193,28 @@ pub fn run(config: &ServerConfig) -> Result<RunSummary, RunError> {
         }
         #[cfg(not(feature = "openhaptics"))]
         DeviceChoice::OpenHaptics(_) => Err(RunError::DriverMissing("openhaptics")),
+        DeviceChoice::Replay(None) => Err(RunError::BadConfig(
+            "the replay driver needs --recording FILE (a file written by `deform record`)".into(),
+        )),
+        DeviceChoice::Replay(Some(path)) => {
+            let dev = crate::device::ReplayDevice::load(path)
+                .map_err(|e| RunError::BadConfig(e.to_string()))?;
+            let end = ReplayEnd {
+                ended: dev.ended_flag(),
+                played: dev.played_counter(),
+                samples: dev.len() as u64,
+            };
+            run_device(config, dev, Some(end))
+        }
     }
+}
+
+/// What the supervisor watches of a replay: the end of the recording.
+#[derive(Debug, Clone)]
+struct ReplayEnd {
+    ended: Arc<AtomicBool>,
+    played: Arc<std::sync::atomic::AtomicU64>,
+    samples: u64,
 }
 
 /// Builds the scene snapshot of a model stage.
@@ -272,6 +293,14 @@ pub fn run_with_device<D: HapticDevice + 'static>(
     config: &ServerConfig,
     device: D,
 ) -> Result<RunSummary, RunError> {
+    run_device(config, device, None)
+}
+
+fn run_device<D: HapticDevice + 'static>(
+    config: &ServerConfig,
+    device: D,
+    replay: Option<ReplayEnd>,
+) -> Result<RunSummary, RunError> {
     if let Some(d) = config.duration_s
         && !(d.is_finite() && d > 0.0)
     {
@@ -295,10 +324,15 @@ pub fn run_with_device<D: HapticDevice + 'static>(
             let object = ring(r).map_err(|e| RunError::Model(e.to_string()))?;
             let stage =
                 ModelStage::new(object, model, 1).map_err(|e| RunError::Model(e.to_string()))?;
+            if config.servo.scripted.is_some() {
+                return Err(RunError::BadConfig(
+                    "scripted tools need a scene file (--scene)".into(),
+                ));
+            }
             let mut parameters = model_parameters_record(model, config);
             parameters.insert(0, ("object".into(), "ring".into()));
             let snapshot = snapshot_of(stage.model(), config, effects_of(model), parameters);
-            serve(config, device, stage, snapshot)
+            serve(config, device, stage, snapshot, replay)
         }
         ObjectSource::Scene { scene, base_dir } => {
             let object = scene
@@ -308,7 +342,7 @@ pub fn run_with_device<D: HapticDevice + 'static>(
             let model = BeamSkeletonModel::new(object, &params)
                 .map_err(|e| RunError::Model(e.to_string()))?;
             let pipeline = ServoPipeline::new(model, &scene.effects, scene.effect_coefficients());
-            let stage = PipelineStage::new(pipeline, 1);
+            let stage = PipelineStage::new(pipeline, scene.tools.len());
             let mut parameters = model_parameters_record(&params, config);
             parameters.insert(0, ("object".into(), scene.object.kind().into()));
             parameters.push(("stages".into(), stage.stage_names().join(",")));
@@ -319,7 +353,7 @@ pub fn run_with_device<D: HapticDevice + 'static>(
                 .map(str::to_owned)
                 .collect();
             let snapshot = snapshot_of(stage.model(), config, effects, parameters);
-            serve(config, device, stage, snapshot)
+            serve(config, device, stage, snapshot, replay)
         }
     }
 }
@@ -331,6 +365,7 @@ fn serve<D: HapticDevice + 'static, F: ForceStage + 'static>(
     device: D,
     stage: F,
     snapshot: SceneSnapshot,
+    replay: Option<ReplayEnd>,
 ) -> Result<RunSummary, RunError> {
     let rate = config.servo.rate_hz;
     let names = ServiceNames::new(&config.prefix, &config.scene_name)?;
@@ -497,6 +532,7 @@ fn serve<D: HapticDevice + 'static, F: ForceStage + 'static>(
             let period = Duration::from_secs_f64(config.telemetry_period_s.clamp(0.01, 1.0));
             let mut seq = 0u64;
             let mut last_log = Instant::now();
+            let mut replay_reported = false;
             loop {
                 match node.wait(period) {
                     Ok(()) => {}
@@ -509,6 +545,27 @@ fn serve<D: HapticDevice + 'static, F: ForceStage + 'static>(
                     && started.elapsed().as_secs_f64() >= d
                 {
                     control.request_stop();
+                }
+                if let Some(r) = &replay
+                    && !replay_reported
+                    && r.ended.load(Ordering::Relaxed)
+                {
+                    replay_reported = true;
+                    let played = r.played.load(Ordering::Relaxed);
+                    if config.duration_s.is_some() {
+                        tracing::info!(
+                            played,
+                            samples = r.samples,
+                            "replay: the recording has ended; holding its last pose until --duration-s ends"
+                        );
+                    } else {
+                        tracing::info!(
+                            played,
+                            samples = r.samples,
+                            "replay: the recording has ended; stopping (no --duration-s)"
+                        );
+                        control.request_stop();
+                    }
                 }
                 let _ = scene_pub.update_connections();
                 publish_telemetry(

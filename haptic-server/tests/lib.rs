@@ -9,7 +9,7 @@ use haptic_server::config::ServerConfig;
 use haptic_server::device::conformance;
 use haptic_server::device::{
     DeviceCalibrateError, DeviceFault, DeviceInfo, DeviceOpenError, DeviceState, ForceCommand,
-    HapticDevice, SimulatedDevice, SimulatedParameters,
+    HapticDevice, ReplayDevice, SimulatedDevice, SimulatedParameters,
 };
 use haptic_server::ipc::TickSink;
 use haptic_server::math::{Real, Vec3};
@@ -263,4 +263,167 @@ fn overruns_are_counted_from_lateness() {
         "every tick late by more than a period is an overrun"
     );
     assert!(overruns.abs_diff(ticks / 3) <= 1, "{overruns} of {ticks}");
+}
+
+/// A simulated ring session's device frames (1500 ticks under the mock clock).
+fn simulated_ring_session() -> Vec<(AnchorFrame, DeviceFrame)> {
+    let dev = SimulatedDevice::new(SimulatedParameters {
+        noise_std_m: 1e-5,
+        seed: 7,
+        ..Default::default()
+    })
+    .unwrap();
+    let mut servo = ring_servo(dev);
+    run_ticks(&mut servo, 1500);
+    servo_frames(servo)
+}
+
+#[test]
+fn conformance_replay_device() {
+    let frames: Vec<DeviceFrame> = simulated_ring_session().iter().map(|f| f.1).collect();
+    conformance::conformance_all(|| ReplayDevice::from_frames(&frames).unwrap()).unwrap();
+}
+
+/// Record a simulated session with the record module's writer, replay it through the same
+/// servo and model: every replayed device frame carries the recorded position and velocity
+/// bit for bit, and the force the server computes from them follows the recorded force.
+#[test]
+fn replay_plays_a_recording_back_bit_for_bit_and_the_force_follows() {
+    use shm_protocol::record::{RecordEntry, RecordHeader, RecordWriter, RecordedSample};
+    let recorded = simulated_ring_session();
+    let path = std::env::temp_dir().join(format!(
+        "haptic-server-replay-test-{}.bskrec",
+        std::process::id()
+    ));
+    {
+        let mut w = RecordWriter::create(&path, &RecordHeader::new("test", "ring", 0)).unwrap();
+        for (k, (a, d)) in recorded.iter().enumerate() {
+            // anchors in between, as `deform record` interleaves topics
+            w.write(&RecordEntry {
+                received_ns: 2 * k as u64,
+                sample: RecordedSample::Anchors(a.into()),
+            })
+            .unwrap();
+            w.write(&RecordEntry {
+                received_ns: 2 * k as u64 + 1,
+                sample: RecordedSample::Device(d.into()),
+            })
+            .unwrap();
+        }
+        w.flush().unwrap();
+    }
+    let device = ReplayDevice::load(&path).unwrap();
+    let _ = std::fs::remove_file(&path);
+    assert_eq!(device.len(), recorded.len());
+    let mut cfg = ServerConfig::default_ring().servo;
+    cfg.world_t_device = haptic_server::math::Iso3::identity();
+    let mut servo = Servo::new(
+        cfg,
+        device,
+        ring_stage(),
+        RecordingSink::default(),
+        Arc::new(ServoStats::default()),
+    )
+    .unwrap();
+    servo.start().unwrap();
+    run_ticks(&mut servo, recorded.len() as u64);
+    let replayed = servo_frames(servo);
+    assert!(replayed.len() >= recorded.len());
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let mut pressed = 0;
+    for (k, ((_, r), (_, p))) in recorded.iter().zip(&replayed).enumerate() {
+        assert_eq!(bits(&p.position), bits(&r.position), "position, tick {k}");
+        assert_eq!(bits(&p.velocity), bits(&r.velocity), "velocity, tick {k}");
+        assert_eq!(
+            bits(&p.orientation),
+            bits(&r.orientation),
+            "orientation, tick {k}"
+        );
+        let diff = Vec3::from(p.commanded_force) - Vec3::from(r.commanded_force);
+        assert!(
+            diff.norm() <= 1e-9,
+            "tick {k}: replayed force {:?} vs recorded {:?}",
+            p.commanded_force,
+            r.commanded_force
+        );
+        if Vec3::from(r.commanded_force).norm() > 1.0 {
+            pressed += 1;
+        }
+    }
+    assert!(
+        pressed > 300,
+        "the session really pressed ({pressed} ticks > 1 N)"
+    );
+}
+
+/// Two tools (`scenes/ring-two-contacts.toml`): the scripted side probe follows its script on
+/// the servo's clock, both tool positions go on the wire, both regions form, and only the
+/// device probe's force reaches the device.
+#[test]
+fn scripted_tool_follows_its_script_and_only_the_device_tool_force_is_written() {
+    use deform_core::model::BeamSkeletonModel;
+    use deform_core::pipeline::ServoPipeline;
+    use haptic_server::config::{DeviceChoice, ObjectSource};
+    use haptic_server::skeleton::PipelineStage;
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/ring-two-contacts.toml");
+    let config = ServerConfig::from_scene(&path).unwrap();
+    let ObjectSource::Scene { scene, base_dir } = &config.object else {
+        panic!("a scene config");
+    };
+    let object = scene.build_object(base_dir).unwrap();
+    let params = scene.model_parameters(&object);
+    let model = BeamSkeletonModel::new(object, &params).unwrap();
+    let pipeline = ServoPipeline::new(model, &scene.effects, scene.effect_coefficients());
+    let stage = PipelineStage::new(pipeline, scene.tools.len());
+    let DeviceChoice::Simulated(p) = &config.device else {
+        panic!("simulated");
+    };
+    let device = SimulatedDevice::new(p.clone()).unwrap();
+    let mut servo = Servo::new(
+        config.servo.clone(),
+        device,
+        stage,
+        RecordingSink::default(),
+        Arc::new(ServoStats::default()),
+    )
+    .unwrap();
+    servo.start().unwrap();
+    let mut clock = MockClock::new(1_000_000_000);
+    let _ = run_loop(&mut servo, &mut clock, &LoopControl::new(2500));
+    let (dev, sink) = servo.stop_into_parts();
+    let frames = sink.frames;
+    // tick k runs at k ms of the servo's clock; the side probe follows its script exactly
+    for k in [0usize, 900, 1500, 2000] {
+        let d = &frames[k].1;
+        assert_eq!(d.tool_count, 2);
+        let want = scene.scripted_tool_position(1, k as f64 * 1e-3).unwrap();
+        for i in 0..3 {
+            assert!(
+                (d.tool_positions[1][i] - want[i]).abs() < 1e-12,
+                "tick {k}: side probe at {:?}, script {want:?}",
+                d.tool_positions[1]
+            );
+        }
+        assert_eq!(d.tool_positions[0], d.position, "tool 0 is the device's");
+    }
+    // at 2.0 s both probes press: two regions, one per tool
+    let a = &frames[2000].0;
+    assert_eq!(a.contact_count, 2, "two regions");
+    let tools: Vec<u16> = a.contacts[..2].iter().map(|c| c.tool).collect();
+    assert_eq!(
+        tools,
+        vec![0, 1],
+        "formation order: device probe, then side probe"
+    );
+    // the device feels only its own probe's force: +z (pushed up out of the ring top),
+    // nothing of the side probe's -x push
+    let f = frames[2000].1.commanded_force;
+    let side = a.contacts[1].force;
+    assert!(f[2] > 0.5, "device probe force {f:?}");
+    assert!(
+        f[0].abs() < 0.05 * f[2].abs() && side[0].abs() > 0.1,
+        "device force {f:?} has none of the side probe's {side:?}"
+    );
+    assert!(Vec3::from(dev.last_force()).norm() <= MAX_FORCE);
 }

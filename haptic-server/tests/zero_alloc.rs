@@ -8,11 +8,13 @@
 //! iceoryx2 services with a connected subscriber - under the mock clock. Only the servo
 //! thread (this test's thread) is armed: the publisher thread's iceoryx2 loans allocate 48 B
 //! per sample inside iceoryx2 0.10 (see `ipc.rs`), which is why it is not the servo thread.
-//! It lives in its own test binary so no other test shares the allocator.
+//! It lives in its own test binary so no other test shares the allocator; the counters are
+//! per thread, so its two cases (the default ring, and the three-finger grasp scene with
+//! two script-driven tools) may run in parallel without counting each other.
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::Ordering;
 
 use deform_core::mesh::generators::{RingParameters, ring};
 use deform_core::model::ModelParameters;
@@ -29,15 +31,19 @@ use std::sync::atomic::AtomicBool;
 
 struct Counting;
 
-static ALLOCS: AtomicU64 = AtomicU64::new(0);
-static BYTES: AtomicU64 = AtomicU64::new(0);
-
 thread_local! {
     static ARMED: Cell<bool> = const { Cell::new(false) };
+    static ALLOCS: Cell<u64> = const { Cell::new(0) };
+    static BYTES: Cell<u64> = const { Cell::new(0) };
 }
 
 fn armed() -> bool {
     ARMED.try_with(Cell::get).unwrap_or(false)
+}
+
+fn count(bytes: usize) {
+    let _ = ALLOCS.try_with(|a| a.set(a.get() + 1));
+    let _ = BYTES.try_with(|b| b.set(b.get() + bytes as u64));
 }
 
 // SAFETY: forwards to the system allocator unchanged; only counts.
@@ -45,8 +51,7 @@ fn armed() -> bool {
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         if armed() {
-            let _ = ALLOCS.fetch_add(1, Ordering::Relaxed);
-            let _ = BYTES.fetch_add(layout.size() as u64, Ordering::Relaxed);
+            count(layout.size());
         }
         // SAFETY: same contract as the caller's.
         unsafe { System.alloc(layout) }
@@ -57,16 +62,14 @@ unsafe impl GlobalAlloc for Counting {
     }
     unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
         if armed() {
-            let _ = ALLOCS.fetch_add(1, Ordering::Relaxed);
-            let _ = BYTES.fetch_add(layout.size() as u64, Ordering::Relaxed);
+            count(layout.size());
         }
         // SAFETY: same contract as the caller's.
         unsafe { System.alloc_zeroed(layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
         if armed() {
-            let _ = ALLOCS.fetch_add(1, Ordering::Relaxed);
-            let _ = BYTES.fetch_add(new_size as u64, Ordering::Relaxed);
+            count(new_size);
         }
         // SAFETY: same contract as the caller's.
         unsafe { System.realloc(ptr, layout, new_size) }
@@ -124,8 +127,8 @@ fn servo_loop_makes_no_heap_allocation_in_10000_ticks() {
         ARMED.with(|a| a.set(true));
         let end = run_loop(&mut servo, &mut clock, &control);
         ARMED.with(|a| a.set(false));
-        let allocs = ALLOCS.load(Ordering::Relaxed);
-        let bytes = BYTES.load(Ordering::Relaxed);
+        let allocs = ALLOCS.with(Cell::get);
+        let bytes = BYTES.with(Cell::get);
 
         drop(servo);
         // Wait (with a deadline) for the publisher thread to deliver while it still lives: a
@@ -161,4 +164,90 @@ fn drain(s: &iceoryx2::port::subscriber::Subscriber<ipc::Service, AnchorFrame, (
         n += 1;
     }
     n
+}
+
+/// The grasp scene (`scenes/holed-cylinder-grasp.toml`): three capsule fingers, the first on
+/// the simulated device, two script-driven, closing one after another. The armed window,
+/// 0.5 s to 2.5 s of scene time (2000 ticks), sees all three regions form (0.85, 1.45 and
+/// 2.05 s) and rebuild while the fingers close. It is 2000 ticks, not 10 000, because this scene's tick costs ~10 ms in an unoptimised build (the
+/// capsule contact queries over 3024 triangles); the 10 000-tick case is the ring's above.
+#[test]
+fn servo_loop_with_scripted_fingers_makes_no_heap_allocation_while_regions_form() {
+    use deform_core::model::BeamSkeletonModel;
+    use deform_core::pipeline::ServoPipeline;
+    use haptic_server::config::{DeviceChoice, ObjectSource};
+    use haptic_server::ipc::TickSink;
+    use haptic_server::skeleton::PipelineStage;
+
+    /// Counts frames and the largest region count seen (allocation-free).
+    struct CountingSink {
+        frames: u64,
+        max_regions: u32,
+        tool_count: u32,
+    }
+    impl TickSink for CountingSink {
+        fn publish(&mut self, anchors: &AnchorFrame, device: &DeviceFrame) -> bool {
+            self.frames += 1;
+            self.max_regions = self.max_regions.max(anchors.contact_count);
+            self.tool_count = device.tool_count;
+            true
+        }
+    }
+
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../scenes/holed-cylinder-grasp.toml");
+    let config = ServerConfig::from_scene(&path).unwrap();
+    assert!(
+        config.servo.scripted.is_some(),
+        "the grasp has scripted fingers"
+    );
+    let ObjectSource::Scene { scene, base_dir } = &config.object else {
+        panic!("a scene config");
+    };
+    let object = scene.build_object(base_dir).unwrap();
+    let params = scene.model_parameters(&object);
+    let model = BeamSkeletonModel::new(object, &params).unwrap();
+    let pipeline = ServoPipeline::new(model, &scene.effects, scene.effect_coefficients());
+    let stage = PipelineStage::new(pipeline, scene.tools.len());
+    let DeviceChoice::Simulated(p) = &config.device else {
+        panic!("the grasp scene uses the simulated device");
+    };
+    let device = SimulatedDevice::new(p.clone()).unwrap();
+    let stats = Arc::new(ServoStats::default());
+    let sink = CountingSink {
+        frames: 0,
+        max_regions: 0,
+        tool_count: 0,
+    };
+    let mut servo = Servo::new(
+        config.servo.clone(),
+        device,
+        stage,
+        sink,
+        Arc::clone(&stats),
+    )
+    .unwrap();
+    servo.start().unwrap();
+    let mut clock = MockClock::new(1_000_000_000);
+    // Warm-up: 0.5 s, before the first contact (0.85 s).
+    let _ = run_loop(&mut servo, &mut clock, &LoopControl::new(500));
+    // (run_loop ramps the force out at its end; the next run ramps it back in.)
+
+    let control = LoopControl::new(2000);
+    ARMED.with(|a| a.set(true));
+    let end = run_loop(&mut servo, &mut clock, &control);
+    ARMED.with(|a| a.set(false));
+    let allocs = ALLOCS.with(Cell::get);
+    let bytes = BYTES.with(Cell::get);
+    let (_device, sink) = servo.stop_into_parts();
+    assert!(end.ticks >= 2000 && end.ramped_to_zero);
+    assert_eq!(sink.tool_count, 3, "three tools on the wire");
+    assert_eq!(sink.max_regions, 3, "all three fingers touched");
+    assert!(stats.max_force() > 0.1, "the thumb really pressed");
+    assert_eq!(
+        (allocs, bytes),
+        (0, 0),
+        "heap allocations on the servo thread during {} ticks",
+        end.ticks
+    );
 }

@@ -25,9 +25,27 @@ pub fn config_from(args: &RunArgs) -> Result<ServerConfig, RunError> {
     if args.rt {
         c.rt = RtRequest::full();
     }
-    match args.device {
+    let device = match (args.device, &args.recording) {
+        (None, Some(_)) => Some(DeviceArg::Replay),
+        (d, _) => d,
+    };
+    if args.recording.is_some() && device != Some(DeviceArg::Replay) {
+        return Err(RunError::BadConfig(
+            "--recording is for the replay driver; drop --device or use --device replay".into(),
+        ));
+    }
+    match device {
+        Some(DeviceArg::Replay) => {
+            c.device = DeviceChoice::Replay(args.recording.clone());
+            c.servo.world_t_device = crate::math::Iso3::identity();
+        }
         Some(DeviceArg::Openhaptics) => c.device = DeviceChoice::OpenHaptics(None),
-        Some(DeviceArg::Simulated) if matches!(c.device, DeviceChoice::OpenHaptics(_)) => {
+        Some(DeviceArg::Simulated)
+            if matches!(
+                c.device,
+                DeviceChoice::OpenHaptics(_) | DeviceChoice::Replay(_)
+            ) =>
+        {
             c.device = DeviceChoice::Simulated(crate::device::SimulatedParameters::default());
         }
         _ => {}

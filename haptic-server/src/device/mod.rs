@@ -21,9 +21,11 @@ pub mod openhaptics;
 
 pub mod conformance;
 pub mod limiter;
+pub mod replay;
 pub mod simulated;
 
 pub use limiter::{ForceLimiter, LimiterParameters, LimiterReport};
+pub use replay::{ReplayDevice, ReplayLoadError};
 pub use simulated::{Script, SimulatedDevice, SimulatedParameters};
 
 /// How the loop is paced.
@@ -291,6 +293,13 @@ pub trait HapticDevice: Send {
     fn wait_frame(&mut self, timeout_ns: u64) -> Result<u64, DeviceFault> {
         let _ = timeout_ns;
         Err(DeviceFault::NotDeviceClocked)
+    }
+    /// The end-effector velocity of the last [`read`](HapticDevice::read) \[m/s\] (device
+    /// frame) when the driver knows it better than an estimate - the `replay` driver plays the
+    /// recorded velocity back. `None` (the default): the servo uses its shared
+    /// [`VelocityEstimator`]. Allocation-free.
+    fn measured_velocity(&self) -> Option<Vec3> {
+        None
     }
     /// Releases the device (force output off first). Idempotent.
     fn close(&mut self);

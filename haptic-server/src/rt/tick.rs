@@ -9,6 +9,12 @@
 //! calibrates and enables the device; `tick` runs allocation-free, lock-free and log-free;
 //! `begin_stop` ramps the force to zero; `stop` releases the device.
 //!
+//! Tools: one follows the device; a multi-tool scene's other tools are script-driven
+//! ([`ScriptedTools`]: `Scene::scripted_tool_position(i, t)` with `t` = time since the first
+//! tick) and move before the stage steps. Every tool's position goes on the wire
+//! (`DeviceFrame::tool_positions`, `tool_count`); only the device tool's force (and torque)
+//! is written to the device.
+//!
 //! Frames: the device reports in its own frame; `world_T_device` maps it into the world
 //! (the object's frame). Forces are computed in the world and rotated back for the device.
 //! Wire frames carry world-frame values.
@@ -21,7 +27,10 @@ use std::sync::Arc;
 use std::sync::atomic::Ordering;
 
 use deform_core::contact::{Probe, ToolState};
-use shm_protocol::{AnchorFrame, DeviceFrame, Header, MAX_ANCHORS, MAX_CONTACTS, WirePayload};
+use deform_core::scene::Scene;
+use shm_protocol::{
+    AnchorFrame, DeviceFrame, Header, MAX_ANCHORS, MAX_CONTACTS, MAX_TOOLS, WirePayload,
+};
 
 use super::clock::Clock;
 use super::stats::ServoStats;
@@ -55,6 +64,26 @@ pub struct ServoConfig {
     pub limiter: LimiterParameters,
     /// Velocity estimator window \[samples\]. Default 8 (8 ms at 1 kHz).
     pub velocity_window: usize,
+    /// A multi-tool scene's script-driven tools; `None` (the default): one tool, the device's.
+    pub scripted: Option<ScriptedTools>,
+}
+
+/// The tools of a multi-tool scene: one follows the device, the others (`driven_by =
+/// "script"`, the fingers of a scripted hand) follow `scene.scripted_tool_position(i, t)`
+/// with the servo's own clock, `t` = time since the loop's first tick \[s\].
+///
+/// ```text
+/// tool i == device_tool   world_T_tool = world_T_device * device_T_tool (the reading)
+/// tool i != device_tool   world_T_tool = translation(script_i(t)), identity rotation
+///                         velocity_i   = (p_i(t_k) - p_i(t_{k-1})) / (t_k - t_{k-1})
+/// force to the device     tool_forces[device_tool] only (the others are the hand's)
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScriptedTools {
+    /// The scene: its tools in order (probes, motions).
+    pub scene: Arc<Scene>,
+    /// Index of the device-driven tool in `scene.tools`.
+    pub device_tool: usize,
 }
 
 impl Default for ServoConfig {
@@ -66,6 +95,7 @@ impl Default for ServoConfig {
             scene_hash: 0,
             limiter: LimiterParameters::default(),
             velocity_window: 8,
+            scripted: None,
         }
     }
 }
@@ -104,6 +134,23 @@ pub enum ServoBuildError {
     /// `world_t_device` is not finite. Fix: a finite transform.
     #[error("world_T_device is not finite")]
     BadTransform,
+    /// More tools than the stage or the wire accepts. Fix: at most `max` tools.
+    #[error("the scene has {count} tools but at most {max} are accepted; use fewer tools")]
+    TooManyTools {
+        /// Tools asked for.
+        count: usize,
+        /// The capacity (the stage's, or the wire's `MAX_TOOLS`).
+        max: usize,
+    },
+    /// `scripted.device_tool` is not a tool of the scene. Fix: the index of the
+    /// device-driven tool.
+    #[error("device tool index {index} is not a tool of the scene ({count} tools)")]
+    BadDeviceTool {
+        /// The index given.
+        index: usize,
+        /// The scene's tools.
+        count: usize,
+    },
 }
 
 /// Why a servo could not start.
@@ -136,12 +183,15 @@ pub struct Servo<D: HapticDevice, F: ForceStage, K: TickSink> {
     stats: Arc<ServoStats>,
     state: DeviceState,
     velocity: VelocityEstimator,
-    tools: [ToolState; 1],
+    tools: Vec<ToolState>,
+    device_tool: usize,
     out: StageOutput,
     anchors: AnchorFrame,
     device: DeviceFrame,
     sequence: u64,
     last_start_ns: Option<u64>,
+    /// First tick's time: the scripted tools' clock origin.
+    first_tick_ns: Option<u64>,
 }
 
 impl<D: HapticDevice, F: ForceStage, K: TickSink> core::fmt::Debug for Servo<D, F, K> {
@@ -193,8 +243,53 @@ impl<D: HapticDevice, F: ForceStage, K: TickSink> Servo<D, F, K> {
         {
             return Err(ServoBuildError::BadTransform);
         }
+        let device_tool_state = ToolState {
+            world_t_tool: config.world_t_device,
+            probe: config.probe,
+            velocity: Vec3::zeros(),
+        };
+        let (tools, device_tool) = match &config.scripted {
+            None => (vec![device_tool_state], 0), // rt-ok: sized once in new
+            Some(s) => {
+                let count = s.scene.tools.len();
+                if s.device_tool >= count {
+                    return Err(ServoBuildError::BadDeviceTool {
+                        index: s.device_tool,
+                        count,
+                    });
+                }
+                let tools: Vec<ToolState> = s
+                    .scene
+                    .probes()
+                    .into_iter()
+                    .enumerate()
+                    .map(|(i, probe)| {
+                        if i == s.device_tool {
+                            return device_tool_state;
+                        }
+                        let p = s.scene.scripted_tool_position(i, 0.0).unwrap_or([0.0; 3]);
+                        ToolState {
+                            world_t_tool: Iso3::translation(p[0], p[1], p[2]),
+                            probe,
+                            velocity: Vec3::zeros(),
+                        }
+                    })
+                    .collect();
+                if let Some(bad) = tools.iter().find(|t| !t.probe.is_valid()) {
+                    return Err(ServoBuildError::BadProbe(bad.probe));
+                }
+                (tools, s.device_tool)
+            }
+        };
+        let max_tools = stage.max_tools().min(MAX_TOOLS);
+        if tools.len() > max_tools {
+            return Err(ServoBuildError::TooManyTools {
+                count: tools.len(),
+                max: max_tools,
+            });
+        }
         let period_ns = (1e9 / config.rate_hz).round() as u64;
-        let out = StageOutput::new(1, stage.anchor_count(), stage.max_regions());
+        let out = StageOutput::new(tools.len(), stage.anchor_count(), stage.max_regions());
         let anchors = AnchorFrame {
             header: Header::for_payload::<AnchorFrame>(config.scene_hash),
             anchor_count: stage.anchor_count() as u32,
@@ -202,14 +297,9 @@ impl<D: HapticDevice, F: ForceStage, K: TickSink> Servo<D, F, K> {
         };
         let device_frame = DeviceFrame {
             header: Header::for_payload::<DeviceFrame>(config.scene_hash),
-            tool_count: 1,
+            tool_count: tools.len() as u32,
             ..DeviceFrame::default()
         };
-        let tools = [ToolState {
-            world_t_tool: config.world_t_device,
-            probe: config.probe,
-            velocity: Vec3::zeros(),
-        }];
         // A pause of 5 periods restarts the velocity estimate.
         let velocity = VelocityEstimator::new(config.velocity_window, 5 * period_ns);
         Ok(Self {
@@ -222,11 +312,13 @@ impl<D: HapticDevice, F: ForceStage, K: TickSink> Servo<D, F, K> {
             state: DeviceState::default(),
             velocity,
             tools,
+            device_tool,
             out,
             anchors,
             device: device_frame,
             sequence: 0,
             last_start_ns: None,
+            first_tick_ns: None,
         })
     }
 
@@ -265,6 +357,7 @@ impl<D: HapticDevice, F: ForceStage, K: TickSink> Servo<D, F, K> {
         self.limiter.enable().map_err(ServoStartError::Enable)?;
         self.velocity.reset();
         self.last_start_ns = None;
+        self.first_tick_ns = None;
         Ok(())
     }
 
@@ -305,12 +398,14 @@ impl<D: HapticDevice, F: ForceStage, K: TickSink> Servo<D, F, K> {
         let stats_arc = Arc::clone(&self.stats);
         let stats = &*stats_arc;
         stats.lateness.record(t.saturating_sub(deadline_ns));
-        if let Some(t0) = self.last_start_ns {
+        let prev_start = self.last_start_ns;
+        if let Some(t0) = prev_start {
             stats.period.record(t.saturating_sub(t0));
         } else if stats.ticks.load(Ordering::Relaxed) == 0 {
             stats.first_tick_ns.store(t, Ordering::Relaxed);
         }
         self.last_start_ns = Some(t);
+        let t0 = *self.first_tick_ns.get_or_insert(t);
 
         let mut faults = 0u32;
         let mut healthy = true;
@@ -331,14 +426,39 @@ impl<D: HapticDevice, F: ForceStage, K: TickSink> Servo<D, F, K> {
             healthy = false;
         }
 
-        // 2. tool in the world, 3. stage
+        // 2. tools in the world (the device's, then the scripted ones), 3. stage
+        if let Some(s) = &self.config.scripted {
+            let t_scene = t.saturating_sub(t0) as Real * 1e-9;
+            let dt = prev_start.map_or(0.0, |p| t.saturating_sub(p) as Real * 1e-9);
+            for (i, tool) in self.tools.iter_mut().enumerate() {
+                if i == s.device_tool {
+                    continue;
+                }
+                if let Some(p) = s.scene.scripted_tool_position(i, t_scene) {
+                    let p = Vec3::new(p[0], p[1], p[2]);
+                    let old = tool.world_t_tool.translation.vector;
+                    tool.velocity = if dt > 0.0 {
+                        (p - old) / dt
+                    } else {
+                        Vec3::zeros()
+                    };
+                    tool.world_t_tool = Iso3::translation(p.x, p.y, p.z);
+                }
+            }
+        }
+        let dt_idx = self.device_tool;
         let mut world_force = Vec3::zeros();
         if finite {
-            let v_dev = self.velocity.push(t, pose.translation.vector);
+            let estimate = self.velocity.push(t, pose.translation.vector);
+            let v_dev = self
+                .limiter
+                .device()
+                .measured_velocity()
+                .unwrap_or(estimate);
             self.state.velocity = v_dev;
             let w = &self.config.world_t_device;
-            self.tools[0].world_t_tool = w * pose;
-            self.tools[0].velocity = w.rotation * v_dev;
+            self.tools[dt_idx].world_t_tool = w * pose;
+            self.tools[dt_idx].velocity = w.rotation * v_dev;
             self.stage.step(&self.tools, &mut self.out);
             faults |= self.out.faults;
             if self.out.faults & STAGE_FATAL != 0 {
@@ -347,7 +467,7 @@ impl<D: HapticDevice, F: ForceStage, K: TickSink> Servo<D, F, K> {
             world_force = self
                 .out
                 .tool_forces
-                .first()
+                .get(dt_idx)
                 .copied()
                 .unwrap_or_else(Vec3::zeros);
             if !world_force.iter().all(|x| x.is_finite()) {
@@ -365,7 +485,7 @@ impl<D: HapticDevice, F: ForceStage, K: TickSink> Servo<D, F, K> {
         let mut world_torque = self
             .out
             .tool_torques
-            .first()
+            .get(dt_idx)
             .copied()
             .unwrap_or_else(Vec3::zeros);
         if !world_torque.iter().all(|x| x.is_finite()) {
@@ -438,7 +558,7 @@ impl<D: HapticDevice, F: ForceStage, K: TickSink> Servo<D, F, K> {
 
         let d = &mut self.device;
         let w = &self.config.world_t_device;
-        let world_tool = self.tools[0].world_t_tool;
+        let world_tool = self.tools[self.device_tool].world_t_tool;
         d.header.flags = 0;
         d.header.sequence = self.sequence;
         d.header.device_time_ns = self.state.time_ns;
@@ -449,12 +569,15 @@ impl<D: HapticDevice, F: ForceStage, K: TickSink> Servo<D, F, K> {
         d.position = [p.x, p.y, p.z];
         let q = world_tool.rotation.coords;
         d.orientation = [q.x, q.y, q.z, q.w];
-        let v = self.tools[0].velocity;
+        let v = self.tools[self.device_tool].velocity;
         d.velocity = [v.x, v.y, v.z];
         let f = w.rotation * written.force;
         d.commanded_force = [f.x, f.y, f.z];
         let tq = w.rotation * written.torque;
         d.commanded_torque = [tq.x, tq.y, tq.z];
-        d.tool_positions[0] = d.position;
+        for (dst, tool) in d.tool_positions.iter_mut().zip(&self.tools) {
+            let p = tool.world_t_tool.translation.vector;
+            *dst = [p.x, p.y, p.z];
+        }
     }
 }
