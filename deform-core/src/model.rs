@@ -120,6 +120,13 @@ pub struct ModelParameters {
     /// Search rotated planes for a circular beam when the paper's plane has no arc through
     /// material (see [`SkeletonParameters::arc_plane_search`]). Default false.
     pub arc_plane_search: bool,
+    /// Try the circle through P, A and the section's mid-wall point when the circle of the
+    /// paper's radius leaves the material (see [`SkeletonParameters::mid_wall_arc`]). Default
+    /// true.
+    pub mid_wall_arc: bool,
+    /// Circular beams carry no force along their chord, like the bending-only straight beams
+    /// (see [`SkeletonParameters::chord_release`]). Default true.
+    pub chord_release: bool,
     /// Most simultaneous contact regions. Default 8.
     pub max_contacts: usize,
     /// Most tools. Default 5 (a hand).
@@ -152,6 +159,8 @@ impl Default for ModelParameters {
             min_length_fraction: s.min_length_fraction,
             curved_model: s.curved_model,
             arc_plane_search: s.arc_plane_search,
+            mid_wall_arc: s.mid_wall_arc,
+            chord_release: s.chord_release,
             max_contacts: 8,
             max_tools: 5,
             sequential_geometry: true,
@@ -176,6 +185,8 @@ impl ModelParameters {
             min_length_fraction: self.min_length_fraction,
             curved_model: self.curved_model,
             arc_plane_search: self.arc_plane_search,
+            mid_wall_arc: self.mid_wall_arc,
+            chord_release: self.chord_release,
             ..SkeletonParameters::default()
         }
     }

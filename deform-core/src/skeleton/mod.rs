@@ -33,20 +33,57 @@
 //!   centre   C on the bisector of PA in the plane, |C - M| = sqrt(b^2 - L^2/4), on the side
 //!            opposite n_P + n_A  [our choice]
 //!   arc      minor span alpha = 2 asin(L/(2b)); the arc must run through material: the
-//!            mid-fibre points (radius b - w/2) at 1/4, 1/2, 3/4 of the span must be inside the
-//!            object; else the major arc 2 pi - alpha, else the other centre (minor, major),
-//!            else (arc_plane_search, off by default) the same circle in the planes through P and A rotated
-//!            about P-A by k pi/8 (k = 1, 7, 2, 6, 3, 5, 4: nearest to the plane through F
-//!            first; b stays the one from the plane through F), else a
-//!            straight beam  [our choice; this also builds the beams to inner anchors, for
+//!            mid-fibre points (radius b - w/2) at k/8 of the span, k = 1..7, must be inside
+//!            the object; else the major arc 2 pi - alpha, else the other centre (minor,
+//!            major)  [our choice]
+//!   mid-wall else (mid_wall_arc, default on) the circle through P, M and A  [our choice,
+//!   circle   beam-skeleton.md §3.5 item 8 extended to every beam]:
+//!              M_o = the point halfway (by arc length) along the shorter path of the section
+//!                    loop through P, from P to the loop point nearest A
+//!              M   = M_o - (t_min/2) n_o,  n_o = in-plane part of the outward surface normal
+//!                    at M_o (normalised); M must be inside the object
+//!              C, b = circumcentre and circumradius of P, M, A; arc from P through M to A,
+//!                    span = the angle of A from P in that sense (may exceed pi)
+//!            with the same inside test and b <= flat_ratio L (P and A stay on the outer fibre)
+//!   planes   the plane through F first; else (arc_plane_search, off by default) the planes
+//!            through P and A rotated about P-A by +-k pi/8, k = 1..4, nearest first, each
+//!            with the paper's b (from the plane through F) and then the mid-wall circle; of
+//!            a mirror pair (+k, -k) that both hold an arc the shorter arc (b x span) wins,
+//!            so mirror-symmetric contacts get mirror-symmetric beams; else a straight beam
+//!            across the hole  [our choice; this also builds the beams to inner anchors, for
 //!            which the paper gives no construction]
 //!   frame    e1 = (P - C)/b (radial at P), e2 = unit tangent at P towards A along the arc
 //!   width    w = width_fraction x t_min (t_min = minimum wall thickness), a = b - w,
 //!            out-of-plane depth h_z = w  [our choice, §3.5 item 6]
-//!   K        = [e1 e2] C_P^-1 [e1 e2]^T, C_P = sym. physical 2x2 end compliance [m/N] in
-//!            (e1, e2), from beam::curved (the beam engineer's thin or exact model)
-//!   tangential load off: only the radial component is carried, K = e1 e1^T / C_P,11
+//!   C_P      sym. physical 2x2 end compliance [m/N] in (e1, e2), from beam::curved (the
+//!            beam engineer's thin or exact model)
+//!   K        chord release (default) [our choice]: n = m x e, the in-plane unit normal of
+//!            the chord; the beam carries only the in-plane force along n:
+//!              K = n n^T / (n_P^T C_P n_P),   n_P = [e1 e2]^T n
+//!            full stiffness (chord_release off): K = [e1 e2] C_P^-1 [e1 e2]^T
+//!            tangential load off: only the radial component, K = e1 e1^T / C_P,11
 //! ```
+//!
+//! **Why the chord release** \[our choice, issue 3 item "nearer anchors carry more"\]: a
+//! bending-only straight beam carries no force along its axis; the full 2x2 stiffness of a
+//! circular beam is stiffest nearly along its chord (a quarter arc clamped at A: the thin-beam
+//! compliance `(R^3/EI) [[pi/4, 1/2], [1/2, 3pi/4 - 2]]` has eigenvalues 1.115 and 0.027,
+//! the stiff one within 12 degrees of the chord), and in the flat limit `b -> inf` it becomes
+//! rigid along the chord while the straight beam it switches to at `b = flat_ratio L` is free
+//! along it. In the compatible split, where all beams share P's motion, that chord stiffness
+//! made the circular beams carry an arch thrust: on the ring of `scenes/ring.toml` pressed at
+//! the top, `|F^j|/|F|` was 0.30 at the side anchors (99 mm from P, circular, horizontal part
+//! 0.24) against 0.23 at the nearer (36 mm, straight) ones - the issue-3 measurement of
+//! 2.17 N vs 1.79 N. Releasing the chord treats both beam kinds alike (no force along P-A; in
+//! the flat limit `n^T C_P n -> L^3/(3EI)`, the straight beam's in-plane bending compliance):
+//! the same press gives 0.40 (36 mm), 0.013 (99 mm), 0.0015 (135 mm) for the outer anchors
+//! and 0.12 (51 mm), 0.004 (118 mm) for the inner ones. Checked and ruled out as causes: the
+//! section (both kinds use `w x h_z`, below), the arc's path (it runs through the tube, mid
+//! fibre 69 mm from the ring centre, tube 50-70 mm) and the curved model (thin and exact give
+//! the same order). Giving the straight beams their axial stiffness `EA/L` instead (the
+//! other consistent choice) was measured and rejected: the two-bar thrust of the near
+//! straight beams then dominates (|g| = 1.2 at 36 mm, mostly horizontal) and on the convex
+//! ellipsoid the farthest anchors carry the most.
 //!
 //! The straight beams use the same rectangular section `w x h_z`, `I = h_z w^3/12`, so
 //! straight and circular beams of one skeleton have consistent stiffnesses \[our choice\].
@@ -73,29 +110,38 @@
 //!
 //! # Measured behaviour (paper objects, default parameters)
 //!
-//! - The compatible split makes every beam share the end displacement, so the beams of an
-//!   arch push against each other: on the half shell pressed 0.74 mm at its apex
-//!   (|F| = 12.3 N) the two nearest outer anchors each carry 20.2 N, their horizontal
-//!   components cancelling (the thrust of an arch; the sum is F to 1e-15). Anchor forces
-//!   fall with distance on the shell and, for straight beams, on the ellipsoid (the paper's
-//!   Fig. 8); on the ring the circular beams to the hole-side anchors, whose tangential
-//!   motion the other beams constrain, carry more than nearer straight beams, so the order
-//!   by distance holds only within a beam kind there (`press-ring` prints the data).
-//! - Scale of the anchor rules on the ring pressed 2 mm at the top (|F| = 40 N):
+//! - Anchor forces per newton of contact force, `|F^j|/|F|`, pressed along -n at the paper
+//!   points (default anchors; h7 scratch run, release): half shell at the apex 0.227 (two
+//!   outer anchors at 107 mm, circular), 0.209 (inner, 109 mm), 0.068 (inner, 152 mm), 0.057
+//!   (outer, 160 mm, circular) - the paper's Fig. 8 order; ellipsoid at the top 0.16 (59 mm),
+//!   0.08 (72 mm), 0.05 (79 mm), 0.02 (80 mm); ring at the top 0.27-0.16 for the straight
+//!   beams at 44-53 mm, 0.035-0.015 for the circular ones at 91-99 mm, at most 0.013 beyond.
+//!   With the full circular stiffness (`chord_release` off) the arch thrust dominated: the
+//!   shell's nearest outer anchors carried 1.35 each (20.2 N at |F| = 12.3 N, horizontal
+//!   parts cancelling) and the ring's circular beams at 91-99 mm 0.24-0.29, more than the
+//!   straight ones at 44-53 mm (0.06-0.10). The sum is F to 1e-15 in every case.
+//! - Scale of the anchor rules on the ring pressed 2 mm at the top (|F| = 40 N; measured
+//!   before the mid-wall circle and the chord release):
 //!   rule (A) moves the anchors at most 0.56 mm (bounded by d); rule (C) moves them up to
 //!   21 m (6.3 m with the tangential load off), because the beams are `w = 4 mm` rubber bars
 //!   (`E I = 6.4e-5 N m^2`) - outside linear theory, as curved-beam.md (e)9 warns. Rule (C)
 //!   is only meaningful with a calibrated `E I` (a wider `width_fraction`) or as ratios.
-//! - Beam kinds over every vertex of the paper's objects as contact point (default anchors,
-//!   force along -n): of the anchors whose segment P-A leaves the object, 9 % (ring), 35 %
-//!   (shell), 19 % (cylinder) get a circular beam by the paper's plane rule; for the rest no
-//!   circle of radius b in that plane stays inside the material (the wall is 10-20 mm, the
-//!   circle follows the flatter curvature of P and A), so they get the straight fallback,
-//!   which crosses the hole. `arc_plane_search` raises the circular share to 40 %, 50 %, 28 %.
-//! - Build cost of one skeleton (`cargo bench -p deform-core --bench model`, release, this
-//!   2-core machine, median): 8 anchors 0.11-0.27 ms, 32 anchors 0.41-1.0 ms, 128 anchors
-//!   1.5-3.9 ms (two runs; ring fastest, shell slowest). A rebuild with more than ~30
-//!   anchors does not fit one 1 kHz tick.
+//! - Beam kinds over every 4th vertex of the paper's objects as contact point (model default
+//!   anchors: ring 18, shell 10, cylinder 24; force along -n; `SkeletonBuilder` directly), as
+//!   the share of the beams whose segment P-A leaves the object that are circular
+//!   (ring / shell / cylinder): the paper's plane alone 11 / 28 / 13 % (with the old 3-point
+//!   inside test 9 / 35 / 19 %); the paper's rotated-plane search alone 33 / 41 / 18 %; the
+//!   paper's plane with the mid-wall circle (default) 26 / 67 / 45 %; both with
+//!   `arc_plane_search` 89 / 93 / 90 %. The rest are straight beams across the hole.
+//! - Build cost of one skeleton with those anchors (same run, release, this shared 2-core
+//!   machine, mean over the contacts): paper's plane 0.23-0.39 ms; default (mid-wall)
+//!   0.41-0.67 ms; with `arc_plane_search` 1.0-1.7 ms (ring 1.5, shell 1.0, cylinder 1.7).
+//!   `cargo bench -p deform-core --bench model` (median, 8 / 32 / 128 anchors spread over
+//!   both surfaces): see the numbers in the crate docs of the bench run recorded below.
+//! - `arc_plane_search` stays off by default: besides 2.5-4x the build cost (beyond one 1 kHz
+//!   tick), on the half shell pressed at its apex it breaks the paper's Fig. 8 order (an inner
+//!   anchor at 109 mm gets a long arc carrying 0.04 while a straight fallback across the
+//!   cavity at 152 mm carries 0.11).
 //!
 //! # Units
 //!
@@ -108,8 +154,12 @@
 
 pub mod distribute;
 
+/// Interior points of an arc whose mid fibre must lie inside the object (at k/(n+1) of the
+/// span, k = 1..n) for the arc to count as running through material.
+const ARC_SAMPLES: u8 = 7;
+
 use crate::beam::{CurvedModel, Material, Plane};
-use crate::math::{Mat2, Mat3, Point3, Real, UnitVec3, Vec3};
+use crate::math::{Mat3, Point3, Real, UnitVec3, Vec3};
 use crate::mesh::{ElasticObject, SectionWorkspace};
 use distribute::SplitReport;
 
@@ -186,6 +236,15 @@ pub struct SkeletonParameters {
     /// (shell), 19 % to 28 % (cylinder), the rest being straight beams across the hole; a build
     /// costs 1.0-1.45 ms instead of 0.39-0.60 ms.
     pub arc_plane_search: bool,
+    /// When the circle of the paper's radius `b` has no arc through material in a plane, try
+    /// the circle through P, A and the mid-wall point M of the section path between them
+    /// (beam-skeleton.md §3.5 item 8, extended to every beam) \[our choice\]. Default true.
+    pub mid_wall_arc: bool,
+    /// Circular beams carry no force along their chord P-A, as the bending-only straight
+    /// beams carry none along their axis (module docs, "chord release") \[our choice\].
+    /// Default true (off: the full 2x2 in-plane stiffness, radial and tangential, whose
+    /// arch thrust lets a far circular beam outweigh a near straight one).
+    pub chord_release: bool,
 }
 
 impl Default for SkeletonParameters {
@@ -204,6 +263,8 @@ impl Default for SkeletonParameters {
             anchor_rule: AnchorRule::default(),
             curved_model: CurvedModel::Exact,
             arc_plane_search: false,
+            mid_wall_arc: true,
+            chord_release: true,
         }
     }
 }
@@ -468,6 +529,7 @@ pub struct SkeletonBuilder {
     width: Real,
     depth: Real,
     inertia: Real,
+    wall: Real,
     l_min_fixed: Real,
     half_span: Real,
     surface_tolerance: Real,
@@ -538,6 +600,7 @@ impl SkeletonBuilder {
             width,
             depth,
             inertia: depth * width * width * width / 12.0,
+            wall: t_min,
             l_min_fixed: p.min_length_fraction * object.bbox_diagonal(),
             half_span: p.curvature_span_edges * edge,
             surface_tolerance: 0.5 * edge.max(1e-9),
@@ -727,30 +790,81 @@ impl SkeletonBuilder {
         let Some(m) = self.beam_plane(&e, input, anchor_normal) else {
             return self.straight(chord, &e, StraightReason::NoPlane);
         };
-        // Other planes through P and A, rotated about P-A, when no arc of the first one runs
-        // through material [our choice]: nearest to the plane through F first.
-        // The radius b comes from the section by the plane through F [paper] and is kept for
-        // the rotated planes, which only search for a path through material.
-        let b = match self.radius_in_plane(object, anchor, &p, &m, chord) {
-            Ok(b) => b,
-            Err(reason) => return self.straight(chord, &e, reason),
+        // The radius b comes from the section by the plane through F [paper]; the rotated
+        // planes keep it (they only search for a path through material) [our choice].
+        let paper_b = self.radius_in_plane(object, anchor, &p, &m, chord);
+        let mut reason = match paper_b {
+            Err(r) if !self.params.mid_wall_arc => r,
+            _ => StraightReason::NoArc,
         };
-        let turns: &[u8] = if self.params.arc_plane_search {
-            &[0, 1, 7, 2, 6, 3, 5, 4]
-        } else {
-            &[0]
-        };
-        for &turn in turns {
-            let theta = Real::from(turn) * std::f64::consts::PI / 8.0;
-            let mk =
-                UnitVec3::new_normalize(m.into_inner() * theta.cos() + e.cross(&m) * theta.sin());
-            match self.arc_in_plane(object, anchor, anchor_normal, input, &mk, chord, &e, b) {
-                Ok(beam) => return beam,
-                Err(StraightReason::NoArc) => {}
-                Err(reason) => return self.straight(chord, &e, reason),
+        // The plane through F first; then (arc_plane_search) the planes rotated about P-A by
+        // +-k pi/8, k = 1..4, nearest first; of a mirror pair that both hold an arc the
+        // shorter arc wins, so that mirror-symmetric contacts get mirror-symmetric beams.
+        let rotations = if self.params.arc_plane_search { 4 } else { 0 };
+        for k in 0..=rotations {
+            let mut best: Option<BeamReport> = None;
+            let turns: &[u8] = match k {
+                0 => &[0],
+                4 => &[4],
+                _ => &[k, 8 - k],
+            };
+            for &turn in turns {
+                let theta = Real::from(turn) * std::f64::consts::PI / 8.0;
+                let mk = UnitVec3::new_normalize(
+                    m.into_inner() * theta.cos() + e.cross(&m) * theta.sin(),
+                );
+                match self.arc_or_mid_wall(
+                    object,
+                    anchor,
+                    anchor_normal,
+                    input,
+                    &mk,
+                    chord,
+                    &e,
+                    paper_b,
+                ) {
+                    Ok(beam) => {
+                        if best.is_none_or(|b| beam.radius * beam.span < b.radius * b.span) {
+                            best = Some(beam);
+                        }
+                    }
+                    Err(StraightReason::BadBeam) => reason = StraightReason::BadBeam,
+                    Err(_) => {}
+                }
+            }
+            if let Some(beam) = best {
+                return beam;
             }
         }
-        self.straight(chord, &e, StraightReason::NoArc)
+        self.straight(chord, &e, reason)
+    }
+
+    /// In the plane with unit normal `m`: the circle of the paper's radius (if `paper_b` is
+    /// one), else (mid_wall_arc) the mid-wall circle; or why neither fits.
+    #[allow(clippy::too_many_arguments)]
+    fn arc_or_mid_wall(
+        &mut self,
+        object: &ElasticObject,
+        anchor: &Point3,
+        anchor_normal: &UnitVec3,
+        input: &SkeletonInput,
+        m: &UnitVec3,
+        chord: Real,
+        e: &Vec3,
+        paper_b: Result<Real, StraightReason>,
+    ) -> Result<BeamReport, StraightReason> {
+        let mut reason = StraightReason::NoArc;
+        if let Ok(b) = paper_b {
+            match self.arc_in_plane(object, anchor, anchor_normal, input, m, chord, e, b) {
+                Ok(beam) => return Ok(beam),
+                Err(StraightReason::NoArc) => {}
+                Err(r) => reason = r,
+            }
+        }
+        if self.params.mid_wall_arc {
+            return self.mid_wall_arc(object, anchor, &input.point, m, chord);
+        }
+        Err(reason)
     }
 
     /// The outer radius `b = 1/|rho_min| + epsilon` from the section by the plane with unit
@@ -809,6 +923,24 @@ impl SkeletonBuilder {
         Ok(b)
     }
 
+    /// Whether the mid fibre (radius `b - w/2`) of the arc with centre `c`, frame (`e1`, `e2`)
+    /// and `span` is inside the object at `ARC_SAMPLES` interior points.
+    fn arc_inside(
+        &self,
+        object: &ElasticObject,
+        c: &Point3,
+        e1: &Vec3,
+        e2: &Vec3,
+        b: Real,
+        span: Real,
+    ) -> bool {
+        let r_mid = b - 0.5 * self.width;
+        (1..=ARC_SAMPLES).all(|k| {
+            let th = span * Real::from(k) / Real::from(ARC_SAMPLES + 1);
+            object.contains(&(c + (e1 * th.cos() + e2 * th.sin()) * r_mid))
+        })
+    }
+
     /// A circular beam of outer radius `b` from P to `anchor` in the plane with unit normal `m`
     /// (module docs), or why none fits.
     #[allow(clippy::too_many_arguments)]
@@ -825,8 +957,7 @@ impl SkeletonBuilder {
     ) -> Result<BeamReport, StraightReason> {
         let p = input.point;
         let chord_vec = e * chord;
-        let w = self.width;
-        if w >= b {
+        if self.width >= b {
             return Err(StraightReason::BadBeam);
         }
         // Centre candidates: opposite the mean outward normal first.
@@ -836,7 +967,6 @@ impl SkeletonBuilder {
         let mid = p + chord_vec * 0.5;
         let first_sign = if q.dot(&mean_n) > 0.0 { -1.0 } else { 1.0 };
         let minor = 2.0 * (0.5 * chord / b).min(1.0).asin();
-        let r_mid = b - 0.5 * w;
         for sign in [first_sign, -first_sign] {
             let c = mid + q * (sign * h);
             let e1 = (p - c) / b;
@@ -846,57 +976,220 @@ impl SkeletonBuilder {
                 t = -t;
             }
             for (span, e2) in [(minor, t), (std::f64::consts::TAU - minor, -t)] {
-                let inside = [0.25, 0.5, 0.75].iter().all(|s| {
-                    let th = s * span;
-                    object.contains(&(c + (e1 * th.cos() + e2 * th.sin()) * r_mid))
-                });
-                if !inside {
-                    continue;
+                if self.arc_inside(object, &c, &e1, &e2, b, span) {
+                    return self.circular(chord, b, &c, &e1, &e2, span);
                 }
-                let Some(comp) = beam_models::curved_compliance(
-                    &self.material,
-                    self.params.curved_model,
-                    b,
-                    w,
-                    self.depth,
-                    span,
-                ) else {
-                    return Err(StraightReason::BadBeam);
-                };
-                let sym = (comp + comp.transpose()) * 0.5;
-                let frame = nalgebra::Matrix3x2::from_columns(&[e1, e2]);
-                let k2 = if self.params.tangential_load {
-                    sym.try_inverse()
-                } else if sym[(0, 0)] > 0.0 {
-                    Some(Mat2::new(1.0 / sym[(0, 0)], 0.0, 0.0, 0.0))
-                } else {
-                    None
-                };
-                let Some(k2) = k2.filter(|k| k[(0, 0)] > 0.0 && k.determinant() >= 0.0) else {
-                    return Err(StraightReason::BadBeam);
-                };
-                let stiffness = frame * k2 * frame.transpose();
-                let e1_a = e1 * span.cos() + e2 * span.sin();
-                let e2_a = e1 * span.sin() - e2 * span.cos();
-                let frame_a = nalgebra::Matrix3x2::from_columns(&[e1_a, e2_a]);
-                let release = if self.params.tangential_load {
-                    frame_a * sym * frame_a.transpose()
-                } else {
-                    e1_a * e1_a.transpose() * sym[(0, 0)]
-                };
-                return Ok(BeamReport {
-                    kind: BeamKind::Circular,
-                    straight_reason: StraightReason::Regular,
-                    chord,
-                    radius: b,
-                    span,
-                    centre: c,
-                    stiffness,
-                    release_compliance: release,
-                });
             }
         }
         Err(StraightReason::NoArc)
+    }
+
+    /// The circular beam through P, `anchor` and the mid-wall point M of the section by the
+    /// plane with unit normal `m` (module docs, "mid-wall circle"), or why none fits.
+    fn mid_wall_arc(
+        &mut self,
+        object: &ElasticObject,
+        anchor: &Point3,
+        p: &Point3,
+        m: &UnitVec3,
+        chord: Real,
+    ) -> Result<BeamReport, StraightReason> {
+        let Some(mid_outer) = self.section_midpoint(object, p, anchor, m) else {
+            return Err(StraightReason::NoArc);
+        };
+        // Inward in-plane direction at the path midpoint: towards the material.
+        let sp = object.closest_point(&mid_outer);
+        let n = sp.normal.into_inner() - m.into_inner() * sp.normal.dot(m);
+        let Some(n) = n.try_normalize(1e-9) else {
+            return Err(StraightReason::NoArc);
+        };
+        let mw = mid_outer - n * (0.5 * self.wall);
+        if !object.contains(&mw) {
+            return Err(StraightReason::NoArc);
+        }
+        // Circumcircle of P, M, A (all in the plane).
+        let (u, v) = (mw - p, anchor - p);
+        let uxv = u.cross(&v);
+        let denom = 2.0 * uxv.norm_squared();
+        if denom.is_nan() || denom <= 0.0 {
+            return Err(StraightReason::NoArc);
+        }
+        let c = p + (uxv.cross(&u) * v.norm_squared() + v.cross(&uxv) * u.norm_squared()) / denom;
+        let b = (p - c).norm();
+        if !(b.is_finite() && b > self.width) || b > self.params.flat_ratio * chord {
+            return Err(StraightReason::NoArc);
+        }
+        let e1 = (p - c) / b;
+        let mut t = m.cross(&e1);
+        let angle = |x: &Point3, t: &Vec3| {
+            let d = x - c;
+            let a = d.dot(t).atan2(d.dot(&e1));
+            if a < 0.0 {
+                a + std::f64::consts::TAU
+            } else {
+                a
+            }
+        };
+        let (mut th_m, mut th_a) = (angle(&mw, &t), angle(anchor, &t));
+        if th_m > th_a {
+            t = -t;
+            th_m = angle(&mw, &t);
+            th_a = angle(anchor, &t);
+        }
+        if !(th_m < th_a && th_a > 0.0) {
+            return Err(StraightReason::NoArc);
+        }
+        if !self.arc_inside(object, &c, &e1, &t, b, th_a) {
+            return Err(StraightReason::NoArc);
+        }
+        self.circular(chord, b, &c, &e1, &t, th_a)
+    }
+
+    /// The point halfway (by arc length) along the shorter path of the section loop through
+    /// P from P to the loop point nearest `anchor`, or `None` if the plane misses P's loop.
+    fn section_midpoint(
+        &mut self,
+        object: &ElasticObject,
+        p: &Point3,
+        anchor: &Point3,
+        m: &UnitVec3,
+    ) -> Option<Point3> {
+        let section = object.section(p, m, &mut self.section);
+        let mut best: Option<(&[Point3], usize)> = None;
+        let mut dp = Real::INFINITY;
+        for l in section.loops() {
+            let pts = section.points(l);
+            for (i, q) in pts.iter().enumerate() {
+                let x = (q - p).norm_squared();
+                if x < dp {
+                    dp = x;
+                    best = Some((pts, i));
+                }
+            }
+        }
+        let (pts, ip) = best?;
+        let n = pts.len();
+        if n < 3 {
+            return None;
+        }
+        let ia = (0..n).min_by(|&i, &j| {
+            (pts[i] - anchor)
+                .norm_squared()
+                .total_cmp(&(pts[j] - anchor).norm_squared())
+        })?;
+        if ia == ip {
+            return None;
+        }
+        // Forward path length ip -> ia and the loop perimeter.
+        let seg = |i: usize| (pts[(i + 1) % n] - pts[i]).norm();
+        let (mut forward, mut total) = (0.0, 0.0);
+        for i in 0..n {
+            let s = seg(i);
+            total += s;
+            if (i + n - ip) % n < (ia + n - ip) % n {
+                forward += s;
+            }
+        }
+        let backward = total - forward;
+        let (step_forward, half) = if forward <= backward {
+            (true, 0.5 * forward)
+        } else {
+            (false, 0.5 * backward)
+        };
+        let mut walked = 0.0;
+        let mut i = ip;
+        for _ in 0..n {
+            let j = if step_forward {
+                (i + 1) % n
+            } else {
+                (i + n - 1) % n
+            };
+            let s = (pts[j] - pts[i]).norm();
+            if walked + s >= half {
+                let t = if s > 0.0 { (half - walked) / s } else { 0.0 };
+                return Some(pts[i] + (pts[j] - pts[i]) * t);
+            }
+            walked += s;
+            i = j;
+        }
+        None
+    }
+
+    /// The circular beam report for an arc of outer radius `b`, centre `c`, frame at P
+    /// (`e1` radial, `e2` tangent towards A) and `span`, or `BadBeam` if the beam kernel rejects
+    /// it.
+    fn circular(
+        &self,
+        chord: Real,
+        b: Real,
+        c: &Point3,
+        e1: &Vec3,
+        e2: &Vec3,
+        span: Real,
+    ) -> Result<BeamReport, StraightReason> {
+        let Some(comp) = beam_models::curved_compliance(
+            &self.material,
+            self.params.curved_model,
+            b,
+            self.width,
+            self.depth,
+            span,
+        ) else {
+            return Err(StraightReason::BadBeam);
+        };
+        let sym = (comp + comp.transpose()) * 0.5;
+        let frame = nalgebra::Matrix3x2::from_columns(&[*e1, *e2]);
+        let e1_a = e1 * span.cos() + e2 * span.sin();
+        let e2_a = e1 * span.sin() - e2 * span.cos();
+        let frame_a = nalgebra::Matrix3x2::from_columns(&[e1_a, e2_a]);
+        let (stiffness, release) = if !self.params.tangential_load {
+            // Radial load only.
+            if sym[(0, 0)].is_nan() || sym[(0, 0)] <= 0.0 {
+                return Err(StraightReason::BadBeam);
+            }
+            (
+                e1 * e1.transpose() / sym[(0, 0)],
+                e1_a * e1_a.transpose() * sym[(0, 0)],
+            )
+        } else if self.params.chord_release {
+            // Only the in-plane load perpendicular to the chord: K = n n^T / (n^T C_P n).
+            let chord_dir = (c + (e1_a * b)) - (c + (e1 * b));
+            let Some(e) = chord_dir.try_normalize(1e-12 * b) else {
+                return Err(StraightReason::BadBeam);
+            };
+            let m = e1.cross(e2);
+            let n = m.cross(&e);
+            let (n_p, n_a) = (frame.transpose() * n, frame_a.transpose() * n);
+            let (c_p, c_a) = (
+                (n_p.transpose() * sym * n_p)[0],
+                (n_a.transpose() * sym * n_a)[0],
+            );
+            if !(c_p > 0.0 && c_a > 0.0 && c_p.is_finite() && c_a.is_finite()) {
+                return Err(StraightReason::BadBeam);
+            }
+            (n * n.transpose() / c_p, n * n.transpose() * c_a)
+        } else {
+            let Some(k2) = sym
+                .try_inverse()
+                .filter(|k| k[(0, 0)] > 0.0 && k.determinant() >= 0.0)
+            else {
+                return Err(StraightReason::BadBeam);
+            };
+            (
+                frame * k2 * frame.transpose(),
+                frame_a * sym * frame_a.transpose(),
+            )
+        };
+        Ok(BeamReport {
+            kind: BeamKind::Circular,
+            straight_reason: StraightReason::Regular,
+            chord,
+            radius: b,
+            span,
+            centre: *c,
+            stiffness,
+            release_compliance: release,
+        })
     }
 }
 

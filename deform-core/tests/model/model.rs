@@ -881,3 +881,147 @@ fn a_region_without_admissible_anchors_renders_its_force_and_moves_nothing() {
         "a failed build is not retried while P stays"
     );
 }
+
+#[test]
+fn ring_scene_anchor_forces_fall_with_distance_within_each_surface_kind() {
+    // scenes/ring.toml: the fan of 6 outer and 4 inner anchors in the ring's plane that
+    // scene/build.rs chooses, pressed at the top (0, 0, 140 mm) by the scene's 0.4 mm. The
+    // issue-3 expectation (the paper's Fig. 8): nearer anchors carry more force. Measured
+    // (|g| = |F^j|/|F|): outer 0.403 (36 mm), 0.013 (99 mm), 0.0015 (135 mm); inner 0.12
+    // (51 mm), 0.004 (118 mm). Without the chord release the side anchors at 99 mm carried
+    // 0.30 against 0.23 at 36 mm (the arch thrust of the circular beams).
+    use deform_core::anchors::AnchorKind;
+    use deform_core::scene::Scene;
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes");
+    let scene = Scene::load(dir.join("ring.toml")).unwrap();
+    let object = scene.build_object(&dir).unwrap();
+    let params = scene.model_parameters(&object);
+    for chord_release in [true, false] {
+        let params = ModelParameters {
+            chord_release,
+            ..params.clone()
+        };
+        let mut model = BeamSkeletonModel::new(object.clone(), &params).unwrap();
+        let mut out = StepOutput::new(&model, 1);
+        model.step(&[top_press(0.4e-3)], &mut out);
+        assert!(!out.faults.any(), "{:?}", out.faults);
+        let p = out.regions[0].point;
+        assert!((p - Point3::new(0.0, 0.0, 0.140)).norm() < 1e-3);
+        let mut ordered = true;
+        for kind in [AnchorKind::Outer, AnchorKind::Inner] {
+            let mut rows: Vec<(Real, Real)> = model
+                .anchors()
+                .as_slice()
+                .iter()
+                .zip(&out.anchor_forces)
+                .filter(|(a, f)| a.kind == kind && f.norm() > 0.0)
+                .map(|(a, f)| ((a.position - p).norm(), f.norm()))
+                .collect();
+            assert!(rows.len() >= 4, "{kind:?}: {} loaded anchors", rows.len());
+            rows.sort_by(|a, b| a.0.total_cmp(&b.0));
+            for w in rows.windows(2) {
+                if w[1].0 - w[0].0 > 1e-3 && w[0].1 <= w[1].1 {
+                    ordered = false;
+                    assert!(
+                        !chord_release,
+                        "{kind:?}: {} N at {} m vs {} N at {} m",
+                        w[0].1, w[0].0, w[1].1, w[1].0
+                    );
+                }
+            }
+        }
+        // The full in-plane stiffness breaks the order (the measured issue-3 behaviour).
+        assert_eq!(ordered, chord_release);
+    }
+}
+
+/// Share of the beams whose chord leaves the material that are circular, over every
+/// `stride`-th non-support vertex of `object` as contact point (force along -n).
+fn circular_share(
+    object: &ElasticObject,
+    params: &ModelParameters,
+    search: bool,
+    stride: usize,
+) -> Real {
+    use deform_core::skeleton::{BeamKind, Skeleton, StraightReason};
+    let model = BeamSkeletonModel::new(object.clone(), params).unwrap();
+    let anchors: Vec<Point3> = model
+        .anchors()
+        .as_slice()
+        .iter()
+        .map(|a| a.position)
+        .collect();
+    let normals: Vec<UnitVec3> = model
+        .anchors()
+        .as_slice()
+        .iter()
+        .map(|a| a.normal)
+        .collect();
+    let sp = SkeletonParameters {
+        arc_plane_search: search,
+        ..params.skeleton()
+    };
+    let mut builder = SkeletonBuilder::new(object, anchors.len(), &sp).unwrap();
+    let mut skeleton = Skeleton::new(anchors.len());
+    let (mut off, mut circular) = (0usize, 0usize);
+    for v in (0..object.vertex_count()).step_by(stride) {
+        if object.support()[v] {
+            continue;
+        }
+        let n = object.normals()[v];
+        let input = SkeletonInput {
+            point: object.positions()[v],
+            normal: n,
+            direction: UnitVec3::new_normalize(-n.into_inner()),
+            radius: 3e-3,
+        };
+        if builder
+            .build(object, &anchors, &normals, &input, &mut skeleton)
+            .is_err()
+        {
+            continue;
+        }
+        let sum: Vec3 = skeleton.force_gains().iter().sum();
+        assert!((sum + n.into_inner()).norm() < 1e-12, "vertex {v}");
+        for b in skeleton.beams() {
+            match (b.kind, b.straight_reason) {
+                (BeamKind::Circular, _) => {
+                    off += 1;
+                    circular += 1;
+                }
+                (BeamKind::Straight, StraightReason::Regular) | (BeamKind::None, _) => {}
+                (BeamKind::Straight, _) => off += 1,
+            }
+        }
+    }
+    assert!(off > 100, "only {off} beams leave the material");
+    circular as Real / off as Real
+}
+
+#[test]
+fn most_beams_that_leave_the_material_are_circular_on_the_paper_objects() {
+    // Measured with the same strides (the module docs give the every-vertex values): the
+    // paper's plane and the mid-wall circle (default) 16 / 66 / 45 %, with the arc plane
+    // search 90 / 93 / 89 % (ring / shell / cylinder); the paper's plane alone gave
+    // 6 / 27 / 13 %. The bounds leave 4-5 points of margin.
+    for ((name, object, params, _, _), (default_min, search_min)) in paper_objects()
+        .into_iter()
+        .take(3)
+        .zip([(0.12, 0.85), (0.60, 0.88), (0.40, 0.85)])
+    {
+        let share = circular_share(&object, &params, false, 37);
+        assert!(share >= default_min, "{name}: {share}");
+        let searched = circular_share(&object, &params, true, 61);
+        assert!(searched >= search_min, "{name} with search: {searched}");
+        let paper_only = circular_share(
+            &object,
+            &ModelParameters {
+                mid_wall_arc: false,
+                ..params.clone()
+            },
+            false,
+            37,
+        );
+        assert!(paper_only < share, "{name}: {paper_only} vs {share}");
+    }
+}
