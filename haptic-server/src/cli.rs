@@ -21,6 +21,31 @@ pub enum Command {
     /// Run the servo loop with no physics and no publishing, to measure this machine's loop
     /// lateness on its own (the reference for `run`'s numbers).
     Baseline(BaselineArgs),
+    /// Start the server (`haptic-server run`) and the mesh worker (`mesh-worker`, found next
+    /// to this executable) as two child processes: the everyday use. SIGINT/SIGTERM are
+    /// forwarded to both; neither is restarted: if one fails, launch says which (exit code and
+    /// its last error line), stops the other cleanly and exits non-zero. With --duration-s it
+    /// ends by itself and prints a summary: server ticks and lateness, worker frames, and the
+    /// end-to-end latency device sample -> published mesh (the worker's measurement).
+    Launch(LaunchArgs),
+}
+
+/// `haptic-server launch` arguments.
+#[derive(Debug, clap::Args)]
+pub struct LaunchArgs {
+    /// The server's arguments (as `haptic-server run`; --json is always passed to the server
+    /// so launch can read its summary).
+    #[command(flatten)]
+    pub run: RunArgs,
+    /// The worker's graphics rate \[Hz\].
+    #[arg(long, default_value_t = 60.0)]
+    pub fps: f64,
+    /// The worker declares the server stale after this long without an anchor frame \[ms\].
+    #[arg(long, default_value_t = 500)]
+    pub stale_ms: u64,
+    /// An extra argument for mesh-worker (repeatable), e.g. --worker-arg=--export-dir=out.
+    #[arg(long = "worker-arg", value_name = "ARG", allow_hyphen_values = true)]
+    pub worker_args: Vec<String>,
 }
 
 /// `haptic-server baseline` arguments.
@@ -86,4 +111,8 @@ pub struct RunArgs {
     /// Scene name, the namespace component after the prefix (default: the scene's, else "ring").
     #[arg(long)]
     pub scene_name: Option<String>,
+    /// Before the servo loop starts, wait up to S seconds for a mesh worker to publish on the
+    /// `mesh` topic (startup only; `launch` uses it so --duration-s covers the worker too).
+    #[arg(long, value_name = "S")]
+    pub await_worker_s: Option<f64>,
 }

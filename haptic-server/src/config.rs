@@ -71,6 +71,11 @@ pub struct ServerConfig {
     pub object: ObjectSource,
     /// Telemetry period \[s\]. Default 0.1 (10 Hz).
     pub telemetry_period_s: Real,
+    /// Before the servo loop starts, wait up to this long \[s\] for a mesh worker (a
+    /// publisher on the `mesh` topic), so a run's duration covers the worker's frames
+    /// (`haptic-server launch` asks for it). Default `None`: start at once. Startup only:
+    /// once running, the loop never waits on anyone.
+    pub await_worker_s: Option<Real>,
 }
 
 impl ServerConfig {
@@ -92,6 +97,7 @@ impl ServerConfig {
                 model: ModelParameters::default(),
             },
             telemetry_period_s: 0.1,
+            await_worker_s: None,
         }
     }
 }

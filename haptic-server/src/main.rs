@@ -15,6 +15,13 @@ fn main() -> anyhow::Result<()> {
     let result = match cli.command {
         Command::Run(args) => command::run::execute(&args),
         Command::Baseline(args) => command::baseline::execute(&args),
+        Command::Launch(args) => match command::launch::execute(&args) {
+            Ok(_) => return Ok(()),
+            Err(e) => {
+                eprintln!("haptic-server launch: error: {e}");
+                std::process::exit(e.exit_code());
+            }
+        },
     };
     match result {
         Ok(_) => Ok(()),

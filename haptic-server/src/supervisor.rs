@@ -30,6 +30,7 @@ use deform_core::mesh::generators::ring;
 use iceoryx2::node::{Node, NodeBuilder, NodeWaitFailure};
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::{LogLevel, ipc, set_log_level_from_env_or};
+use iceoryx2::service::port_factory::PortFactory;
 use shm_protocol::scene::SNAPSHOT_VERSION;
 use shm_protocol::service::{self, ServiceCreateError};
 use shm_protocol::{
@@ -416,6 +417,36 @@ fn serve<D: HapticDevice + 'static, F: ForceStage + 'static>(
     // The servo thread and the publisher thread, scoped so both borrow the hand-off queue.
     let stats = Arc::new(ServoStats::default());
     let control = LoopControl::new(0);
+    if let Some(limit) = config.await_worker_s {
+        // Startup only: let a worker load the scene (its mesh publisher appears once it has).
+        let started = Instant::now();
+        let limit = Duration::from_secs_f64(limit);
+        loop {
+            let _ = scene_pub.update_connections();
+            if mesh_svc.dynamic_config().number_of_publishers() > 0 {
+                tracing::info!(
+                    waited_ms = started.elapsed().as_millis() as u64,
+                    "mesh worker ready"
+                );
+                break;
+            }
+            if started.elapsed() >= limit {
+                tracing::warn!(
+                    "no mesh worker published within {:.1} s; starting without it",
+                    limit.as_secs_f64()
+                );
+                break;
+            }
+            match node.wait(Duration::from_millis(10)) {
+                Ok(()) => {}
+                Err(_) => {
+                    tracing::info!("termination requested while waiting for the worker");
+                    control.request_stop();
+                    break;
+                }
+            }
+        }
+    }
     let publisher_stop = AtomicBool::new(false);
     let queue = frame_queue();
     let mut servo_config = config.servo.clone();

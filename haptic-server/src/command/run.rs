@@ -22,6 +22,14 @@ pub fn config_from(args: &RunArgs) -> Result<ServerConfig, RunError> {
         c.servo.rate_hz = r;
     }
     c.duration_s = args.duration_s;
+    if let Some(w) = args.await_worker_s {
+        if !(w.is_finite() && w >= 0.0) {
+            return Err(RunError::BadConfig(
+                "--await-worker-s must be a finite number of seconds >= 0".into(),
+            ));
+        }
+        c.await_worker_s = Some(w);
+    }
     if args.rt {
         c.rt = RtRequest::full();
     }

@@ -104,7 +104,7 @@ impl ReplayDevice {
             source,
         };
         let mut reader = RecordReader::open(path).map_err(read_err)?;
-        let mut frames = Vec::new();
+        let mut frames = Vec::new(); // rt-ok: setup (load), not the servo thread
         while let Some(entry) = reader.next_entry().map_err(read_err)? {
             if let RecordedSample::Device(d) = entry.sample {
                 frames.push(d.to_frame());

@@ -104,3 +104,17 @@ pub fn errno_name(e: i32) -> &'static str {
         _ => "an unexpected error",
     }
 }
+
+/// `kill(pid, sig)`: sends `sig` to the process `pid` (`haptic-server launch` forwards
+/// SIGINT/SIGTERM to its children). Returns the errno on failure (ESRCH: no such process).
+pub fn send_signal(pid: u32, sig: i32) -> Result<(), i32> {
+    let Ok(pid) = libc::pid_t::try_from(pid) else {
+        return Err(libc::EINVAL);
+    };
+    if pid <= 0 {
+        return Err(libc::EINVAL);
+    }
+    // SAFETY: no pointers; a positive pid names one process, `sig` is passed through.
+    let rc = unsafe { libc::kill(pid, sig) };
+    if rc == 0 { Ok(()) } else { Err(errno()) }
+}

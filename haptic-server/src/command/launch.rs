@@ -1,0 +1,512 @@
+//! `haptic-server launch`: the server and the mesh worker as two child processes.
+//!
+//! ```text
+//! launch ── spawn ──> haptic-server run --json --await-worker-s 20 <run args>  (this exe)
+//!        └─ spawn ──> mesh-worker --prefix P --scene S --fps N --json  (next to this executable)
+//! every 20 ms   SIGINT/SIGTERM to launch -> the same signal to both children
+//!               the server exits 0 (its --duration-s ended) -> SIGTERM to the worker
+//!               a child exits otherwise -> "<child> exited early with code C: <its last
+//!                 error line>", SIGTERM to the other, exit 1; nothing is restarted
+//! at the end    summary: the server's own JSON summary, the worker's frames/skipped/fps and
+//!               the end-to-end latency (text, or one JSON object on stdout's last line)
+//! ```
+//!
+//! The server builds its model and creates the services, then waits (startup only, at most
+//! [`AWAIT_WORKER_S`]) until the worker has loaded the scene and created its mesh publisher,
+//! and only then starts its servo loop and its --duration-s clock: the run's ticks and the
+//! worker's frames cover the same interval.
+//!
+//! The worker binary is `$HAPTIC_SERVER_WORKER_BIN` if set, else `mesh-worker` in the
+//! directory of this executable (`cargo build` puts both in `target/<profile>/`); a missing
+//! binary is an error naming the fix (`cargo build -p mesh-worker`).
+//!
+//! Latency: `latency_us` is the worker's own measurement, for every mesh it publishes:
+//! publish time (CLOCK_MONOTONIC) minus the device timestamp (`Header::device_time_ns`, the
+//! time the servo read the device) of the anchor frame the mesh was interpolated from. It
+//! therefore includes the anchor frame's age when the worker picked it (up to one servo
+//! period plus the hand-off) and the interpolation; it is the honest "device sample to
+//! published mesh" figure, measured where the mesh is published. Launch adds nothing to it.
+//!
+//! Children's stderr is forwarded line by line with a `[server]` / `[worker]` prefix; their
+//! stdout is kept for the summaries.
+use std::io::{BufRead, BufReader, Read};
+use std::path::PathBuf;
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use iceoryx2::node::{Node, NodeBuilder, NodeWaitFailure};
+use iceoryx2::prelude::ipc;
+
+use crate::cli::{DeviceArg, LaunchArgs};
+use crate::command::run::config_from;
+use crate::rt::sys;
+
+/// Environment variable overriding the worker binary's path.
+pub const WORKER_BIN_ENV: &str = "HAPTIC_SERVER_WORKER_BIN";
+/// How long the server waits for the worker's first mesh publisher before its loop starts
+/// anyway \[s\] (`run --await-worker-s`): the run's duration then covers the worker's frames.
+pub const AWAIT_WORKER_S: f64 = 20.0;
+/// How long a child gets to exit after SIGTERM before it is killed.
+pub const STOP_GRACE: Duration = Duration::from_secs(15);
+
+/// Why `launch` failed.
+#[derive(Debug, thiserror::Error)]
+pub enum LaunchError {
+    /// The arguments do not make a server configuration. Fix: see the message.
+    #[error("{0}")]
+    Config(#[from] crate::supervisor::RunError),
+    /// The worker binary is missing. Fix: `cargo build -p mesh-worker` (or set
+    /// `HAPTIC_SERVER_WORKER_BIN`).
+    #[error(
+        "the mesh worker binary {path} does not exist; build it with `cargo build -p mesh-worker` (or point {WORKER_BIN_ENV} at it)"
+    )]
+    WorkerMissing {
+        /// Where it was looked for.
+        path: PathBuf,
+    },
+    /// A child could not be started. Fix: see the OS error.
+    #[error("could not start {what} ({path}): {source}")]
+    Spawn {
+        /// Which child.
+        what: &'static str,
+        /// Its binary.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// A child exited with an error or before it was asked to stop. Fix: see its last
+    /// error line (and its full stderr above).
+    #[error("{what} exited early with {status}: {last_line}")]
+    ChildFailed {
+        /// Which child.
+        what: &'static str,
+        /// Its exit status.
+        status: String,
+        /// Its last error line on stderr (or its last line).
+        last_line: String,
+    },
+    /// A child did not print the JSON summary expected on its last stdout line. Fix: see its
+    /// stderr; this is a bug if it exited 0.
+    #[error("{what} printed no summary: {detail}")]
+    NoSummary {
+        /// Which child.
+        what: &'static str,
+        /// What was wrong.
+        detail: String,
+    },
+    /// The signal watcher (an iceoryx2 node) could not be created. Fix: check that /dev/shm
+    /// and /tmp/iceoryx2 are writable.
+    #[error("could not set up signal handling: {0}")]
+    Signals(String),
+}
+
+impl LaunchError {
+    /// The process exit code: 2 for bad input, 1 otherwise.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            LaunchError::Config(e) if e.is_bad_input() => 2,
+            _ => 1,
+        }
+    }
+}
+
+/// The launch summary (`--json`: one object on stdout's last line).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct LaunchSummary {
+    /// Exactly the object `haptic-server run --json` prints.
+    pub server: serde_json::Value,
+    /// The worker's figures.
+    pub worker: WorkerFigures,
+    /// End-to-end latency device sample -> published mesh \[us\] (module docs).
+    pub latency_us: LatencyFigures,
+}
+
+/// The worker's frames.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct WorkerFigures {
+    /// Meshes published.
+    pub frames: u64,
+    /// Graphics deadlines missed.
+    pub skipped: u64,
+    /// Achieved publish rate \[Hz\].
+    pub fps: f64,
+}
+
+/// Latency quantiles \[us\].
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct LatencyFigures {
+    /// Median.
+    pub p50: f64,
+    /// 99th percentile.
+    pub p99: f64,
+    /// Maximum.
+    pub max: f64,
+    /// Meshes that contributed.
+    pub samples: u64,
+}
+
+/// The worker binary: `$HAPTIC_SERVER_WORKER_BIN`, else `mesh-worker` next to this executable.
+///
+/// # Errors
+///
+/// [`LaunchError::WorkerMissing`].
+pub fn worker_binary() -> Result<PathBuf, LaunchError> {
+    let path = match std::env::var_os(WORKER_BIN_ENV) {
+        Some(p) => PathBuf::from(p),
+        None => std::env::current_exe()
+            .ok()
+            .and_then(|e| e.parent().map(|d| d.join("mesh-worker")))
+            .unwrap_or_else(|| PathBuf::from("mesh-worker")),
+    };
+    if path.is_file() {
+        Ok(path)
+    } else {
+        Err(LaunchError::WorkerMissing { path })
+    }
+}
+
+/// A running child: its process, its stdout (collected) and stderr (forwarded) readers.
+struct Running {
+    child: Child,
+    stdout: Option<JoinHandle<String>>,
+    stderr: Option<JoinHandle<String>>,
+    status: Option<ExitStatus>,
+    asked_to_stop: bool,
+}
+
+impl Running {
+    fn spawn(
+        what: &'static str,
+        tag: &'static str,
+        mut cmd: Command,
+        path: PathBuf,
+    ) -> Result<Self, LaunchError> {
+        let mut child = cmd
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .map_err(|source| LaunchError::Spawn { what, path, source })?;
+        let stdout = child.stdout.take().map(|mut out| {
+            std::thread::spawn(move || {
+                let mut s = String::new();
+                let _ = out.read_to_string(&mut s);
+                s
+            })
+        });
+        let stderr = child.stderr.take().map(|err| {
+            std::thread::spawn(move || {
+                let mut last = String::new();
+                let mut last_error = String::new();
+                for line in BufReader::new(err).lines() {
+                    let Ok(line) = line else { break };
+                    eprintln!("[{tag}] {line}");
+                    let t = line.trim();
+                    if t.is_empty() {
+                        continue;
+                    }
+                    if t.to_ascii_lowercase().contains("error") {
+                        last_error = t.to_owned();
+                    }
+                    last = t.to_owned();
+                }
+                if last_error.is_empty() {
+                    last
+                } else {
+                    last_error
+                }
+            })
+        });
+        Ok(Self {
+            child,
+            stdout,
+            stderr,
+            status: None,
+            asked_to_stop: false,
+        })
+    }
+
+    fn poll(&mut self) -> Option<ExitStatus> {
+        if self.status.is_none() {
+            self.status = self.child.try_wait().ok().flatten();
+        }
+        self.status
+    }
+
+    fn signal(&mut self, sig: i32) {
+        if self.poll().is_none() {
+            let _ = sys::send_signal(self.child.id(), sig);
+        }
+    }
+
+    fn stop(&mut self) {
+        self.asked_to_stop = true;
+        self.signal(libc::SIGTERM);
+    }
+
+    /// Waits (SIGKILL after [`STOP_GRACE`]) and returns the status, stdout and last line.
+    fn finish(mut self) -> (ExitStatus, String, String) {
+        let deadline = Instant::now() + STOP_GRACE;
+        let status = loop {
+            if let Some(s) = self.poll() {
+                break s;
+            }
+            if Instant::now() >= deadline {
+                let _ = self.child.kill();
+                if let Ok(s) = self.child.wait() {
+                    break s;
+                }
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        };
+        let out = self
+            .stdout
+            .take()
+            .and_then(|h| h.join().ok())
+            .unwrap_or_default();
+        let last = self
+            .stderr
+            .take()
+            .and_then(|h| h.join().ok())
+            .unwrap_or_default();
+        (status, out, last)
+    }
+}
+
+fn describe(status: &ExitStatus) -> String {
+    use std::os::unix::process::ExitStatusExt;
+    match (status.code(), status.signal()) {
+        (Some(c), _) => format!("exit code {c}"),
+        (None, Some(s)) => format!("signal {s}"),
+        _ => "an unknown status".to_owned(),
+    }
+}
+
+fn last_json(what: &'static str, stdout: &str) -> Result<serde_json::Value, LaunchError> {
+    let line = stdout
+        .lines()
+        .rev()
+        .find(|l| !l.trim().is_empty())
+        .ok_or_else(|| LaunchError::NoSummary {
+            what,
+            detail: "stdout was empty".into(),
+        })?;
+    serde_json::from_str(line).map_err(|e| LaunchError::NoSummary {
+        what,
+        detail: format!("{e} in {line:?}"),
+    })
+}
+
+/// Runs the launch (blocking) and prints its summary.
+///
+/// # Errors
+///
+/// [`LaunchError`].
+pub fn execute(args: &LaunchArgs) -> Result<LaunchSummary, LaunchError> {
+    let run = &args.run;
+    let config = config_from(run)?;
+    if !(args.fps.is_finite() && args.fps > 0.0) {
+        return Err(crate::supervisor::RunError::BadConfig("--fps must be > 0".into()).into());
+    }
+    let worker_bin = worker_binary()?;
+    let server_bin = std::env::current_exe().map_err(|source| LaunchError::Spawn {
+        what: "haptic-server",
+        path: PathBuf::from("haptic-server"),
+        source,
+    })?;
+
+    let mut server_cmd = Command::new(&server_bin);
+    let _ = server_cmd
+        .arg("run")
+        .arg("--json")
+        .args(["--await-worker-s", &AWAIT_WORKER_S.to_string()])
+        .args(["--prefix", &run.prefix])
+        .args(["--scene-name", &config.scene_name]);
+    if let Some(s) = &run.scene {
+        let _ = server_cmd.arg("--scene").arg(s);
+    }
+    if let Some(d) = run.device {
+        let _ = server_cmd.args([
+            "--device",
+            match d {
+                DeviceArg::Simulated => "simulated",
+                DeviceArg::Openhaptics => "openhaptics",
+                DeviceArg::Replay => "replay",
+            },
+        ]);
+    }
+    if let Some(r) = &run.recording {
+        let _ = server_cmd.arg("--recording").arg(r);
+    }
+    if let Some(r) = run.rate_hz {
+        let _ = server_cmd.args(["--rate-hz", &r.to_string()]);
+    }
+    if let Some(d) = run.duration_s {
+        let _ = server_cmd.args(["--duration-s", &d.to_string()]);
+    }
+    if run.rt {
+        let _ = server_cmd.arg("--rt");
+    }
+
+    let mut worker_cmd = Command::new(&worker_bin);
+    let _ = worker_cmd
+        .args(["--prefix", &run.prefix])
+        .args(["--scene", &config.scene_name])
+        .args(["--fps", &args.fps.to_string()])
+        .args(["--stale-ms", &args.stale_ms.to_string()])
+        .arg("--json")
+        .args(&args.worker_args);
+
+    // The signal watcher: iceoryx2's handler catches SIGINT/SIGTERM from the first wait on.
+    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
+    let node: Node<ipc::Service> = NodeBuilder::new()
+        .create::<ipc::Service>()
+        .map_err(|e| LaunchError::Signals(format!("{e:?}")))?;
+    let _ = node.wait(Duration::ZERO);
+
+    let mut server = Running::spawn("haptic-server", "server", server_cmd, server_bin)?;
+    let mut worker = match Running::spawn("mesh-worker", "worker", worker_cmd, worker_bin) {
+        Ok(w) => w,
+        Err(e) => {
+            server.stop();
+            let _ = server.finish();
+            return Err(e);
+        }
+    };
+    tracing::info!(
+        server = server.child.id(),
+        worker = worker.child.id(),
+        prefix = %run.prefix,
+        scene = %config.scene_name,
+        "launched"
+    );
+
+    let mut failure: Option<&'static str> = None;
+    loop {
+        match node.wait(Duration::from_millis(20)) {
+            Ok(()) => {}
+            Err(NodeWaitFailure::Interrupt) => {
+                tracing::info!("SIGINT: forwarding to both");
+                server.asked_to_stop = true;
+                worker.asked_to_stop = true;
+                server.signal(libc::SIGINT);
+                worker.signal(libc::SIGINT);
+            }
+            Err(NodeWaitFailure::TerminationRequest) => {
+                tracing::info!("SIGTERM: forwarding to both");
+                server.asked_to_stop = true;
+                worker.asked_to_stop = true;
+                server.signal(libc::SIGTERM);
+                worker.signal(libc::SIGTERM);
+            }
+        }
+        if let Some(s) = server.poll() {
+            if !(s.success()) {
+                failure = Some("haptic-server");
+            }
+            break;
+        }
+        if worker.poll().is_some() {
+            // the worker runs until it is asked to stop: any exit before that is a failure
+            if !worker.asked_to_stop || !worker.poll().is_some_and(|s| s.success()) {
+                failure = Some("mesh-worker");
+            }
+            break;
+        }
+    }
+    // Stop the other cleanly, then collect both.
+    if server.poll().is_none() {
+        server.stop();
+    }
+    if worker.poll().is_none() {
+        worker.stop();
+    }
+    let (s_status, s_out, s_last) = server.finish();
+    let (w_status, w_out, w_last) = worker.finish();
+    match failure {
+        Some("haptic-server") => {
+            return Err(LaunchError::ChildFailed {
+                what: "haptic-server",
+                status: describe(&s_status),
+                last_line: s_last,
+            });
+        }
+        Some(_) => {
+            return Err(LaunchError::ChildFailed {
+                what: "mesh-worker",
+                status: describe(&w_status),
+                last_line: w_last,
+            });
+        }
+        None => {}
+    }
+    if !w_status.success() {
+        return Err(LaunchError::ChildFailed {
+            what: "mesh-worker",
+            status: describe(&w_status),
+            last_line: w_last,
+        });
+    }
+    let server_json = last_json("haptic-server", &s_out)?;
+    let w = last_json("mesh-worker", &w_out)?;
+    let u = |k: &str| w.get(k).and_then(serde_json::Value::as_u64).unwrap_or(0);
+    let summary = LaunchSummary {
+        server: server_json,
+        worker: WorkerFigures {
+            frames: u("frames"),
+            skipped: u("skipped"),
+            fps: w
+                .get("fps")
+                .and_then(serde_json::Value::as_f64)
+                .unwrap_or(0.0),
+        },
+        latency_us: LatencyFigures {
+            p50: u("latency_p50_us") as f64,
+            p99: u("latency_p99_us") as f64,
+            max: u("latency_max_us") as f64,
+            samples: u("latency_samples"),
+        },
+    };
+    if run.json {
+        println!(
+            "{}",
+            serde_json::to_string(&summary).unwrap_or_else(|e| format!("{{\"error\":\"{e}\"}}"))
+        );
+    } else {
+        println!("{}", summary.lines());
+    }
+    Ok(summary)
+}
+
+impl LaunchSummary {
+    /// The human-readable summary.
+    pub fn lines(&self) -> String {
+        let f = |path: &[&str]| {
+            let mut v = &self.server;
+            for p in path {
+                v = v.get(*p).unwrap_or(&serde_json::Value::Null);
+            }
+            v.as_f64().unwrap_or(f64::NAN)
+        };
+        format!(
+            "server: ticks {} | rate {:.1} Hz | lateness p50 {:.1} us, p99 {:.1} us, max {:.1} us | overruns {} | max force {:.3} N\n\
+             worker: frames {} | skipped {} | {:.1} fps\n\
+             end-to-end latency (device sample -> published mesh, {} meshes): p50 {} us, p99 {} us, max {} us",
+            f(&["ticks"]),
+            f(&["rate_hz"]),
+            f(&["lateness_us", "p50"]),
+            f(&["lateness_us", "p99"]),
+            f(&["lateness_us", "max"]),
+            f(&["overruns"]),
+            f(&["max_force_n"]),
+            self.worker.frames,
+            self.worker.skipped,
+            self.worker.fps,
+            self.latency_us.samples,
+            self.latency_us.p50,
+            self.latency_us.p99,
+            self.latency_us.max
+        )
+    }
+}
