@@ -185,6 +185,8 @@ pub struct Servo<D: HapticDevice, F: ForceStage, K: TickSink> {
     velocity: VelocityEstimator,
     tools: Vec<ToolState>,
     device_tool: usize,
+    /// `world_t_device` is exactly the identity (tool poses are taken as read).
+    identity_frame: bool,
     out: StageOutput,
     anchors: AnchorFrame,
     device: DeviceFrame,
@@ -302,6 +304,7 @@ impl<D: HapticDevice, F: ForceStage, K: TickSink> Servo<D, F, K> {
         };
         // A pause of 5 periods restarts the velocity estimate.
         let velocity = VelocityEstimator::new(config.velocity_window, 5 * period_ns);
+        let identity_frame = config.world_t_device == Iso3::identity();
         Ok(Self {
             limiter: ForceLimiter::new(device, config.limiter),
             period_ns,
@@ -313,6 +316,7 @@ impl<D: HapticDevice, F: ForceStage, K: TickSink> Servo<D, F, K> {
             velocity,
             tools,
             device_tool,
+            identity_frame,
             out,
             anchors,
             device: device_frame,
@@ -457,8 +461,14 @@ impl<D: HapticDevice, F: ForceStage, K: TickSink> Servo<D, F, K> {
                 .unwrap_or(estimate);
             self.state.velocity = v_dev;
             let w = &self.config.world_t_device;
-            self.tools[dt_idx].world_t_tool = w * pose;
-            self.tools[dt_idx].velocity = w.rotation * v_dev;
+            if self.identity_frame {
+                // exact: no `0 + x` rounding of -0.0 (a replay reproduces its recording's bits)
+                self.tools[dt_idx].world_t_tool = pose;
+                self.tools[dt_idx].velocity = v_dev;
+            } else {
+                self.tools[dt_idx].world_t_tool = w * pose;
+                self.tools[dt_idx].velocity = w.rotation * v_dev;
+            }
             self.stage.step(&self.tools, &mut self.out);
             faults |= self.out.faults;
             if self.out.faults & STAGE_FATAL != 0 {
