@@ -182,3 +182,54 @@ fn launch_whose_worker_fails_stops_the_server_and_reports_the_worker() {
         lines[0]
     );
 }
+
+#[test]
+fn sigint_to_launch_stops_both_children_cleanly_with_a_summary() {
+    use iceoryx2::prelude::*;
+    use shm_protocol::service::{self, ServiceOpenError};
+    use shm_protocol::{AnchorFrame, ServiceNames};
+    set_log_level_from_env_or(LogLevel::Error);
+    let prefix = unique_prefix("launch-int");
+    let names = ServiceNames::new(&prefix, "ring").unwrap();
+    let mut g = launch(&["--json", "--prefix", &prefix], &[]);
+    let node = NodeBuilder::new().create::<ipc::Service>().unwrap();
+    let deadline = Instant::now() + Duration::from_secs(120);
+    // wait until the worker publishes meshes (both children are up)
+    {
+        let mesh = loop {
+            if let Ok(m) = service::open_mesh::<ipc::Service>(&node, &names) {
+                break m;
+            }
+            assert!(Instant::now() < deadline, "no mesh service");
+            assert!(g.0.as_mut().unwrap().try_wait().unwrap().is_none());
+            std::thread::sleep(Duration::from_millis(10));
+        };
+        let sub = mesh.subscriber_builder().create().unwrap();
+        loop {
+            if sub.receive().unwrap().is_some() {
+                break;
+            }
+            assert!(Instant::now() < deadline, "the worker published no mesh");
+            assert!(g.0.as_mut().unwrap().try_wait().unwrap().is_none());
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+    let pid = g.0.as_ref().unwrap().id();
+    let status = Command::new("kill")
+        .args(["-INT", &pid.to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let (code, out, err) = finish(g, Duration::from_secs(60));
+    assert_eq!(code, 0, "a SIGINT is a clean stop:\n{err}");
+    let v: serde_json::Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();
+    assert!(num(&v, &["server", "ticks"]) > 0.0);
+    assert_eq!(get(&v, &["server", "ramped_to_zero"]).as_bool(), Some(true));
+    assert!(num(&v, &["worker", "frames"]) > 0.0);
+    // both children are gone: the server removed its services on the way out
+    let gone = service::open::<_, AnchorFrame>(&node, &names);
+    assert!(
+        matches!(gone, Err(ServiceOpenError::NotFound { .. })),
+        "{gone:?}"
+    );
+}
