@@ -45,7 +45,8 @@ use crate::rt::sys;
 /// Environment variable overriding the worker binary's path.
 pub const WORKER_BIN_ENV: &str = "HAPTIC_SERVER_WORKER_BIN";
 /// How long the server waits for the worker's first mesh publisher before its loop starts
-/// anyway \[s\] (`run --await-worker-s`): the run's duration then covers the worker's frames.
+/// anyway \[s\] (`run --await-worker-s`; launch's own `--await-worker-s` overrides it): the
+/// run's duration then covers the worker's frames.
 pub const AWAIT_WORKER_S: f64 = 20.0;
 /// How long a child gets to exit after SIGTERM before it is killed.
 pub const STOP_GRACE: Duration = Duration::from_secs(15);
@@ -320,7 +321,10 @@ pub fn execute(args: &LaunchArgs) -> Result<LaunchSummary, LaunchError> {
     let _ = server_cmd
         .arg("run")
         .arg("--json")
-        .args(["--await-worker-s", &AWAIT_WORKER_S.to_string()])
+        .args([
+            "--await-worker-s",
+            &run.await_worker_s.unwrap_or(AWAIT_WORKER_S).to_string(),
+        ])
         .args(["--prefix", &run.prefix])
         .args(["--scene-name", &config.scene_name]);
     if let Some(s) = &run.scene {
