@@ -43,7 +43,7 @@
 //! A tick with one region held (no rebuild) costs 6-12 µs in release for the paper's objects
 //! with 8-128 anchors (`cargo bench -p deform-core --bench model`, median; it is dominated by
 //! the SDF test of every vertex, O(V x tools); the gains add O(anchors x regions)). A tick that
-//! (re)builds a skeleton adds the build cost listed in [`crate::skeleton`] (0.1-4 ms).
+//! (re)builds a skeleton adds the build cost listed in [`crate::skeleton`] (0.15-5 ms).
 //!
 //! # Units
 //!

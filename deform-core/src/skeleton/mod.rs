@@ -134,12 +134,15 @@
 //!   paper's plane with the mid-wall circle (default) 26 / 67 / 45 %; both with
 //!   `arc_plane_search` 89 / 93 / 90 %. The rest are straight beams across the hole.
 //! - Build cost of one skeleton with those anchors (same run, release, this shared 2-core
-//!   machine, mean over the contacts): paper's plane 0.23-0.39 ms; default (mid-wall)
-//!   0.41-0.67 ms; with `arc_plane_search` 1.0-1.7 ms (ring 1.5, shell 1.0, cylinder 1.7).
-//!   `cargo bench -p deform-core --bench model` (median, 8 / 32 / 128 anchors spread over
-//!   both surfaces): see the numbers in the crate docs of the bench run recorded below.
-//! - `arc_plane_search` stays off by default: besides 2.5-4x the build cost (beyond one 1 kHz
-//!   tick), on the half shell pressed at its apex it breaks the paper's Fig. 8 order (an inner
+//!   machine, mean over the contacts): paper's plane 0.27-0.41 ms; default (mid-wall, which
+//!   reuses the section of the plane through F) 0.36-0.50 ms; with `arc_plane_search`
+//!   1.2-1.6 ms (a section per rotated plane). `cargo bench -p deform-core --bench model --
+//!   skeleton_build` (median, anchors spread over both surfaces, 8 / 32 / 128 anchors):
+//!   before (paper's plane, 3-point test) 0.10-0.25 / 0.40-0.97 / 1.5-3.7 ms; now (default)
+//!   0.14-0.32 / 0.55-1.21 / 2.1-4.6 ms (ring fastest, shell slowest). A rebuild with more
+//!   than ~25 anchors does not fit one 1 kHz tick.
+//! - `arc_plane_search` stays off by default: besides 3-4x the build cost (beyond one 1 kHz
+//!   tick at 10-24 anchors), on the half shell pressed at its apex it breaks the paper's Fig. 8 order (an inner
 //!   anchor at 109 mm gets a long arc carrying 0.04 while a straight fallback across the
 //!   cavity at 152 mm carries 0.11).
 //!
@@ -160,7 +163,7 @@ const ARC_SAMPLES: u8 = 7;
 
 use crate::beam::{CurvedModel, Material, Plane};
 use crate::math::{Mat3, Point3, Real, UnitVec3, Vec3};
-use crate::mesh::{ElasticObject, SectionWorkspace};
+use crate::mesh::{ElasticObject, Section, SectionWorkspace};
 use distribute::SplitReport;
 
 /// How the contact force is split over the beams (§3.6).
@@ -230,11 +233,11 @@ pub struct SkeletonParameters {
     /// solution; `Thin` is the Castigliano beam).
     pub curved_model: CurvedModel,
     /// When no arc in the plane through P, A and F runs through material, try the planes
-    /// through P and A rotated about P-A by k pi/8 (same radius b) [our choice]. Default false
-    /// (the paper's plane only). Measured over every vertex as contact point (release): the
-    /// share of non-segment beams that are circular rises from 9 % to 40 % (ring), 35 % to 50 %
-    /// (shell), 19 % to 28 % (cylinder), the rest being straight beams across the hole; a build
-    /// costs 1.0-1.45 ms instead of 0.39-0.60 ms.
+    /// through P and A rotated about P-A by +-k pi/8 (the paper's radius b, then the mid-wall
+    /// circle) \[our choice\]. Default false (the plane through F only). Measured over every
+    /// 4th vertex as contact point (release, module docs): the share of the beams leaving the
+    /// material that are circular rises from 26 / 67 / 45 % to 89 / 93 / 90 % (ring / shell /
+    /// cylinder, mid-wall circle on), at 1.2-1.6 ms per build instead of 0.36-0.50 ms.
     pub arc_plane_search: bool,
     /// When the circle of the paper's radius `b` has no arc through material in a plane, try
     /// the circle through P, A and the mid-wall point M of the section path between them
@@ -530,6 +533,7 @@ pub struct SkeletonBuilder {
     depth: Real,
     inertia: Real,
     wall: Real,
+    paper_mid: Option<Point3>,
     l_min_fixed: Real,
     half_span: Real,
     surface_tolerance: Real,
@@ -601,6 +605,7 @@ impl SkeletonBuilder {
             depth,
             inertia: depth * width * width * width / 12.0,
             wall: t_min,
+            paper_mid: None,
             l_min_fixed: p.min_length_fraction * object.bbox_diagonal(),
             half_span: p.curvature_span_edges * edge,
             surface_tolerance: 0.5 * edge.max(1e-9),
@@ -822,6 +827,7 @@ impl SkeletonBuilder {
                     chord,
                     &e,
                     paper_b,
+                    turn == 0,
                 ) {
                     Ok(beam) => {
                         if best.is_none_or(|b| beam.radius * beam.span < b.radius * b.span) {
@@ -840,7 +846,8 @@ impl SkeletonBuilder {
     }
 
     /// In the plane with unit normal `m`: the circle of the paper's radius (if `paper_b` is
-    /// one), else (mid_wall_arc) the mid-wall circle; or why neither fits.
+    /// one), else (mid_wall_arc) the mid-wall circle; or why neither fits. `paper_plane`:
+    /// `m` is the plane through F.
     #[allow(clippy::too_many_arguments)]
     fn arc_or_mid_wall(
         &mut self,
@@ -852,6 +859,7 @@ impl SkeletonBuilder {
         chord: Real,
         e: &Vec3,
         paper_b: Result<Real, StraightReason>,
+        paper_plane: bool,
     ) -> Result<BeamReport, StraightReason> {
         let mut reason = StraightReason::NoArc;
         if let Ok(b) = paper_b {
@@ -862,7 +870,7 @@ impl SkeletonBuilder {
             }
         }
         if self.params.mid_wall_arc {
-            return self.mid_wall_arc(object, anchor, &input.point, m, chord);
+            return self.mid_wall_arc(object, anchor, &input.point, m, chord, paper_plane);
         }
         Err(reason)
     }
@@ -899,6 +907,11 @@ impl SkeletonBuilder {
                     }
                 }
             }
+            self.paper_mid = if self.params.mid_wall_arc {
+                loop_midpoint(&section, &p, anchor)
+            } else {
+                None
+            };
             let rp = near_p.and_then(|pts| object.section_curvature_at(pts, &p, self.half_span));
             let ra =
                 near_a.and_then(|pts| object.section_curvature_at(pts, anchor, self.half_span));
@@ -986,6 +999,8 @@ impl SkeletonBuilder {
 
     /// The circular beam through P, `anchor` and the mid-wall point M of the section by the
     /// plane with unit normal `m` (module docs, "mid-wall circle"), or why none fits.
+    /// `paper_plane`: `m` is the plane through F, whose section midpoint `radius_in_plane`
+    /// left in `paper_mid`.
     fn mid_wall_arc(
         &mut self,
         object: &ElasticObject,
@@ -993,8 +1008,14 @@ impl SkeletonBuilder {
         p: &Point3,
         m: &UnitVec3,
         chord: Real,
+        paper_plane: bool,
     ) -> Result<BeamReport, StraightReason> {
-        let Some(mid_outer) = self.section_midpoint(object, p, anchor, m) else {
+        let mid = if paper_plane {
+            self.paper_mid
+        } else {
+            loop_midpoint(&object.section(p, m, &mut self.section), p, anchor)
+        };
+        let Some(mid_outer) = mid else {
             return Err(StraightReason::NoArc);
         };
         // Inward in-plane direction at the path midpoint: towards the material.
@@ -1043,76 +1064,6 @@ impl SkeletonBuilder {
             return Err(StraightReason::NoArc);
         }
         self.circular(chord, b, &c, &e1, &t, th_a)
-    }
-
-    /// The point halfway (by arc length) along the shorter path of the section loop through
-    /// P from P to the loop point nearest `anchor`, or `None` if the plane misses P's loop.
-    fn section_midpoint(
-        &mut self,
-        object: &ElasticObject,
-        p: &Point3,
-        anchor: &Point3,
-        m: &UnitVec3,
-    ) -> Option<Point3> {
-        let section = object.section(p, m, &mut self.section);
-        let mut best: Option<(&[Point3], usize)> = None;
-        let mut dp = Real::INFINITY;
-        for l in section.loops() {
-            let pts = section.points(l);
-            for (i, q) in pts.iter().enumerate() {
-                let x = (q - p).norm_squared();
-                if x < dp {
-                    dp = x;
-                    best = Some((pts, i));
-                }
-            }
-        }
-        let (pts, ip) = best?;
-        let n = pts.len();
-        if n < 3 {
-            return None;
-        }
-        let ia = (0..n).min_by(|&i, &j| {
-            (pts[i] - anchor)
-                .norm_squared()
-                .total_cmp(&(pts[j] - anchor).norm_squared())
-        })?;
-        if ia == ip {
-            return None;
-        }
-        // Forward path length ip -> ia and the loop perimeter.
-        let seg = |i: usize| (pts[(i + 1) % n] - pts[i]).norm();
-        let (mut forward, mut total) = (0.0, 0.0);
-        for i in 0..n {
-            let s = seg(i);
-            total += s;
-            if (i + n - ip) % n < (ia + n - ip) % n {
-                forward += s;
-            }
-        }
-        let backward = total - forward;
-        let (step_forward, half) = if forward <= backward {
-            (true, 0.5 * forward)
-        } else {
-            (false, 0.5 * backward)
-        };
-        let mut walked = 0.0;
-        let mut i = ip;
-        for _ in 0..n {
-            let j = if step_forward {
-                (i + 1) % n
-            } else {
-                (i + n - 1) % n
-            };
-            let s = (pts[j] - pts[i]).norm();
-            if walked + s >= half {
-                let t = if s > 0.0 { (half - walked) / s } else { 0.0 };
-                return Some(pts[i] + (pts[j] - pts[i]) * t);
-            }
-            walked += s;
-            i = j;
-        }
-        None
     }
 
     /// The circular beam report for an arc of outer radius `b`, centre `c`, frame at P
@@ -1191,6 +1142,69 @@ impl SkeletonBuilder {
             release_compliance: release,
         })
     }
+}
+
+/// The point halfway (by arc length) along the shorter path of the section loop through
+/// P from P to the loop point nearest `anchor` (in `section`), or `None` if there is none.
+fn loop_midpoint(section: &Section<'_>, p: &Point3, anchor: &Point3) -> Option<Point3> {
+    let mut best: Option<(&[Point3], usize)> = None;
+    let mut dp = Real::INFINITY;
+    for l in section.loops() {
+        let pts = section.points(l);
+        for (i, q) in pts.iter().enumerate() {
+            let x = (q - p).norm_squared();
+            if x < dp {
+                dp = x;
+                best = Some((pts, i));
+            }
+        }
+    }
+    let (pts, ip) = best?;
+    let n = pts.len();
+    if n < 3 {
+        return None;
+    }
+    let ia = (0..n).min_by(|&i, &j| {
+        (pts[i] - anchor)
+            .norm_squared()
+            .total_cmp(&(pts[j] - anchor).norm_squared())
+    })?;
+    if ia == ip {
+        return None;
+    }
+    // Forward path length ip -> ia and the loop perimeter.
+    let seg = |i: usize| (pts[(i + 1) % n] - pts[i]).norm();
+    let (mut forward, mut total) = (0.0, 0.0);
+    for i in 0..n {
+        let s = seg(i);
+        total += s;
+        if (i + n - ip) % n < (ia + n - ip) % n {
+            forward += s;
+        }
+    }
+    let backward = total - forward;
+    let (step_forward, half) = if forward <= backward {
+        (true, 0.5 * forward)
+    } else {
+        (false, 0.5 * backward)
+    };
+    let mut walked = 0.0;
+    let mut i = ip;
+    for _ in 0..n {
+        let j = if step_forward {
+            (i + 1) % n
+        } else {
+            (i + n - 1) % n
+        };
+        let s = (pts[j] - pts[i]).norm();
+        if walked + s >= half {
+            let t = if s > 0.0 { (half - walked) / s } else { 0.0 };
+            return Some(pts[i] + (pts[j] - pts[i]) * t);
+        }
+        walked += s;
+        i = j;
+    }
+    None
 }
 
 /// The bridge to `beam::{straight, curved}`: the only place the beam kernel is called.
