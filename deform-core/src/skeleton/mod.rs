@@ -77,7 +77,9 @@
 //! 2.17 N vs 1.79 N. Releasing the chord treats both beam kinds alike (no force along P-A; in
 //! the flat limit `n^T C_P n -> L^3/(3EI)`, the straight beam's in-plane bending compliance):
 //! the same press gives 0.40 (36 mm), 0.013 (99 mm), 0.0015 (135 mm) for the outer anchors
-//! and 0.12 (51 mm), 0.004 (118 mm) for the inner ones. Checked and ruled out as causes: the
+//! and 0.12 (51 mm), 0.004 (118 mm) for the inner ones; `deform scene run scenes/ring.toml
+//! --seconds 1.5 --rows-per-s 2` (|F| = 7.44 N) now gives 3.00 N (36 mm), 0.099 N (99 mm),
+//! 0.011 N (135 mm) outer and 0.90 N (51 mm), 0.031 N (118 mm) inner. Checked and ruled out as causes: the
 //! section (both kinds use `w x h_z`, below), the arc's path (it runs through the tube, mid
 //! fibre 69 mm from the ring centre, tube 50-70 mm) and the curved model (thin and exact give
 //! the same order). Giving the straight beams their axial stiffness `EA/L` instead (the

@@ -1025,3 +1025,66 @@ fn most_beams_that_leave_the_material_are_circular_on_the_paper_objects() {
         assert!(paper_only < share, "{name}: {paper_only} vs {share}");
     }
 }
+
+#[test]
+fn no_beam_carries_force_along_its_chord_with_the_chord_release() {
+    // The chord release (module docs): circular beams, like the bending-only straight ones,
+    // carry no force along P-A; with the full stiffness the circular ones do (arch thrust).
+    use deform_core::skeleton::{BeamKind, Skeleton};
+    let object = ring();
+    let model = BeamSkeletonModel::new(object.clone(), &ModelParameters::default()).unwrap();
+    let anchors: Vec<Point3> = model
+        .anchors()
+        .as_slice()
+        .iter()
+        .map(|a| a.position)
+        .collect();
+    let normals: Vec<UnitVec3> = model
+        .anchors()
+        .as_slice()
+        .iter()
+        .map(|a| a.normal)
+        .collect();
+    let (p, n) = ring_point(0.3);
+    let input = SkeletonInput {
+        point: p,
+        normal: UnitVec3::new_normalize(n),
+        direction: UnitVec3::new_normalize(-n),
+        radius: 3e-3,
+    };
+    for release in [true, false] {
+        let sp = SkeletonParameters {
+            chord_release: release,
+            ..SkeletonParameters::default()
+        };
+        let mut builder = SkeletonBuilder::new(&object, anchors.len(), &sp).unwrap();
+        let mut skeleton = Skeleton::new(anchors.len());
+        builder
+            .build(&object, &anchors, &normals, &input, &mut skeleton)
+            .unwrap();
+        let mut circular = 0;
+        let mut max_along: Real = 0.0;
+        for ((b, g), a) in skeleton
+            .beams()
+            .iter()
+            .zip(skeleton.force_gains())
+            .zip(&anchors)
+        {
+            let e = (a - p).normalize();
+            match b.kind {
+                BeamKind::Straight => assert!(g.dot(&e).abs() < 1e-12, "straight: {g:?}"),
+                BeamKind::Circular => {
+                    circular += 1;
+                    max_along = max_along.max(g.dot(&e).abs() / g.norm().max(1e-300));
+                }
+                BeamKind::None => assert_eq!(*g, Vec3::zeros()),
+            }
+        }
+        assert!(circular >= 2, "{circular} circular beams");
+        if release {
+            assert!(max_along < 1e-9, "{max_along}");
+        } else {
+            assert!(max_along > 0.1, "{max_along}");
+        }
+    }
+}
