@@ -347,9 +347,11 @@ pub enum StraightReason {
     CircularOff,
     /// The force is parallel to P-A and no fallback plane was found.
     NoPlane,
-    /// The section curvature is zero or `b > flat_ratio L`.
+    /// The section curvature is zero or `b > flat_ratio L`, and the mid-wall circle is off
+    /// (with it on, such a beam tries the mid-wall circle and ends as `NoArc`).
     Flat,
-    /// No arc of the circle runs through material.
+    /// No arc runs through material: neither of the paper's circle nor of the mid-wall circle,
+    /// in any plane tried.
     NoArc,
     /// The curved-beam model rejected the geometry or gave a non-definite compliance.
     BadBeam,
