@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The whole CI, in order. Safe to run locally: `bash scripts/ci.sh`.
+# The static checks of CI, in order (`.ci/run` then runs the tests). Safe to run locally.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -31,6 +31,3 @@ RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps
 
 step "RT deny-list (servo-thread modules allocate, lock, format and log nothing)"
 bash scripts/rt-denylist.sh
-
-step "tests"
-bash scripts/test.sh
