@@ -95,6 +95,22 @@ pub struct ToolState {
     pub velocity: Vec3,
 }
 
+impl ToolState {
+    /// Moves the tool (translation only, orientation unchanged) to `position` \[m\] after `dt`
+    /// \[s\], with the finite-difference velocity (zero when `dt <= 0`). Allocation-free: the
+    /// scripted fingers of a scene move this way on the servo thread and in headless runs.
+    pub fn move_to(&mut self, position: [Real; 3], dt: Real) {
+        let p = Vec3::new(position[0], position[1], position[2]);
+        let old = self.world_t_tool.translation.vector;
+        self.velocity = if dt > 0.0 {
+            (p - old) / dt
+        } else {
+            Vec3::zeros()
+        };
+        self.world_t_tool.translation.vector = p;
+    }
+}
+
 /// The probe's signed distance at a point and its geometry there.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ProbeDistance {

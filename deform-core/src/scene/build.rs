@@ -321,14 +321,7 @@ impl HeadlessRun {
         let dt = t - self.time;
         for (i, tool) in self.tools.iter_mut().enumerate() {
             if let Some(p) = self.scene.scripted_tool_position(i, t) {
-                let p = Vec3::new(p[0], p[1], p[2]);
-                let old = tool.world_t_tool.translation.vector;
-                tool.velocity = if dt > 0.0 {
-                    (p - old) / dt
-                } else {
-                    Vec3::zeros()
-                };
-                tool.world_t_tool = Iso3::translation(p.x, p.y, p.z);
+                tool.move_to(p, dt);
             }
         }
         self.time = t;

@@ -439,14 +439,7 @@ impl<D: HapticDevice, F: ForceStage, K: TickSink> Servo<D, F, K> {
                     continue;
                 }
                 if let Some(p) = s.scene.scripted_tool_position(i, t_scene) {
-                    let p = Vec3::new(p[0], p[1], p[2]);
-                    let old = tool.world_t_tool.translation.vector;
-                    tool.velocity = if dt > 0.0 {
-                        (p - old) / dt
-                    } else {
-                        Vec3::zeros()
-                    };
-                    tool.world_t_tool = Iso3::translation(p.x, p.y, p.z);
+                    tool.move_to(p, dt);
                 }
             }
         }
