@@ -4,57 +4,13 @@
 //!
 //! This is its own test binary because a global allocator is per binary.
 
-#![allow(unsafe_code)]
-
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
-
 use deform_core::contact::{Probe, ToolState};
 use deform_core::math::{Iso3, Vec3};
 use deform_core::mesh::generators;
 use deform_core::model::{BeamSkeletonModel, ModelParameters, StepOutput};
 
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-thread_local! {
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-}
-
-fn count() {
-    if COUNTING.with(Cell::get) {
-        let _ = ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-    }
-}
-
-// SAFETY: every method forwards to the system allocator unchanged; counting touches only an
-// atomic and a const-initialised thread-local (neither allocates).
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
 
 /// Probe centre for tick `i` of a 5000-tick cycle: press 1500, slide and hold 2000, release 1500.
 fn tool_at(i: usize) -> ToolState {
@@ -89,10 +45,10 @@ fn ten_thousand_steps_of_press_hold_release_allocate_nothing() {
     let mut max_force: f64 = 0.0;
     let mut faults = 0usize;
     // The counter counts: one deliberate allocation is seen, then the counter is reset.
-    COUNTING.with(|c| c.set(true));
+    counting_alloc::arm();
     let probe = std::hint::black_box(Box::new(1u64));
     drop(probe);
-    assert_eq!(ALLOCATIONS.swap(0, Ordering::Relaxed), 1);
+    assert_eq!(counting_alloc::take(), 1);
     for i in 0..10_000 {
         let tools = [tool_at(i), far];
         model.step(&tools, &mut out);
@@ -100,8 +56,8 @@ fn ten_thousand_steps_of_press_hold_release_allocate_nothing() {
         max_force = max_force.max(out.tool_forces[0].norm());
         faults += usize::from(out.faults.any());
     }
-    COUNTING.with(|c| c.set(false));
-    let allocations = ALLOCATIONS.load(Ordering::Relaxed);
+    counting_alloc::disarm();
+    let allocations = counting_alloc::allocations();
     // The run exercised what it claims to: contact, rebuilds while sliding, release.
     assert!(max_force > 1.0, "the probe never pressed: {max_force} N");
     assert!(rebuilds > 4, "only {rebuilds} skeleton builds");

@@ -4,57 +4,13 @@
 //!
 //! Its own test binary because a global allocator is per binary.
 
-#![allow(unsafe_code)]
-
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
-
 use deform_core::anchors::{AnchorParameters, AnchorSet};
 use deform_core::interp::{ContactInfluence, Falloff, InterpParameters, SurfaceInterpolator};
 use deform_core::math::{Point3, UnitVec3, Vec3};
 use deform_core::mesh::generators;
 
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-thread_local! {
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-}
-
-fn count() {
-    if COUNTING.with(Cell::get) {
-        let _ = ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-    }
-}
-
-// SAFETY: every method forwards to the system allocator unchanged; counting touches only an
-// atomic and a const-initialised thread-local (neither allocates).
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
 
 #[test]
 fn interpolation_sections_and_queries_allocate_nothing() {
@@ -79,14 +35,10 @@ fn interpolation_sections_and_queries_allocate_nothing() {
     let mut loops = 0usize;
     let mut inside = 0usize;
 
-    COUNTING.with(|c| c.set(true));
+    counting_alloc::arm();
     let probe = std::hint::black_box(Box::new(1u64));
     drop(probe);
-    assert_eq!(
-        ALLOCATIONS.swap(0, Ordering::Relaxed),
-        1,
-        "the counter counts"
-    );
+    assert_eq!(counting_alloc::take(), 1, "the counter counts");
     for frame in 0..200 {
         let t = frame as f64 / 200.0;
         for (j, d) in u.iter_mut().enumerate() {
@@ -119,8 +71,8 @@ fn interpolation_sections_and_queries_allocate_nothing() {
         admissible.clear();
         anchors.admissible(&sp.point, 0.03, &mut admissible);
     }
-    COUNTING.with(|c| c.set(false));
-    let allocations = ALLOCATIONS.load(Ordering::Relaxed);
+    counting_alloc::disarm();
+    let allocations = counting_alloc::allocations();
     // The run exercised what it claims to.
     assert!(moved > 2e-3, "nothing moved: {moved}");
     assert!(loops >= 200, "sections found {loops} loops");
