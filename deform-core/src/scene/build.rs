@@ -193,11 +193,7 @@ impl Scene {
                 },
                 AnchorMotion::ReleasedEnd => AnchorRule::ReleasedEnd,
             },
-            max_contacts: if fx.multi_contact {
-                2 * self.tools.len()
-            } else {
-                1
-            },
+            max_contacts: self.contact_capacity(),
             max_tools: self.tools.len(),
             ..ModelParameters::default()
         }
@@ -211,12 +207,18 @@ impl Scene {
             } else {
                 Falloff::Linear
             },
-            max_contacts: if self.effects.multi_contact {
-                2 * self.tools.len()
-            } else {
-                1
-            },
+            max_contacts: self.contact_capacity(),
             ..InterpParameters::default()
+        }
+    }
+
+    /// How many contact regions the model and the interpolator are sized for: one without
+    /// `multi_contact`, else two per tool (a finger can touch in two places at once).
+    pub fn contact_capacity(&self) -> usize {
+        if self.effects.multi_contact {
+            2 * self.tools.len()
+        } else {
+            1
         }
     }
 
