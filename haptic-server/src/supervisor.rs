@@ -278,6 +278,10 @@ fn effects_of(m: &ModelParameters) -> Vec<String> {
     if m.tangential_load {
         v.push("tangential_load".into());
     }
+    // The worker picks its falloff from this list: keep it the model's own.
+    if m.interp.falloff == deform_core::interp::Falloff::Logarithmic {
+        v.push("log_falloff".into());
+    }
     v
 }
 

@@ -195,6 +195,9 @@ impl Scene {
             },
             max_contacts: self.contact_capacity(),
             max_tools: self.tools.len(),
+            // The model measures a later region's depth against the surface moved by earlier
+            // regions' fields: with the same interpolation as the worker's.
+            interp: self.interp_parameters(),
             ..ModelParameters::default()
         }
     }
