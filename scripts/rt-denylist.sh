@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Fails if a servo-thread module contains something that allocates, formats, logs or locks
-# (STYLE.md §5.7). The list of RT modules is explicit: add a file here when it runs on the
+# (docs/runtime.md §2). The list of RT modules is explicit: add a file here when it runs on the
 # servo thread. Test modules (after `#[cfg(test)]`) are not scanned.
 set -euo pipefail
 cd "$(dirname "$0")/.."

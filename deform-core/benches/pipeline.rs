@@ -1,5 +1,5 @@
 //! What each effect costs per servo tick: the paper's ring, one probe pressed 0.4 mm into the
-//! top and held, with the effects added one at a time (issue 6: "simulate only the effects a
+//! top and held, with the effects added one at a time ("simulate only the effects a
 //! scene calls for"). The skeleton is built once before timing (the hold does not move P), so
 //! a tick is contact detection + the force law + scaling the per-anchor gains + the enabled
 //! stages; `region_forms_every_tick` shows what the linearity trick saves.

@@ -1,4 +1,4 @@
-//! Anchor points: the clamped ends of the skeleton's beams (beam-skeleton.md §3.4).
+//! Anchor points: the clamped ends of the skeleton's beams (docs/model.md §3.4).
 //!
 //! Model: anchors are extremal points of the undeformed surface that capture its geometric
 //! character \[L&X via paper\]; they sit on the outer surface and on the hole surface
@@ -88,7 +88,7 @@ pub enum DirectionSet {
 }
 
 /// How to choose anchors automatically. `Default`: the 14 PCA directions on both surfaces,
-/// every distinct extreme kept, dedup at 0.1 × bbox diagonal (beam-skeleton.md §3.4).
+/// every distinct extreme kept, dedup at 0.1 × bbox diagonal (docs/model.md §3.4).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AnchorParameters {
     /// Directions for the outer anchors.

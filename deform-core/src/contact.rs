@@ -1,4 +1,4 @@
-//! Contact detection, contact regions and their tracking over time (beam-skeleton.md §3.1-3.2).
+//! Contact detection, contact regions and their tracking over time (docs/model.md §3.1-3.2).
 //!
 //! # Model
 //!
@@ -35,7 +35,7 @@
 //!        vertex penetrations saturate)
 //! ```
 //!
-//! P and n_c differ from beam-skeleton.md §3.2 (P nearest to the area-weighted centroid, n_c
+//! P and n_c differ from docs/model.md §3.2 (P nearest to the area-weighted centroid, n_c
 //! the area-weighted normal) \[our choice, measured\]: on the paper's ring a 10 mm sphere
 //! pressed 2 mm touches only one row of vertices along the ring (9 mm apart), so the centroid
 //! of §3.2 stays on that row while the probe slides, and P and the force direction stick to a
@@ -60,7 +60,7 @@
 //!
 //! # Reference
 //!
-//! beam-skeleton.md §3.1-3.2; C. Ericson, *Real-Time Collision Detection* (2005), §5.1.5
+//! docs/model.md §3.1-3.2; C. Ericson, *Real-Time Collision Detection* (2005), §5.1.5
 //! (closest point on a triangle).
 
 use crate::math::{Iso3, Point3, Real, UnitVec3, Vec3};

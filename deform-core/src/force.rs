@@ -1,4 +1,4 @@
-//! Contact force law: the Duffing-type hardening cubic, calibrated to Hertz (beam-skeleton.md §3.3).
+//! Contact force law: the Duffing-type hardening cubic, calibrated to Hertz (docs/model.md §3.3).
 //!
 //! # Model
 //!
@@ -12,7 +12,7 @@
 //! F_tool   = +|F| n_c              what the user feels (Newton's third law)
 //! ```
 //!
-//! The coefficients are fitted \[our choice, beam-skeleton.md §3.3\] to the Hertz law of a rigid
+//! The coefficients are fitted \[our choice, docs/model.md §3.3\] to the Hertz law of a rigid
 //! indenter on an elastic half-space, `F_H(d) = c d^(3/2)`:
 //!
 //! ```text
@@ -44,7 +44,7 @@
 //! # Reference
 //!
 //! K. L. Johnson, *Contact Mechanics* (1985), §4.2 (Hertz) and §3.8 (flat punch, `P = 2 a E* d`);
-//! beam-skeleton.md §3.3 for the calibration.
+//! docs/model.md §3.3 for the calibration.
 
 use crate::math::Real;
 

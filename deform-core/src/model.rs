@@ -1,6 +1,6 @@
 //! The beam-skeleton model: contact -> force -> skeleton -> anchor displacements, for several
 //! tools and several contact regions, one allocation-free [`BeamSkeletonModel::step`] per haptic
-//! tick (beam-skeleton.md §3.1-3.8, §3.10; issue 3 items 4-8 and 10).
+//! tick (docs/model.md §3.1-3.8, §3.10).
 //!
 //! # Model
 //!
@@ -40,10 +40,10 @@
 //!
 //! # Cost
 //!
-//! A tick with one region held (no rebuild) costs 6-12 µs in release for the paper's objects
-//! with 8-128 anchors (`cargo bench -p deform-core --bench model`, median; it is dominated by
-//! the SDF test of every vertex, O(V x tools); the gains add O(anchors x regions)). A tick that
-//! (re)builds a skeleton adds the build cost listed in [`crate::skeleton`] (0.15-5 ms).
+//! A tick with one region held (no rebuild) is dominated by the signed-distance test of every
+//! vertex, O(V x tools); the gains add O(anchors x regions). A tick that (re)builds a skeleton
+//! adds the build cost of one skeleton, O(anchors) sections and arc tests. Measured costs:
+//! docs/performance-notes.md §2-3.
 //!
 //! # Units
 //!
@@ -51,7 +51,7 @@
 //!
 //! # Reference
 //!
-//! beam-skeleton.md §3 (pipeline) and DESIGN.md "The servo tick" (allocation-free, linearity).
+//! docs/model.md §3 (pipeline) and docs/runtime.md §2 (allocation-free, linearity).
 
 use crate::anchors::{AnchorParameters, AnchorSelectError, AnchorSet};
 use crate::beam::CurvedModel;

@@ -22,7 +22,7 @@
 //! tool centre. Damping opposes approach only while the tool moves into the surface
 //! (v . n < 0) - the elastic object does not pull [our choice]. Friction uses a smoothed
 //! Coulomb law, `|F_f| = mu |F_n| min(1, |v_s|/v_eps)`, v_eps = 1 mm/s, so a resting tool feels
-//! no chatter [our choice; friction is not in the paper (beam-skeleton.md Q10)].
+//! no chatter [our choice; friction is not in the paper (docs/model.md §7 Q10)].
 //!
 //! Every stage counts its invocations ([`ServoPipeline::stage_counts`]); a test proves that
 //! disabled effects are never invoked.

@@ -1,5 +1,5 @@
-//! `BeamSkeletonModel::step` allocates nothing after `new` (DESIGN.md "The servo tick"; issue 3
-//! item 10): 10 000 steps of press-slide-hold-release on the paper's ring, twice over, with region
+//! `BeamSkeletonModel::step` allocates nothing after `new` (docs/runtime.md
+//! §2): 10 000 steps of press-slide-hold-release on the paper's ring, twice over, with region
 //! creation, skeleton rebuilds and release, counted by a global allocator.
 //!
 //! This is its own test binary because a global allocator is per binary.

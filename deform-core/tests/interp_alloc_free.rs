@@ -1,5 +1,5 @@
 //! `SurfaceInterpolator::apply`, `ElasticObject::section` and the point queries allocate
-//! nothing after construction (issue 3 item 9; DESIGN.md "allocation-free"), counted by a
+//! nothing after construction (docs/runtime.md §2), counted by a
 //! global allocator over many frames with contacts, on the paper's half shell.
 //!
 //! Its own test binary because a global allocator is per binary.

@@ -13,7 +13,7 @@
 //!   signals, the run summary;
 //! - [`config`]: the server configuration and the default scene.
 //!
-//! Rules of the servo thread (DESIGN.md): no heap allocation after start, no locks, no
+//! Rules of the servo thread (docs/runtime.md §2): no heap allocation after start, no locks, no
 //! logging or formatting, absolute deadlines, every overrun counted.
 
 pub mod cli;

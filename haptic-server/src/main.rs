@@ -1,4 +1,4 @@
-//! `haptic-server`: parse, build, run (STYLE.md: main stays thin).
+//! `haptic-server`: parse, build, run (docs/runtime.md §4: main stays thin).
 use clap::Parser;
 use haptic_server::cli::{Cli, Command};
 use haptic_server::command;

@@ -1,4 +1,4 @@
-//! Zero heap allocations after start (DESIGN.md, The servo tick; STYLE.md §5.2).
+//! Zero heap allocations after start (docs/runtime.md §2).
 //!
 //! A counting global allocator, armed only on the test's own thread, counts every
 //! `alloc`/`realloc` while 10 000 ticks (plus the force ramp-down) of the full servo loop run:

@@ -7,7 +7,7 @@
 /// The default namespace prefix.
 pub const DEFAULT_PREFIX: &str = "beamskel";
 
-/// The topics of the system (DESIGN.md, Topics).
+/// The topics of the system (docs/wire.md §1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Topic {
     /// Anchor displacements, forces and contact regions, every servo tick.

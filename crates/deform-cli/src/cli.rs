@@ -22,7 +22,7 @@ pub enum Command {
     #[command(
         allow_negative_numbers = true,
         long_about = "Evaluate one circular cantilever beam (the circular beam of Cui, Xiao & Song, with the \
-    corrections of curved-beam.md).\n\n\
+    corrections listed in docs/model.md §4.4).\n\n\
     Geometry: give either --inner-radius and --outer-radius, or --mid-radius and --width (use the \
     second form for very large radii, where a and b as floating-point numbers no longer carry the width).\n\n\
     Conventions: the loaded (free) end is at theta = 0, the clamped end at theta = span. u is the radial \

@@ -49,7 +49,7 @@ fn beam_json_has_exactly_the_documented_keys() {
     assert!(c.iter().all(|row| row.as_array().unwrap().len() == 2));
 }
 
-/// curved-beam.md (b): quarter ring under F1: u = -pi F1 (a^2+b^2)/(E N), independent of mu
+/// docs/model.md §4.2: quarter ring under F1: u = -pi F1 (a^2+b^2)/(E N), independent of mu
 /// and of the clamp; per unit thickness (default thickness 1 m).
 #[test]
 fn beam_quarter_ring_matches_the_classical_result() {
@@ -128,7 +128,7 @@ fn beam_mid_radius_form_equals_radii_form() {
     }
 }
 
-/// curved-beam.md (e)3: L = 1, h = 0.1, F1 = 1, E = 3e6, mu = 0.47; as R grows the radial clamp
+/// docs/model.md §4.5 item 3: L = 1, h = 0.1, F1 = 1, E = 3e6, mu = 0.47; as R grows the radial clamp
 /// tends to -FL^3/(3EI) - 3F(1+mu)L/(Eh) = -1.3480333e-3 and the axial clamp to exactly
 /// Euler-Bernoulli -1.3333333e-3. At R = 1e10 only the (R, h) form keeps the width.
 #[test]
@@ -190,7 +190,7 @@ fn beam_thin_model_approaches_exact_for_a_thin_bar() {
             .unwrap()
     };
     let (exact, thin) = (run("exact"), run("thin"));
-    // h/R = 0.01: the exact/thin ratio differs from 1 by O((h/R)^2) (curved-beam.md (d)).
+    // h/R = 0.01: the exact/thin ratio differs from 1 by O((h/R)^2) (docs/model.md §4.3).
     assert!((exact / thin - 1.0).abs() < 1e-3, "{exact} vs {thin}");
 }
 

@@ -1,7 +1,7 @@
 //! # mesh-worker
 //!
 //! The graphics-rate process that turns the newest anchor frame into a deformed mesh
-//! (DESIGN.md, Processes). It reconstructs the scene from the `scene` topic's snapshot,
+//! (docs/runtime.md §1). It reconstructs the scene from the `scene` topic's snapshot,
 //! precomputes the interpolation weights once ([`scene::DeformedScene`]), and at graphics
 //! rate interpolates every vertex from the newest `anchors` frame and publishes the result on
 //! the `mesh` topic ([`worker::run`]). It survives a restarting or dead server and never

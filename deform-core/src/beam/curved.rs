@@ -4,11 +4,11 @@
 //!
 //! A circular bar a ≤ r ≤ b, 0 ≤ θ ≤ α in a polar frame centred at the centre of curvature O,
 //! linear elastic, isotropic, small strain, in plane stress or plane strain ([`Plane`]). The
-//! end θ = α is clamped, the end θ = 0 is loaded. Reference: `refs/curved-beam.md` (the
-//! authoritative, corrected derivation; Timoshenko & Goodier §31 / Golovin pure bending), which
+//! end θ = α is clamped, the end θ = 0 is loaded. Reference: docs/model.md §4 (the
+//! corrected and completed derivation; Timoshenko & Goodier §31 / Golovin pure bending), which
 //! completes the paper (Cui, Xiao & Song §III.A-B).
 //!
-//! # Sign conventions (curved-beam.md (a))
+//! # Sign conventions (docs/model.md §4.1)
 //!
 //! * θ = 0 is the loaded end, θ = α (the span, `span-rad`) the clamp. At the tip e_r = x̂,
 //!   e_θ = ŷ.
@@ -21,7 +21,7 @@
 //! * Loads are in N (couple N·m) over the out-of-plane `thickness` t_z; the 2D solution uses
 //!   the per-unit-thickness loads F/t_z \[N/m\]. Stresses in Pa, displacements in m.
 //! * The tip displacement of [`CurvedBeam::end_compliance`] is that of the mid-radius point
-//!   (r0, 0), r0 = (a+b)/2 (curved-beam.md (c)10); [`CurvedBeam::load_point_compliance`]
+//!   (r0, 0), r0 = (a+b)/2 (docs/model.md §4.4 item 10); [`CurvedBeam::load_point_compliance`]
 //!   gives the point where the tangential force acts ((b, 0), the paper's contact point, for
 //!   arm Outer), whose negative is the work-conjugate [`CurvedBeam::conjugate_compliance`].
 //!
@@ -44,12 +44,12 @@
 //!     v = [−2Dθ cosθ − Q sinθ + (1+μ)D sinθ]/E + K cosθ − L sinθ + H r
 //! M:  u = [−(1+μ)A_m/r + 2(1−μ)B_m r ℓ − (1+μ)B_m r + 2(1−μ)C_m r]/E + K sinθ + L cosθ
 //!     v = 4 B_m r θ / E + K cosθ − L sinθ + H r
-//! clamp 'radial': u = v = ∂v/∂r = 0 at (r0, α)   (K, L, H of curved-beam.md (b))
+//! clamp 'radial': u = v = ∂v/∂r = 0 at (r0, α)   (K, L, H of docs/model.md §4.2)
 //! clamp 'axial' / 'mean': plus a rigid rotation δω = κ γ_rθ(r0, α) about the clamp point,
 //!     κ = 1 (∂u/∂θ = 0) or 1/2 (mean rotation 0):  Δu = δω r0 sin(α−θ),  Δv = δω (r − r0 cos(α−θ))
 //! ```
 //!
-//! Tip (r0, 0), cancellation-free (curved-beam.md (b), rearranged per clamp) [our derivation,
+//! Tip (r0, 0), cancellation-free (docs/model.md §4.2, rearranged per clamp) [our derivation,
 //! checked against a 256-bit textbook oracle in the tests]; with
 //! X̂ = 2 − (2+4μ)z² + (1+μ)z⁴, s = (1+μ)z²(4−z²), Y = X̂ + κ s, S₂ = sin²(α/2):
 //!
@@ -72,11 +72,11 @@
 //! # Provenance
 //!
 //! * Stress functions, stresses, displacement fields, N, A, B, D: \[paper\] (eqs. (1)-(5)), with
-//!   the sign and kinematics corrections of curved-beam.md (c) \[classical: T&G §31, Golovin\].
+//!   the sign and kinematics corrections of docs/model.md §4.4 \[classical: T&G §31, Golovin\].
 //! * Clamp constants K, L, H, the clamp variants, the tangential-arm couple and the tip
-//!   formulas: \[curved-beam.md derivation\]; their cancellation-free rearrangement per clamp
+//!   formulas: \[our derivation, docs/model.md §4.2\]; their cancellation-free rearrangement per clamp
 //!   and the arm gap series: \[our choice\], checked against the textbook form at 256/1024 bits.
-//! * Thin model: \[classical\] Castigliano, bending energy only (beam-skeleton.md §4.3).
+//! * Thin model: \[classical\] Castigliano, bending energy only (docs/model.md §4.3).
 //! * Defaults (radial clamp, arm Outer, exact model, plane stress, report at r0): \[our choice\],
 //!   reasons on each item.
 //!
@@ -97,7 +97,7 @@ pub enum Clamp {
     /// ∂v/∂r = 0: the radial fibre at the centroid does not rotate (Timoshenko & Goodier's
     /// choice, to the reference's recollection). The default: it reproduces the exact straight
     /// cantilever with the cross-section element fixed (shear term 3FL/(2Gh)) and has the
-    /// smallest worst-case error against a fully clamped FEM (curved-beam.md, FEM summary).
+    /// smallest worst-case error against a fully clamped FEM (docs/model.md §4.6).
     #[default]
     Radial,
     /// ∂u/∂θ = 0: the axis fibre does not rotate (pure Euler-Bernoulli in the straight limit).
@@ -121,7 +121,7 @@ impl Clamp {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum TangentialArm {
     /// ρ = 0: the line of action passes through O (the paper's cos θ field, no couple). The
-    /// 2x2 map of this arm is singular at a small span (curved-beam.md (e)6).
+    /// 2x2 map of this arm is singular at a small span (docs/model.md §4.5 item 6).
     Centre,
     /// ρ = r0: the force acts at the centroid of the end section (couple −r0 F2).
     Mid,
@@ -139,7 +139,7 @@ pub enum CurvedModel {
     Exact,
     /// Thin curved beam, bending energy only (Castigliano), EI = E' t_z h³/12. Cheaper in
     /// algebra, independent of μ and of the clamp variant; within (3/20)(h/R)² of the exact
-    /// one for long bars (curved-beam.md (d)).
+    /// one for long bars (docs/model.md §4.3).
     Thin,
 }
 
@@ -185,7 +185,7 @@ pub struct CurvedBeamParameters {
     /// Radial width h = b − a \[m\] (`width`), in (0, 2 r0).
     pub width: Real,
     /// Span α \[rad\] (`span-rad`), the unwrapped angle from the loaded end to the clamp, in
-    /// (0, 2π). Never reduce it mod 2π (curved-beam.md (e)5).
+    /// (0, 2π). Never reduce it mod 2π (docs/model.md §4.5 item 5).
     pub span: Real,
     /// Out-of-plane thickness t_z \[m\] (`thickness`), > 0. Loads are divided by it.
     pub thickness: Real,
@@ -290,7 +290,7 @@ struct Field {
 ///
 /// # Example
 ///
-/// Quarter ring under a radial load (curved-beam.md (b)): u_tip = −π F1 (a²+b²)/(E N).
+/// Quarter ring under a radial load (docs/model.md §4.2): u_tip = −π F1 (a²+b²)/(E N).
 ///
 /// ```
 /// use deform_core::beam::{CurvedBeam, CurvedBeamParameters, EndLoad, Material, Plane};
@@ -453,7 +453,7 @@ impl CurvedBeam {
     }
 
     /// Slenderness L/h \[-\]. The closed form is within about 1 % of a fully clamped FEM for
-    /// L/h ≥ 4 and 3-16 % off below (curved-beam.md, FEM summary): callers should flag short bars.
+    /// L/h ≥ 4 and 3-16 % off below (docs/model.md §4.6): callers should flag short bars.
     pub fn slenderness(&self) -> Real {
         self.arc_length() / self.params.width
     }
@@ -525,7 +525,7 @@ impl CurvedBeam {
     /// The end stiffness C⁻¹ \[N/m\]: (F1, F2) per unit (u, v). `None` if C is exactly
     /// singular or the inverse is not finite. Near-singular maps are returned as they are:
     /// the exact model with [`TangentialArm::Centre`] passes through det C = 0 at a small span
-    /// (curved-beam.md (e)6), where the entries blow up; use arm Mid or Outer for a stiffness.
+    /// (docs/model.md §4.5 item 6), where the entries blow up; use arm Mid or Outer for a stiffness.
     /// Legitimate maps are ill-conditioned by nature ((L/h)² between bending and stretching),
     /// so no conditioning threshold is applied here.
     pub fn end_stiffness(&self) -> Option<Mat2> {

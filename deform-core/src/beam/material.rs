@@ -10,8 +10,8 @@
 //!                                        γ_rθ = 2 (1 + μ') τ_rθ / E'
 //! ```
 //!
-//! The 2D substitution is the classical one (Timoshenko & Goodier, §16; `refs/curved-beam.md`
-//! (a)) \[classical\]. Valid domain: E > 0, −1 < μ < 0.5 (the open interval; 0.5 itself is an
+//! The 2D substitution is the classical one (Timoshenko & Goodier, §16; docs/model.md
+//! §4.1) \[classical\]. Valid domain: E > 0, −1 < μ < 0.5 (the open interval; 0.5 itself is an
 //! incompressible limit that the plane-strain substitution would turn into μ' = 1) \[our choice\].
 //! The 3D straight beam uses E and G only; [`Plane`] matters for the 2D curved beam.
 

@@ -6,10 +6,10 @@
 //!
 //! - [`curved`]: the exact plane-elasticity circular cantilever (Cui, Xiao & Song §III, the
 //!   Timoshenko & Goodier / Golovin solution, corrected and completed in
-//!   `refs/curved-beam.md`) and the thin curved beam (Castigliano, bending only) with the
+//!   docs/model.md §4) and the thin curved beam (Castigliano, bending only) with the
 //!   same conventions ([`CurvedModel`]). \[paper + classical\]
 //! - [`straight`]: the Euler-Bernoulli cantilever with optional Timoshenko shear and axial
-//!   terms (Luo & Xiao 2007, beam-skeleton.md §5). \[L&X via paper + classical\]
+//!   terms (Luo & Xiao 2007, docs/model.md §5). \[L&X via paper + classical\]
 //!
 //! # Model and equations
 //!
@@ -30,7 +30,7 @@
 //!
 //! # Units and sign conventions
 //!
-//! SI: m, N, Pa, rad. Curved (curved-beam.md (a)): u radial, positive away from the centre O;
+//! SI: m, N, Pa, rad. Curved (docs/model.md §4.1): u radial, positive away from the centre O;
 //! v tangential, positive towards the clamp; F1 > 0 pushes the tip towards O (end resultant
 //! −F1 e_r); F2 > 0 acts along −e_θ; M counter-clockwise on the θ = 0 face. Loads are in N
 //! over the out-of-plane thickness t_z (the 2D solution uses F/t_z). The tip displacement
@@ -39,7 +39,7 @@
 //! force acts ((b, 0) for arm Outer), and the work-conjugate compliance for forces along
 //! (−e_r, −e_θ) is its negative ([`CurvedBeam::conjugate_compliance`]).
 //!
-//! # Typos of the paper corrected (curved-beam.md (c))
+//! # Typos of the paper corrected (docs/model.md §4.4)
 //!
 //! 1. ε_r1 carries (1−μ)D1/r, not D1/(r(1−μ)).
 //! 2. The printed F2 strains need an overall minus sign to match the printed F2 stresses.
@@ -101,14 +101,14 @@
 //! factored profiles (r−a)(r+a)(r−b)(r+b)/r³ and the ζ-polynomial of the hoop profile; the
 //! pure-bending stresses lose ≈ (R/h)² ε.
 //!
-//! # Accuracy of the model (against a fully clamped FEM, curved-beam.md FEM table)
+//! # Accuracy of the model (against a fully clamped FEM, docs/model.md §4.6)
 //!
 //! The closed form represents a point clamp. Against scikit-fem Q2 meshes with every dof of
 //! the face θ = α fixed, the radial clamp is within 1.08 % (median 0.17 %) for L/h ≥ 4 and
 //! 3.5 % median, 16 % worst for L/h < 4; the FEM table rows are reproduced by the tests to the
 //! printed digits. Flag bars with [`CurvedBeam::slenderness`] below about 4. The thin model
 //! deviates from the exact one by ≈ (3/20)(h/R)² for long bars, more for short arcs
-//! (curved-beam.md (d), reproduced by the tests).
+//! (docs/model.md §4.3, reproduced by the tests).
 //!
 //! Reciprocity. The work-conjugate compliance needs the displacement of the point where the
 //! force acts:
@@ -134,7 +134,7 @@
 //! # Range of validity
 //!
 //! Linear, small strain, small displacement. With rubber (E = 3 MPa) and thin beams,
-//! plausible haptic forces give tip displacements far beyond h (curved-beam.md (e)9: a quarter
+//! plausible haptic forces give tip displacements far beyond h (docs/model.md §4.5 item 9: a quarter
 //! ring, h = 2.5 mm, 1 N on 10 mm gives u ≈ 2.7 m): use the results as stiffness ratios, and
 //! flag displacements comparable to h. A point contact's local indentation is not modelled
 //! (the beam gives the centroid motion of the tip section).

@@ -19,7 +19,7 @@
 //!          small z it is formed as a truncated power series with that coefficient set to 0)
 //! ```
 //!
-//! Reference: `refs/curved-beam.md` (b) "Cancellation-free form" and (e)1, (e)3 [paper's
+//! Reference: docs/model.md §4.2 "Cancellation-free form" and §4.5 items 1 and 3 [paper's
 //! quantities, our evaluation].
 
 use crate::math::Real;

@@ -6,7 +6,7 @@
 //! loaded at the free tip by a point force F in any direction, the tip free to rotate (no end
 //! moment) \[L&X via paper: "the fixed end of the beam, i.e., at the anchor point"\]. Linear
 //! elastic, small deflection. The section is circular of radius r_b by default
-//! (beam-skeleton.md §3.5 \[our choice\]) or general (A, I, shear area κA).
+//! (docs/model.md §3.5 \[our choice\]) or general (A, I, shear area κA).
 //!
 //! ```text
 //! transverse tip compliance  c_t = L³/(3 E I)  [+ L/(κ G A) with shear]      [m/N]
@@ -18,14 +18,14 @@
 //! G = E / (2 (1 + μ))
 //! ```
 //!
-//! Without the axial term the beam is "bending only" (beam-skeleton.md §3.6, the papers'
+//! Without the axial term the beam is "bending only" (docs/model.md §3.6, the papers'
 //! bending beam theory): the stiffness has no axial part (the beam offers no axial
 //! resistance), and the compliance returned is the Moore-Penrose pseudo-inverse of that
 //! stiffness (no axial displacement), so `K C K = K` and `C K C = C` hold in both cases.
 //!
 //! Units: SI (m, N, Pa). Reference: Timoshenko & Gere, *Mechanics of Materials* (cantilever
 //! PL³/3EI); Cowper, "The shear coefficient in Timoshenko's beam theory", J. Appl. Mech. 33
-//! (1966), for κ of the solid circle; beam-skeleton.md §5 \[classical\]. The shear and axial
+//! (1966), for κ of the solid circle; docs/model.md §5 \[classical\]. The shear and axial
 //! switches are \[our choice\]; both default off, matching the paper's bending-only beams.
 
 use super::error::{BeamBuildError, positive};

@@ -3,7 +3,7 @@
 //! Model: the surface distance between vertices is approximated by the shortest path along
 //! mesh edges, edge weight = Euclidean edge length \[m\]. It overestimates the true geodesic by
 //! a bounded factor (≈ 1.0-1.08 on a regular triangulation, depending on direction) and
-//! respects holes, which is what the interpolation needs \[our choice, beam-skeleton.md §3.0\].
+//! respects holes, which is what the interpolation needs \[our choice, docs/model.md §3.0\].
 //!
 //! ```text
 //! d(v0) = d0 (seed offset, e.g. |x_v0 - P|);  d(w) = min_{v ~ w} d(v) + |x_v - x_w|

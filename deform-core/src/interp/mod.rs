@@ -1,5 +1,5 @@
 //! Surface interpolation: from anchor displacements and contact dents to every vertex
-//! (beam-skeleton.md §3.9).
+//! (docs/model.md §3.9).
 //!
 //! Model. Sourced [L&X via paper]: the interpolation is linear in the anchor deformations and
 //! follows a logarithmic function of the distance near each contact region. Scheme [our

@@ -1,6 +1,6 @@
 //! Parametric generators for the paper's three objects and a convex solid.
 //!
-//! Geometry from beam-skeleton.md §6 "Proposed scene geometry" [our choice; the triangle
+//! Geometry from docs/model.md §6 "Proposed scene geometry" [our choice; the triangle
 //! counts are the paper's Table I]. Every generator puts the *bottom centre* of the object at
 //! the origin with z up (the paper fixes the bottom centre and puts the world frame there
 //! \[paper\]), winds every triangle counter-clockwise seen from outside, and tags each vertex's
@@ -27,7 +27,7 @@
 //!
 //! Tags:
 //! - shell: outer dome `Outer`, inner dome `Hole`; support = the rim (both z = 0 rings; a
-//!   dome's "bottom centre" is empty, beam-skeleton.md Q9).
+//!   dome's "bottom centre" is empty, docs/model.md §7 Q9).
 //! - ring: a torus has no separate hole surface; the half of the tube facing the torus axis
 //!   (`cos v < 0`, v the tube angle measured from the direction away from the axis) is `Hole`,
 //!   the rest (including the top and bottom lines `cos v = 0`) `Outer`. Support: vertices
@@ -92,7 +92,7 @@ fn quad(tris: &mut Vec<[u32; 3]>, a: u32, b: u32, c: u32, d: u32) {
 /// Parameters of [`half_ellipse_shell`]. `Default` = the paper's S1 object (5428 triangles).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HalfShellParameters {
-    /// Outer horizontal semi-axis \[m\]. Default 0.130 (beam-skeleton.md §6).
+    /// Outer horizontal semi-axis \[m\]. Default 0.130 (docs/model.md §6).
     pub outer_semi_axis_xy: Real,
     /// Outer vertical semi-axis (height) \[m\]. Default 0.100.
     pub outer_semi_axis_z: Real,

@@ -3,7 +3,7 @@
 //!
 //! Model (discrete differential geometry, Meyer, Desbrun, Schröder & Barr, "Discrete
 //! differential-geometry operators for triangulated 2-manifolds", 2003, eq. 8 with the
-//! mixed Voronoi area) [our choice of estimator; beam-skeleton.md §3.0 asks for "any standard"]:
+//! mixed Voronoi area) [our choice of estimator; docs/model.md §3.0 asks for "any standard"]:
 //!
 //! ```text
 //! area-weighted normal   n_i = normalize( sum_{t ∋ i} (x1 - x0) x (x2 - x0) )

@@ -1,5 +1,5 @@
 //! Elastic objects: a validated rest mesh plus everything precomputed on it once
-//! (beam-skeleton.md §3.0).
+//! (docs/model.md §3.0).
 //!
 //! Model: an [`ElasticObject`] is a closed, manifold, outward-wound [`TriMesh`] whose
 //! vertices are tagged [`SurfaceKind::Outer`] or [`SurfaceKind::Hole`] and flagged as
@@ -21,7 +21,7 @@
 //! outer and hole halves meet, so the nearest outer point of a hole vertex is a few
 //! millimetres away, not a tube diameter; along the inward normal the chord through the
 //! material is the wall (20 mm for the paper's ring, 10 mm for the shell and the holed
-//! cylinder) [our choice; beam-skeleton.md §3.0 words it as distance to the outer surface,
+//! cylinder) [our choice; docs/model.md §3.0 words it as distance to the outer surface,
 //! which coincides for the shell and the cylinder].
 //!
 //! Units: metres. Frames: the generators put the bottom centre at the origin, z up.

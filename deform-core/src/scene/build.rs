@@ -144,7 +144,7 @@ impl Scene {
             }
             (None, ObjectSpec::Ring { .. }) => {
                 // A revolved section: fans in the ring's plane (xz; the generator's torus
-                // axis is y), evenly over the full turn (beam-skeleton.md §3.4 step 2).
+                // axis is y), evenly over the full turn (docs/model.md §3.4 step 2).
                 let fan = |count: u32, start: Real| DirectionSet::Fan {
                     a: UnitVec3::new_unchecked(Vec3::x()),
                     b: UnitVec3::new_unchecked(Vec3::z()),

@@ -37,7 +37,7 @@ pub struct Scene {
 }
 
 /// Which object, with its dimensions \[m\]. Absent dimensions take the paper's values
-/// (beam-skeleton.md §6).
+/// (docs/model.md §6).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum ObjectSpec {
@@ -502,7 +502,7 @@ impl Default for RateSpec {
     }
 }
 
-/// How an anchor moves once its beam force is known (beam-skeleton.md §3.7).
+/// How an anchor moves once its beam force is known (docs/model.md §3.7).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum AnchorMotion {

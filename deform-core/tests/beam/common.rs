@@ -11,7 +11,7 @@ pub const ARMS: [TangentialArm; 3] = [
     TangentialArm::Outer,
 ];
 
-/// The paper's rubber (curved-beam.md FEM check): E = 3e6 Pa, μ = 0.47, plane stress.
+/// The paper's rubber (docs/model.md §4.6): E = 3e6 Pa, μ = 0.47, plane stress.
 pub fn rubber() -> Material {
     Material::new(3e6, 0.47, Plane::Stress).expect("valid material")
 }

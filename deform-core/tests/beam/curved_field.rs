@@ -1,5 +1,5 @@
 //! The exact field: equilibrium, traction-free faces, kinematics = Hooke, clamp conditions, end
-//! resultants, field-tip consistency, linearity (curved-beam.md (a), (b)). Derivatives are
+//! resultants, field-tip consistency, linearity (docs/model.md §4.1-4.2). Derivatives are
 //! central finite differences with steps chosen so truncation and rounding are both < 1e-7 of
 //! the scale used.
 
@@ -285,7 +285,7 @@ fn loads_superpose_linearly_in_tip_field_and_stress() {
 
 #[test]
 fn quarter_ring_radial_load_matches_the_classical_result_for_every_clamp() {
-    // curved-beam.md (b): at α = π/2, u = −π F1 (a²+b²)/(E N), independent of μ and clamp.
+    // docs/model.md §4.2: at α = π/2, u = −π F1 (a²+b²)/(E N), independent of μ and clamp.
     let (a, b): (f64, f64) = (0.05, 0.06);
     let n = a * a - b * b + (a * a + b * b) * (b / a).ln();
     let classical = -PI * (a * a + b * b) / (3e6 * n);

@@ -118,7 +118,7 @@ proptest! {
     }
 }
 
-/// Regression cases at the corners of the range (curved-beam.md (e)1 and (e)3): the thinnest
+/// Regression cases at the corners of the range (docs/model.md §4.5 items 1 and 3): the thinnest
 /// bar, the shortest arc, a nearly closed ring, a thick bar, near-incompressible plane strain.
 #[test]
 fn corner_cases_match_the_oracle() {
@@ -212,7 +212,7 @@ fn worst_case_error_over_a_deterministic_sample() {
     }
 }
 
-/// Nearly flat bars at fixed arc length L = 1 m, h = 0.1 m (curved-beam.md (e)3): R up to
+/// Nearly flat bars at fixed arc length L = 1 m, h = 0.1 m (docs/model.md §4.5 item 3): R up to
 /// 1e10 m (α = 1e-10, z = 5e-12). The textbook form then cancels beyond 256 bits, so the
 /// oracle runs at 1024 bits. Every column, including the tangential one with an arm, keeps
 /// full precision (measured ≤ 4e-16 norm-wise).

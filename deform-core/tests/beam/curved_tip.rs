@@ -1,4 +1,4 @@
-//! Tip compliance: classical limits, the reference tables of curved-beam.md (d), (e)3 and the
+//! Tip compliance: classical limits, the reference tables of docs/model.md §4.3, §4.5 item 3 and the
 //! FEM table, curved vs straight, reciprocity, definiteness, plane strain, singular spans.
 
 use super::common::{ARMS, CLAMPS, curved, curved_rh, rel, rubber};
@@ -29,7 +29,7 @@ fn couple(beam: &CurvedBeam) -> (f64, f64) {
 
 #[test]
 fn quarter_circle_exact_over_thin_matches_the_printed_ratio_table() {
-    // curved-beam.md (d): exact/EB − 1 for a quarter circle under a radial load.
+    // docs/model.md §4.3: exact/EB − 1 for a quarter circle under a radial load.
     let table = [
         (0.5, 3.55e-2, 3),
         (0.2, 5.95e-3, 3),
@@ -72,7 +72,7 @@ fn ratios(h_over_r: f64, span: f64) -> [f64; 6] {
 
 #[test]
 fn exact_over_thin_ratios_match_the_printed_table() {
-    // curved-beam.md (d), second table, every row; decimals as printed.
+    // docs/model.md §4.3, second table, every row; decimals as printed.
     let rows: [(f64, f64, [f64; 6], i32); 6] = [
         (
             0.2,
@@ -121,7 +121,7 @@ fn exact_over_thin_ratios_match_the_printed_table() {
 
 #[test]
 fn exact_minus_thin_shrinks_like_width_over_radius_squared() {
-    // Halving h/R divides every deviation by ≈ 4 (curved-beam.md (d): "tends to 1 like (h/R)²").
+    // Halving h/R divides every deviation by ≈ 4 (docs/model.md §4.3: "tends to 1 like (h/R)²").
     for span in [FRAC_PI_6, FRAC_PI_2, 2.5] {
         let coarse = ratios(0.02, span);
         let fine = ratios(0.01, span);
@@ -135,7 +135,7 @@ fn exact_minus_thin_shrinks_like_width_over_radius_squared() {
     }
 }
 
-/// curved-beam.md (e)3: L = 1, h = 0.1, F1 = 1, E = 3e6, μ = 0.47, tip u at radius R.
+/// docs/model.md §4.5 item 3: L = 1, h = 0.1, F1 = 1, E = 3e6, μ = 0.47, tip u at radius R.
 fn straight_limit_u(r: f64, clamp: Clamp) -> f64 {
     let beam = curved_rh(r, 0.1, 1.0 / r, clamp, Outer, Exact);
     beam.tip_displacement(&EndLoad {
@@ -245,7 +245,7 @@ fn curved_bar_tends_to_the_straight_beam_with_shear() {
 /// One FEM table row: (span, t, load 1|2, u_cf, v_cf, u_fem, v_fem, Δ% radial, axial, mean).
 type FemRow = (f64, f64, u8, f64, f64, f64, f64, f64, f64, f64);
 
-/// curved-beam.md FEM table, every row.
+/// docs/model.md §4.6, every row.
 const FEM: [FemRow; 24] = [
     (
         FRAC_PI_6, 0.05, 1, -1.5744e-3, -3.1352e-4, -1.5662e-3, -3.1113e-4, 0.53, 0.31, 0.11,
@@ -443,7 +443,7 @@ fn thin_conjugate_compliance_at_the_centroid_is_exactly_symmetric() {
 
 #[test]
 fn exact_conjugate_compliance_at_the_centroid_is_nearly_symmetric() {
-    // curved-beam.md (e)6: with F2 at r0, |C12 − C21|/sqrt|C11 C22| ≤ 3.7 % for t ≤ 0.5.
+    // docs/model.md §4.5 item 6: with F2 at r0, |C12 − C21|/sqrt|C11 C22| ≤ 3.7 % for t ≤ 0.5.
     // Measured on this grid (205 spans): 3.68 % (t = 0.5), 2.03 % (0.2), 1.18 % (0.1),
     // 0.141 % (0.01): roughly linear in t.
     let a = 1.0;
@@ -526,7 +526,7 @@ proptest::proptest! {
 
 #[test]
 fn tip_map_with_the_force_through_the_centre_is_singular_near_the_reference_span() {
-    // curved-beam.md (e)6: α* = 8.67° for t = 0.2 with the paper's field (arm through O).
+    // docs/model.md §4.5 item 6: α* = 8.67° for t = 0.2 with the paper's field (arm through O).
     let det = |deg: f64| {
         curved(1.0, 1.2, deg.to_radians(), Clamp::Radial, Centre, Exact)
             .end_compliance()

@@ -1,5 +1,5 @@
-//! A 256-bit evaluation of the TEXTBOOK curved-beam tip formulas (curved-beam.md (b), "Tip
-//! displacement at (r0, θ = 0)", the clamp rotation δω, and (d) for the thin beam), used as the
+//! A 256-bit evaluation of the TEXTBOOK curved-beam tip formulas (docs/model.md §4.2, "Tip
+//! displacement at (r0, θ = 0)", the clamp rotation δω, and §4.3 for the thin beam), used as the
 //! oracle for the f64 cancellation-free forms. The textbook forms are exact but ill-conditioned;
 //! at 256 bits (≈ 77 digits) the worst cancellation met in the tested range (N at z = 1e-7
 //! loses ≈ 21 digits, α − sin α terms at α = 1e-4 lose ≈ 16) still leaves > 40 digits.
@@ -153,7 +153,7 @@ fn finish(inp: &Input, col1: (B, B), col2: (B, B), colm: (B, B), rho: B) -> Tip 
     }
 }
 
-/// The textbook exact tip (curved-beam.md (b)).
+/// The textbook exact tip (docs/model.md §4.2).
 pub fn exact(inp: &Input) -> Tip {
     let (e, mu) = effective(inp);
     let r0 = B::f(inp.mid_radius);
@@ -218,7 +218,7 @@ pub fn exact(inp: &Input) -> Tip {
     finish(inp, (u1, v1), (u2, v2), (um, vm), rho)
 }
 
-/// The textbook thin (Castigliano) tip (curved-beam.md (d), beam-skeleton.md §4.3).
+/// The textbook thin (Castigliano) tip (docs/model.md §4.3).
 pub fn thin(inp: &Input) -> Tip {
     let (e, _) = effective(inp);
     let r0 = B::f(inp.mid_radius);

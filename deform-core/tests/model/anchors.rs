@@ -1,4 +1,4 @@
-//! Anchor selection tests (beam-skeleton.md §3.4; 5 + 5 half-shell anchors from the paper's
+//! Anchor selection tests (docs/model.md §3.4; 5 + 5 half-shell anchors from the paper's
 //! Figs. 5 and 8).
 
 use deform_core::anchors::{

@@ -1,4 +1,4 @@
-//! Contact detection and region-tracking tests on the paper's ring (beam-skeleton.md §3.1-3.2).
+//! Contact detection and region-tracking tests on the paper's ring (docs/model.md §3.1-3.2).
 //!
 //! Reference values: the ring is the default torus (major radius 60 mm, tube radius 10 mm,
 //! standing in the xz plane on the origin), so its top is (0, 0, 0.140) with outward normal +z.

@@ -62,7 +62,7 @@ fn duffing_fit_stays_within_four_percent_of_hertz_on_the_working_range() {
         .map(|i| depth * i as f64 / 1000.0)
         .map(|d| (law.magnitude(d) - c * d.powf(1.5)).abs() / f_d)
         .fold(0.0, f64::max);
-    // beam-skeleton.md §3.3 quotes 3.9 %.
+    // docs/model.md §3.3 quotes 3.9 %.
     assert!(worst < 0.040, "worst relative error {worst}");
     assert!(
         worst > 0.030,
@@ -83,7 +83,7 @@ fn linear_law_is_the_six_sevenths_fit() {
 
 #[test]
 fn paper_example_gives_about_twenty_newtons_at_one_and_a_half_millimetres() {
-    // beam-skeleton.md §3.3: E* = 3.85 MPa, 5 mm sphere on a 50 mm radius surface.
+    // docs/model.md §3.3: E* = 3.85 MPa, 5 mm sphere on a 50 mm radius surface.
     let hc = HertzCalibration {
         effective_modulus: 3.85e6,
         object_curvature: 1.0 / 0.05,

@@ -1,4 +1,4 @@
-//! Surface-interpolation tests (beam-skeleton.md §3.9): partition of unity, exactness at
+//! Surface-interpolation tests (docs/model.md §3.9): partition of unity, exactness at
 //! anchors, linearity, support, the contact falloff, and input hygiene.
 
 use std::sync::OnceLock;

@@ -1,6 +1,6 @@
 //! Mesh, generator, geometry-query and file tests.
 //!
-//! Reference values: Table I triangle counts (Cui, Xiao & Song; beam-skeleton.md §6); analytic
+//! Reference values: Table I triangle counts (Cui, Xiao & Song; docs/model.md §6); analytic
 //! volumes and curvatures of the generating surfaces (sphere `H = 1/R`; torus
 //! `H = (R + 2 r cos v) / (2 r (R + r cos v))`; ellipsoid of revolution at its pole
 //! `H = c / a^2`; cylinder wall `H = 1/(2r)`), all classical differential geometry.

@@ -1,10 +1,10 @@
-//! Beam-skeleton model tests through the public API (issue 3 items 4-8 and 10).
+//! Beam-skeleton model tests through the public API (docs/model.md §3).
 //!
 //! Reference values: the paper's objects from `mesh::generators` with their defaults (ring:
 //! torus R = 60 mm, r = 10 mm standing on the origin in the xz plane, top at z = 140 mm;
 //! half shell 130 x 130 x 100 mm, wall 10 mm; holed cylinder r = 30/40 mm, h = 100 mm;
 //! ellipsoid 60 x 60 x 40 mm). The expected behaviours are the paper's (Fig. 8: anchor forces
-//! start at zero and grow while pressing, nearer anchors carry more), beam-skeleton.md §6
+//! start at zero and grow while pressing, nearer anchors carry more), docs/model.md §6
 //! acceptance checks 1-3 and 5, and exact identities of the model (sum of beam forces = F,
 //! linearity at fixed P, mirror symmetry).
 

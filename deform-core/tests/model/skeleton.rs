@@ -1,4 +1,4 @@
-//! Force distribution and anchor-rule tests (pure 3x3 algebra, beam-skeleton.md §3.6-3.7).
+//! Force distribution and anchor-rule tests (pure 3x3 algebra, docs/model.md §3.6-3.7).
 //!
 //! Reference values: the pseudo-inverse identities `K K+ K = K`, `K+ K K+ = K+` (Penrose
 //! conditions), and hand-computed springs in parallel (forces proportional to stiffness).

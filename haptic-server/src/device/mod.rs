@@ -11,7 +11,7 @@
 //!             maps them into the world with its world_T_device transform
 //! ```
 //!
-//! Errors come in two tiers (STYLE.md §4): setup errors ([`DeviceOpenError`],
+//! Errors come in two tiers (docs/runtime.md §4): setup errors ([`DeviceOpenError`],
 //! [`DeviceCalibrateError`]) may own strings; the in-loop [`DeviceFault`] is `Copy` and never
 //! allocates.
 use crate::math::{Iso3, Point3, Real, Vec3};
@@ -242,7 +242,7 @@ pub enum DeviceCalibrateError {
     Vendor(u32),
 }
 
-/// One trait for every haptic device (STYLE.md §6).
+/// One trait for every haptic device (docs/runtime.md §5).
 ///
 /// Only [`ForceLimiter`] calls [`write`](HapticDevice::write) in the server: every force the
 /// user feels goes through its clamp, NaN rejection and ramps.

@@ -1,4 +1,4 @@
-//! Time, injected (STYLE.md §5.4): the servo loop asks a [`Clock`] for the time and to sleep
+//! Time, injected (docs/runtime.md §3): the servo loop asks a [`Clock`] for the time and to sleep
 //! to an absolute deadline, so tests run deterministically on a [`MockClock`].
 //!
 //! ```text

@@ -103,7 +103,7 @@ pub fn apply(req: &RtRequest) -> RtGranted {
         }
     } else {
         // Under CFS a 50 us default timer slack doubles the median lateness; 1 ns is the
-        // smallest allowed (iceoryx2-and-deps.md §5).
+        // smallest allowed (docs/runtime.md §2.1).
         sys::set_timer_slack_ns(1);
     }
     g

@@ -1,11 +1,11 @@
-//! The servo tick (DESIGN.md, The servo tick): one call does
+//! The servo tick (docs/runtime.md §2): one call does
 //!
 //! ```text
 //! read device -> tool pose (world) -> stage: contact, force, skeleton, anchors
 //!   -> limit -> write device (once) -> publish anchors + device -> count
 //! ```
 //!
-//! Lifecycle (STYLE.md §5.1): `Servo::new(config, ...)` sizes every buffer; `start` opens,
+//! Lifecycle (docs/runtime.md §3): `Servo::new(config, ...)` sizes every buffer; `start` opens,
 //! calibrates and enables the device; `tick` runs allocation-free, lock-free and log-free;
 //! `begin_stop` ramps the force to zero; `stop` releases the device.
 //!
@@ -19,7 +19,7 @@
 //! (the object's frame). Forces are computed in the world and rotated back for the device.
 //! Wire frames carry world-frame values.
 //!
-//! Faults (STYLE.md §4): a fault in reading (not open, NaN, out of workspace) or a fatal stage
+//! Faults (docs/runtime.md §4): a fault in reading (not open, NaN, out of workspace) or a fatal stage
 //! fault ramps the force to zero through the limiter and is counted; the tick carries on and
 //! the force ramps back in once the fault clears. Nothing non-finite reaches the device or
 //! the wire.

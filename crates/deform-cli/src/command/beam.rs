@@ -161,7 +161,7 @@ fn flag(e: BeamBuildError) -> String {
     format!("--{e}")
 }
 
-/// Range-of-validity notes (curved-beam.md, checklist): short thick bars and displacements
+/// Range-of-validity notes (docs/model.md §4.7): short thick bars and displacements
 /// comparable to the width are outside what the closed form is accurate for.
 fn warnings(beam: &CurvedBeam, displacement: f64) -> Vec<String> {
     let mut w = Vec::new();
