@@ -1,4 +1,4 @@
-//! Force distribution over the beams of one skeleton (beam-skeleton.md §3.6) and the anchor
+//! Force distribution over the beams of one skeleton (docs/model.md §3.6) and the anchor
 //! displacement rules (§3.7).
 //!
 //! # Model
@@ -43,7 +43,7 @@
 //!
 //! # Reference
 //!
-//! beam-skeleton.md §3.6 and §3.7; Ben-Israel & Greville, *Generalized Inverses* (pseudo-inverse).
+//! docs/model.md §3.6 and §3.7; Ben-Israel & Greville, *Generalized Inverses* (pseudo-inverse).
 
 use crate::math::{Mat3, Real, Vec3};
 
