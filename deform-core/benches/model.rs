@@ -10,7 +10,8 @@ use deform_core::anchors::{AnchorParameters, AnchorSet};
 use deform_core::contact::{Probe, ToolState};
 use deform_core::math::{Iso3, Point3, UnitVec3};
 use deform_core::mesh::{ElasticObject, generators};
-use deform_core::model::{BeamSkeletonModel, ModelParameters, StepOutput};
+use deform_core::model::{BeamSkeletonModel, ModelParameters};
+use deform_core::physics::TickOutput;
 use deform_core::skeleton::{Skeleton, SkeletonBuilder, SkeletonInput};
 use divan::{Bencher, black_box};
 
@@ -85,7 +86,7 @@ fn step_with_one_region_held<const N: usize>(bencher: Bencher, name: &str) {
     let (p, n) = (object.positions()[v], object.normals()[v].into_inner());
     let mut model = BeamSkeletonModel::with_anchors(object, anchors, &ModelParameters::default())
         .expect("model");
-    let mut out = StepOutput::new(&model, 1);
+    let mut out = TickOutput::for_physics(&model, 1);
     let radius = 0.008;
     let c = p + n * (radius - 1.5e-3);
     let tool = ToolState {

@@ -36,10 +36,7 @@ fn configuration(step: usize) -> Scene {
         |s| s.effects.contact_damping = true,
         |s| s.effects.friction = true,
         |s| s.effects.torque = true,
-        |s| {
-            s.effects.anchor_release = true;
-            s.model.anchor_motion = AnchorMotion::ReleasedEnd;
-        },
+        |s| s.model.anchor_motion = AnchorMotion::ReleasedEnd,
     ];
     for f in &steps[..=step] {
         f(&mut s);
@@ -55,7 +52,7 @@ const NAMES: [&str; 8] = [
     "4 + contact_damping",
     "5 + friction",
     "6 + torque",
-    "7 + anchor_release",
+    "7 + anchor_motion = released_end",
 ];
 
 fn pressed(scene: &Scene) -> HeadlessRun {

@@ -17,7 +17,8 @@ use deform_core::anchors::AnchorParameters;
 use deform_core::contact::{Probe, ToolState};
 use deform_core::math::{Iso3, Real, Vec3};
 use deform_core::mesh::{ElasticObject, generators};
-use deform_core::model::{AnchorChoice, BeamSkeletonModel, ModelParameters, StepOutput};
+use deform_core::model::{AnchorChoice, BeamSkeletonModel, ModelParameters};
+use deform_core::physics::TickOutput;
 
 const USAGE: &str =
     "usage: press-ring [--object shell|ring|cylinder|ellipsoid] [--steps N] [--max-depth METRES]";
@@ -124,7 +125,7 @@ fn run() -> Result<(), String> {
         .max_depth
         .unwrap_or(model.depth_range().min(0.5 * radius));
     let mut model = model;
-    let mut out = StepOutput::new(&model, 1);
+    let mut out = TickOutput::for_physics(&model, 1);
     let mut header = String::from("depth_m,force_n");
     for k in 0..order.len() {
         header.push_str(&format!(",anchor{k}_n"));

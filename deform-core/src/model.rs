@@ -62,9 +62,10 @@ use crate::force::{
 use crate::interp::{InterpBuildError, InterpParameters, SurfaceInterpolator};
 use crate::math::{Point3, Real, UnitVec3, Vec3};
 use crate::mesh::ElasticObject;
+use crate::physics::{Physics, TickOutput};
 use crate::skeleton::{
-    AnchorRule, Distribution, Skeleton, SkeletonBuildError, SkeletonBuilder, SkeletonInput,
-    SkeletonParameters,
+    AnchorRule, BeamKind, Distribution, Skeleton, SkeletonBuildError, SkeletonBuilder,
+    SkeletonInput, SkeletonParameters,
 };
 
 /// Which anchors the model uses.
@@ -227,12 +228,12 @@ pub struct StepFaults {
     pub non_finite_output: bool,
     /// More contact regions than `max_contacts`: the excess was dropped.
     pub contacts_exceeded: bool,
-    /// More tools than `max_tools` (or than `StepOutput` holds): the excess was ignored.
+    /// More tools than `max_tools` (or than the `TickOutput` holds): the excess was ignored.
     pub tools_exceeded: bool,
     /// A region's skeleton could not be built (no admissible anchor, contact off the surface):
     /// its force is rendered but it moves no anchor.
     pub skeleton_failed: bool,
-    /// A `StepOutput` sized for another model was passed: nothing was written.
+    /// A `TickOutput` sized for another model was passed: nothing was written.
     pub output_mismatch: bool,
 }
 
@@ -278,42 +279,22 @@ impl RegionReport {
     /// `-d n_c` \[m\] at P with radius `a_c`.
     #[must_use]
     pub fn influence(&self) -> crate::interp::ContactInfluence {
-        crate::interp::ContactInfluence {
-            point: self.point,
-            displacement: -self.normal.into_inner() * self.depth,
-            radius: self.radius,
-        }
+        crate::interp::ContactInfluence::dent(
+            self.point,
+            self.normal.into_inner(),
+            self.depth,
+            self.radius,
+        )
     }
 }
 
-/// The output of one step, allocated once by [`StepOutput::new`] and rewritten every step.
-#[derive(Debug, Clone)]
-pub struct StepOutput {
-    /// Force ON each tool \[N\] (what the user feels), one per tool.
-    pub tool_forces: Vec<Vec3>,
-    /// Total displacement of each anchor \[m\].
-    pub anchor_displacements: Vec<Vec3>,
-    /// Beam force at each anchor, summed over regions \[N\].
-    pub anchor_forces: Vec<Vec3>,
-    /// Active regions in formation order (cleared and refilled within capacity).
-    pub regions: Vec<RegionReport>,
-    /// Fault flags of the step.
-    pub faults: StepFaults,
-}
-
-impl StepOutput {
-    /// Output buffers for `model` and `n_tools` tools.
-    #[must_use]
-    pub fn new(model: &BeamSkeletonModel, n_tools: usize) -> Self {
-        let n = model.anchors.len();
-        Self {
-            tool_forces: vec![Vec3::zeros(); n_tools],
-            anchor_displacements: vec![Vec3::zeros(); n],
-            anchor_forces: vec![Vec3::zeros(); n],
-            regions: Vec::with_capacity(model.params.max_contacts),
-            faults: StepFaults::default(),
-        }
-    }
+/// How many beams of each kind the model has built (counted at each skeleton (re)build).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct BeamsBuilt {
+    /// Straight beams.
+    pub straight: u64,
+    /// Circular beams.
+    pub circular: u64,
 }
 
 #[derive(Debug, Clone)]
@@ -335,11 +316,12 @@ struct RegionState {
 /// use deform_core::contact::{Probe, ToolState};
 /// use deform_core::math::{Iso3, Vec3};
 /// use deform_core::mesh::generators;
-/// use deform_core::model::{BeamSkeletonModel, ModelParameters, StepOutput};
+/// use deform_core::model::{BeamSkeletonModel, ModelParameters};
+/// use deform_core::physics::TickOutput;
 ///
 /// let ring = generators::ring(&Default::default()).unwrap(); // top at z = 0.140 m
 /// let mut model = BeamSkeletonModel::new(ring, &ModelParameters::default()).unwrap();
-/// let mut out = StepOutput::new(&model, 1);
+/// let mut out = TickOutput::for_physics(&model, 1);
 /// let tool = ToolState {
 ///     world_t_tool: Iso3::translation(0.0, 0.0, 0.140 + 0.010 - 0.002),
 ///     probe: Probe::Sphere { radius: 0.010 },
@@ -377,6 +359,7 @@ pub struct BeamSkeletonModel {
     forces: Vec<Vec3>,
     last_valid: Vec<Vec3>,
     last_valid_forces: Vec<Vec3>,
+    beams_built: BeamsBuilt,
 }
 
 impl BeamSkeletonModel {
@@ -472,6 +455,7 @@ impl BeamSkeletonModel {
             forces: vec![Vec3::zeros(); n],
             last_valid: vec![Vec3::zeros(); n],
             last_valid_forces: vec![Vec3::zeros(); n],
+            beams_built: BeamsBuilt::default(),
         })
     }
 
@@ -519,6 +503,12 @@ impl BeamSkeletonModel {
             .map(|r| self.slots[r.slot as usize].law)
     }
 
+    /// Beams built so far, by kind (counted at each skeleton (re)build).
+    #[must_use]
+    pub fn beams_built(&self) -> BeamsBuilt {
+        self.beams_built
+    }
+
     /// Forgets every contact region and zeroes the held state.
     pub fn reset(&mut self) {
         self.tracker.clear();
@@ -530,7 +520,7 @@ impl BeamSkeletonModel {
 
     /// One haptic tick (module docs). Allocation-free, infallible, never writes a non-finite
     /// number into `out`.
-    pub fn step(&mut self, tools: &[ToolState], out: &mut StepOutput) {
+    pub fn step(&mut self, tools: &[ToolState], out: &mut TickOutput) {
         let n = self.anchors.len();
         out.faults = StepFaults::default();
         out.regions.clear();
@@ -540,6 +530,7 @@ impl BeamSkeletonModel {
             return;
         }
         out.tool_forces.iter_mut().for_each(|f| *f = Vec3::zeros());
+        out.tool_torques.iter_mut().for_each(|t| *t = Vec3::zeros());
         let usable = tools
             .len()
             .min(self.params.max_tools)
@@ -606,6 +597,13 @@ impl BeamSkeletonModel {
                     &input,
                     &mut slot.skeleton,
                 );
+                for b in slot.skeleton.beams() {
+                    match b.kind {
+                        BeamKind::Straight => self.beams_built.straight += 1,
+                        BeamKind::Circular => self.beams_built.circular += 1,
+                        BeamKind::None => {}
+                    }
+                }
                 rebuilt = true;
             }
             if !slot.skeleton.is_valid() {
@@ -675,6 +673,21 @@ impl BeamSkeletonModel {
         }
         out.anchor_displacements.copy_from_slice(&self.last_valid);
         out.anchor_forces.copy_from_slice(&self.last_valid_forces);
+    }
+}
+
+impl Physics for BeamSkeletonModel {
+    fn anchor_count(&self) -> usize {
+        self.anchors.len()
+    }
+    fn max_regions(&self) -> usize {
+        self.params.max_contacts
+    }
+    fn max_tools(&self) -> usize {
+        self.params.max_tools
+    }
+    fn step(&mut self, tools: &[ToolState], out: &mut TickOutput) {
+        BeamSkeletonModel::step(self, tools, out);
     }
 }
 

@@ -2,13 +2,14 @@
 //!
 //! "Simulate only the effects a scene calls for": a stage that the scene does not list is not
 //! in the pipeline at all - it is neither computed and thrown away nor branched over on each
-//! tick. The tick runs the stages of one `Vec<Box<dyn ForceStage>>` that holds exactly the
-//! enabled force effects, after the beam-skeleton model itself.
+//! tick. [`ServoPipeline`] is the scene's [`Physics`]: it runs the model, then the effects of one
+//! `Vec<Box<dyn ForceEffect>>` that holds exactly the enabled force effects.
 //!
 //! ```text
 //! servo tick  = model.step                 contact -> force law -> skeleton -> anchors
 //!                                          (contact_force law, straight_beams, circular_beams,
-//!                                           tangential_load, anchor_release and multi_contact
+//!                                           tangential_load and multi_contact; [model]
+//!                                           anchor_motion
 //!                                           are fixed in the model's parameters at load: they
 //!                                           decide what is BUILT, not a per-tick branch)
 //!             + [contact_damping]          F_t += -c (v_t . n_k) n_k    per touching region k
@@ -25,32 +26,26 @@
 //! no chatter [our choice; friction is not in the paper (docs/model.md §7 Q10)].
 //!
 //! Every stage counts its invocations ([`ServoPipeline::stage_counts`]); a test proves that
-//! disabled effects are never invoked.
+//! disabled effects are never invoked. The model's own optional work (straight and circular
+//! beams, the tangential load, the released-end rule, multi-contact) is counted by the model
+//! ([`BeamSkeletonModel::beams_built`]).
 use crate::contact::ToolState;
 use crate::math::{Real, Vec3};
-use crate::model::{BeamSkeletonModel, StepOutput};
+use crate::model::BeamSkeletonModel;
+use crate::physics::{Physics, TickOutput};
 use crate::scene::EffectSpec;
-use crate::skeleton::BeamKind;
 
 /// Smoothing speed of the friction law \[m/s\].
 const FRICTION_SMOOTHING_SPEED: Real = 1.0e-3;
 
-/// What a force stage sees and may change.
-pub struct ForceContext<'a> {
-    /// The tools of this tick.
-    pub tools: &'a [ToolState],
-    /// The model's output of this tick (regions, forces); stages add to `tool_forces`.
-    pub out: &'a mut StepOutput,
-    /// Torque ON each tool about its centre \[N m\] (zero unless the torque effect is on).
-    pub tool_torques: &'a mut [Vec3],
-}
-
-/// One optional effect of the servo tick.
-pub trait ForceStage: Send {
+/// One optional force effect of the servo tick: it reads the model's output of this tick and
+/// adds to the tool forces or torques.
+pub trait ForceEffect: Send {
     /// The effect's name, as the scene file spells it.
     fn name(&self) -> &'static str;
-    /// Applies the effect. Must not allocate, lock or log.
-    fn apply(&mut self, cx: &mut ForceContext<'_>);
+    /// Applies the effect to `out` (the model's output of this tick). Must not allocate, lock
+    /// or log.
+    fn apply(&mut self, tools: &[ToolState], out: &mut TickOutput);
 }
 
 /// Viscous contact damping along each region's normal.
@@ -59,14 +54,14 @@ struct ContactDamping {
     coefficient: Real,
 }
 
-impl ForceStage for ContactDamping {
+impl ForceEffect for ContactDamping {
     fn name(&self) -> &'static str {
         "contact_damping"
     }
-    fn apply(&mut self, cx: &mut ForceContext<'_>) {
-        for r in &cx.out.regions {
+    fn apply(&mut self, tools: &[ToolState], out: &mut TickOutput) {
+        for r in &out.regions {
             let t = r.tool as usize;
-            let (Some(tool), Some(f)) = (cx.tools.get(t), cx.out.tool_forces.get_mut(t)) else {
+            let (Some(tool), Some(f)) = (tools.get(t), out.tool_forces.get_mut(t)) else {
                 continue;
             };
             let vn = tool.velocity.dot(&r.normal);
@@ -83,14 +78,14 @@ struct Friction {
     coefficient: Real,
 }
 
-impl ForceStage for Friction {
+impl ForceEffect for Friction {
     fn name(&self) -> &'static str {
         "friction"
     }
-    fn apply(&mut self, cx: &mut ForceContext<'_>) {
-        for r in &cx.out.regions {
+    fn apply(&mut self, tools: &[ToolState], out: &mut TickOutput) {
+        for r in &out.regions {
             let t = r.tool as usize;
-            let (Some(tool), Some(f)) = (cx.tools.get(t), cx.out.tool_forces.get_mut(t)) else {
+            let (Some(tool), Some(f)) = (tools.get(t), out.tool_forces.get_mut(t)) else {
                 continue;
             };
             let n = r.normal.into_inner();
@@ -108,17 +103,17 @@ impl ForceStage for Friction {
 /// Torque on each tool about its centre from the region forces.
 struct Torque;
 
-impl ForceStage for Torque {
+impl ForceEffect for Torque {
     fn name(&self) -> &'static str {
         "torque"
     }
-    fn apply(&mut self, cx: &mut ForceContext<'_>) {
-        for tau in cx.tool_torques.iter_mut() {
+    fn apply(&mut self, tools: &[ToolState], out: &mut TickOutput) {
+        for tau in out.tool_torques.iter_mut() {
             *tau = Vec3::zeros();
         }
-        for r in &cx.out.regions {
+        for r in &out.regions {
             let t = r.tool as usize;
-            let (Some(tool), Some(tau)) = (cx.tools.get(t), cx.tool_torques.get_mut(t)) else {
+            let (Some(tool), Some(tau)) = (tools.get(t), out.tool_torques.get_mut(t)) else {
                 continue;
             };
             let arm = r.point.coords - tool.world_t_tool.translation.vector;
@@ -128,22 +123,21 @@ impl ForceStage for Torque {
     }
 }
 
-/// The servo tick's stages: the model, then exactly the enabled force effects.
-pub struct ServoPipeline {
-    model: BeamSkeletonModel,
-    stages: Vec<Box<dyn ForceStage>>,
+/// The servo tick's stages: the model, then exactly the enabled force effects. The scene's
+/// [`Physics`].
+pub struct ServoPipeline<M: Physics = BeamSkeletonModel> {
+    model: M,
+    effects: Vec<Box<dyn ForceEffect>>,
     model_calls: u64,
-    stage_calls: Vec<u64>,
-    beams_built: BeamsBuilt,
+    effect_calls: Vec<u64>,
 }
 
-/// How many beams of each kind the model has built (counted at each skeleton (re)build).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct BeamsBuilt {
-    /// Straight beams.
-    pub straight: u64,
-    /// Circular beams.
-    pub circular: u64,
+impl<M: Physics> core::fmt::Debug for ServoPipeline<M> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("ServoPipeline")
+            .field("stages", &self.stage_names())
+            .finish_non_exhaustive()
+    }
 }
 
 /// Coefficients of the optional force effects.
@@ -155,11 +149,11 @@ pub struct EffectCoefficients {
     pub friction: Real,
 }
 
-impl ServoPipeline {
-    /// Assembles the pipeline for `effects` around `model`. Only the enabled effects get a
-    /// stage.
-    pub fn new(model: BeamSkeletonModel, effects: &EffectSpec, k: EffectCoefficients) -> Self {
-        let mut stages: Vec<Box<dyn ForceStage>> = Vec::new();
+impl<M: Physics> ServoPipeline<M> {
+    /// Assembles the pipeline for `effects` around `model`. Only the enabled force effects get
+    /// a stage.
+    pub fn new(model: M, effects: &EffectSpec, k: EffectCoefficients) -> Self {
+        let mut stages: Vec<Box<dyn ForceEffect>> = Vec::new();
         if effects.contact_damping {
             stages.push(Box::new(ContactDamping {
                 coefficient: k.damping,
@@ -176,56 +170,16 @@ impl ServoPipeline {
         let n = stages.len();
         Self {
             model,
-            stages,
+            effects: stages,
             model_calls: 0,
-            stage_calls: vec![0; n],
-            beams_built: BeamsBuilt::default(),
-        }
-    }
-
-    /// One tick: the model, then each enabled stage. Allocation-free; non-finite results of a
-    /// stage zero that tool's force and torque (the model already contains its own faults).
-    pub fn tick(&mut self, tools: &[ToolState], out: &mut StepOutput, tool_torques: &mut [Vec3]) {
-        self.model.step(tools, out);
-        self.model_calls += 1;
-        for r in out.regions.iter().filter(|r| r.rebuilt) {
-            if let Some(sk) = self.model.skeleton_of(r.id) {
-                for b in sk.beams() {
-                    match b.kind {
-                        BeamKind::Straight => self.beams_built.straight += 1,
-                        BeamKind::Circular => self.beams_built.circular += 1,
-                        BeamKind::None => {}
-                    }
-                }
-            }
-        }
-        let mut cx = ForceContext {
-            tools,
-            out,
-            tool_torques,
-        };
-        for (stage, calls) in self.stages.iter_mut().zip(&mut self.stage_calls) {
-            stage.apply(&mut cx);
-            *calls += 1;
-        }
-        for (f, tau) in cx
-            .out
-            .tool_forces
-            .iter_mut()
-            .zip(cx.tool_torques.iter_mut())
-        {
-            if !(f.iter().all(|x| x.is_finite()) && tau.iter().all(|x| x.is_finite())) {
-                *f = Vec3::zeros();
-                *tau = Vec3::zeros();
-                cx.out.faults.non_finite_output = true;
-            }
+            effect_calls: vec![0; n],
         }
     }
 
     /// The names of the stages in tick order (the model first).
     pub fn stage_names(&self) -> Vec<&'static str> {
         std::iter::once("beam_skeleton_model")
-            .chain(self.stages.iter().map(|s| s.name()))
+            .chain(self.effects.iter().map(|s| s.name()))
             .collect()
     }
 
@@ -233,21 +187,48 @@ impl ServoPipeline {
     pub fn stage_counts(&self) -> Vec<(&'static str, u64)> {
         std::iter::once(("beam_skeleton_model", self.model_calls))
             .chain(
-                self.stages
+                self.effects
                     .iter()
-                    .zip(&self.stage_calls)
+                    .zip(&self.effect_calls)
                     .map(|(s, c)| (s.name(), *c)),
             )
             .collect()
     }
 
-    /// Beams built so far, by kind.
-    pub fn beams_built(&self) -> BeamsBuilt {
-        self.beams_built
+    /// The model.
+    pub fn model(&self) -> &M {
+        &self.model
+    }
+}
+
+impl<M: Physics> Physics for ServoPipeline<M> {
+    fn anchor_count(&self) -> usize {
+        self.model.anchor_count()
     }
 
-    /// The model.
-    pub fn model(&self) -> &BeamSkeletonModel {
-        &self.model
+    fn max_regions(&self) -> usize {
+        self.model.max_regions()
+    }
+
+    fn max_tools(&self) -> usize {
+        self.model.max_tools()
+    }
+
+    /// One tick: the model, then each enabled effect. Allocation-free; non-finite results of
+    /// an effect zero that tool's force and torque (the model already contains its own faults).
+    fn step(&mut self, tools: &[ToolState], out: &mut TickOutput) {
+        self.model.step(tools, out);
+        self.model_calls += 1;
+        for (effect, calls) in self.effects.iter_mut().zip(&mut self.effect_calls) {
+            effect.apply(tools, out);
+            *calls += 1;
+        }
+        for (f, tau) in out.tool_forces.iter_mut().zip(out.tool_torques.iter_mut()) {
+            if !(f.iter().all(|x| x.is_finite()) && tau.iter().all(|x| x.is_finite())) {
+                *f = Vec3::zeros();
+                *tau = Vec3::zeros();
+                out.faults.non_finite_output = true;
+            }
+        }
     }
 }

@@ -7,7 +7,8 @@
 use deform_core::contact::{Probe, ToolState};
 use deform_core::math::{Iso3, Vec3};
 use deform_core::mesh::generators;
-use deform_core::model::{BeamSkeletonModel, ModelParameters, StepOutput};
+use deform_core::model::{BeamSkeletonModel, ModelParameters};
+use deform_core::physics::TickOutput;
 
 #[path = "support/counting_alloc.rs"]
 mod counting_alloc;
@@ -36,7 +37,7 @@ fn tool_at(i: usize) -> ToolState {
 fn ten_thousand_steps_of_press_hold_release_allocate_nothing() {
     let ring = generators::ring(&Default::default()).unwrap();
     let mut model = BeamSkeletonModel::new(ring, &ModelParameters::default()).unwrap();
-    let mut out = StepOutput::new(&model, 2);
+    let mut out = TickOutput::for_physics(&model, 2);
     let far = ToolState {
         world_t_tool: Iso3::translation(0.0, 0.0, 1.0),
         ..tool_at(0)

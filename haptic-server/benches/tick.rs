@@ -1,6 +1,6 @@
 //! One full servo tick (read simulated device -> contact -> force -> skeleton -> anchors ->
 //! limit -> write -> hand-off of the frames) for the paper's three objects, and the same loop
-//! body without physics ("empty tick") for comparison.
+//! body without physics ("empty tick", `NoPhysics`) for comparison.
 //!
 //! Inputs are deterministic: the mock clock advances 1 ms per iteration, so the simulated
 //! PHANTOM plays its press-hold-release (1.5 s cycle) and iterations cycle through free
@@ -9,19 +9,19 @@
 //! Run: `cargo bench -p haptic-server --bench tick`
 use std::sync::Arc;
 
-use deform_core::contact::{Probe, ToolState};
+use deform_core::contact::Probe;
 use deform_core::mesh::ElasticObject;
 use deform_core::mesh::generators::{
     HalfShellParameters, HoledCylinderParameters, RingParameters, half_ellipse_shell,
     holed_cylinder, ring,
 };
-use deform_core::model::ModelParameters;
+use deform_core::model::{BeamSkeletonModel, ModelParameters};
+use deform_core::physics::NoPhysics;
 use haptic_server::device::{SimulatedDevice, SimulatedParameters};
 use haptic_server::ipc::{HandoffSink, frame_queue};
 use haptic_server::math::{Iso3, Vec3};
 use haptic_server::rt::stats::ServoStats;
 use haptic_server::rt::{MockClock, Servo, ServoConfig};
-use haptic_server::skeleton::{ForceStage, ModelStage, StageOutput};
 
 fn main() {
     divan::main();
@@ -52,31 +52,10 @@ fn scene(name: &str) -> (ElasticObject, Iso3) {
     }
 }
 
-/// A stage with the same shape but no physics: the loop body's own cost.
-struct EmptyStage {
-    anchors: usize,
-}
-
-impl ForceStage for EmptyStage {
-    fn anchor_count(&self) -> usize {
-        self.anchors
-    }
-    fn max_regions(&self) -> usize {
-        8
-    }
-    fn max_tools(&self) -> usize {
-        1
-    }
-    fn step(&mut self, _tools: &[ToolState], out: &mut StageOutput) {
-        out.faults = 0;
-        out.regions.clear();
-    }
-}
-
 #[divan::bench(args = ["ring", "shell", "cylinder"], sample_count = 30, sample_size = 100)]
 fn full_tick(bencher: divan::Bencher, name: &str) {
     let (object, world_t_device) = scene(name);
-    let stage = ModelStage::new(object, &ModelParameters::default(), 1).unwrap();
+    let model = BeamSkeletonModel::new(object, &ModelParameters::default()).unwrap();
     let device = SimulatedDevice::new(SimulatedParameters::default()).unwrap();
     let queue = frame_queue();
     let mut consumer = queue.acquire_consumer().unwrap();
@@ -87,7 +66,7 @@ fn full_tick(bencher: divan::Bencher, name: &str) {
         ..ServoConfig::default()
     };
     let mut servo =
-        Servo::new(config, device, stage, sink, Arc::new(ServoStats::default())).unwrap();
+        Servo::new(config, device, model, sink, Arc::new(ServoStats::default())).unwrap();
     servo.start().unwrap();
     let clock = MockClock::new(1_000_000_000);
     bencher.bench_local(|| {
@@ -107,7 +86,7 @@ fn empty_tick(bencher: divan::Bencher) {
     let mut servo = Servo::new(
         ServoConfig::default(),
         device,
-        EmptyStage { anchors: 18 },
+        NoPhysics { anchors: 18 },
         sink,
         Arc::new(ServoStats::default()),
     )

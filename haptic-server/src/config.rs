@@ -1,17 +1,10 @@
 //! The server configuration and the built-in default scene.
 //!
-//! Without `--scene`, `haptic-server run` serves the paper's S2 rubber ring (torus, major
-//! radius 60 mm, tube radius 10 mm, 2304 triangles, lowest point on the ground at the origin,
-//! axis along y) pressed radially at its top by a 10 mm sphere that the simulated PHANTOM
-//! drives in a repeating press-hold-release:
-//!
-//! ```text
-//! ring top             world (0, 0, 0.140) m
-//! world_T_device       translation (0, 0, 0.150): device origin = sphere touching the top
-//! probe rest           device (0, 0, +0.010): 10 mm gap
-//! full press           device (0, 0, -0.0003): 0.3 mm indentation (5.6 N), held 0.4 s
-//! cycle                press 0.4 s, hold 0.4 s, release 0.4 s, rest 0.3 s (1.5 s)
-//! ```
+//! Without `--scene`, `haptic-server run` serves the shipped `scenes/ring.toml`, embedded in
+//! the binary at compile time ([`DEFAULT_SCENE_TOML`]): the paper's rubber ring pressed
+//! radially at its top by a 10 mm sphere that the simulated PHANTOM drives in a repeating
+//! press-hold-release. There is one path from a scene to a running servo, and the default is
+//! a scene like any other: `run` and `run --scene scenes/ring.toml` publish the same thing.
 //!
 //! With `--scene FILE` the server serves a TOML scene (`deform_core::scene`, strict parser with
 //! file:line errors): its object, material, anchors, model knobs and effects (the pipeline
@@ -28,10 +21,9 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use deform_core::contact::Probe;
-use deform_core::mesh::generators::RingParameters;
-use deform_core::model::ModelParameters;
-use deform_core::scene::{DrivenBy, DriverKind, Scene};
+use deform_core::model::BeamSkeletonModel;
+use deform_core::pipeline::ServoPipeline;
+use deform_core::scene::{DrivenBy, DriverKind, Scene, SceneBuildError};
 
 use crate::device::{Script, SimulatedParameters};
 use crate::math::{Iso3, Point3, Real};
@@ -67,8 +59,10 @@ pub struct ServerConfig {
     pub device: DeviceChoice,
     /// The tick (rate, world_T_device, probe, limiter).
     pub servo: ServoConfig,
-    /// The object and its model.
-    pub object: ObjectSource,
+    /// The scene served: object, material, anchors, model knobs, effects.
+    pub scene: Box<Scene>,
+    /// Folder the scene's relative mesh paths are resolved against.
+    pub base_dir: PathBuf,
     /// Telemetry period \[s\]. Default 0.1 (10 Hz).
     pub telemetry_period_s: Real,
     /// Before the servo loop starts, wait up to this long \[s\] for a mesh worker (a
@@ -78,49 +72,11 @@ pub struct ServerConfig {
     pub await_worker_s: Option<Real>,
 }
 
-impl ServerConfig {
-    /// The default scene (module docs).
-    pub fn default_ring() -> Self {
-        Self {
-            scene_name: "ring".to_owned(),
-            prefix: shm_protocol::names::DEFAULT_PREFIX.to_owned(),
-            duration_s: None,
-            rt: RtRequest::NONE,
-            device: DeviceChoice::Simulated(SimulatedParameters::default()),
-            servo: ServoConfig {
-                world_t_device: Iso3::translation(0.0, 0.0, 0.150),
-                probe: Probe::Sphere { radius: 0.010 },
-                ..ServoConfig::default()
-            },
-            object: ObjectSource::Ring {
-                ring: RingParameters::default(),
-                model: ModelParameters::default(),
-            },
-            telemetry_period_s: 0.1,
-            await_worker_s: None,
-        }
-    }
-}
+/// The built-in default scene: `scenes/ring.toml`, embedded at compile time.
+pub const DEFAULT_SCENE_TOML: &str = include_str!("../../scenes/ring.toml");
 
-/// Where the object comes from.
-#[derive(Debug, Clone, PartialEq)]
-#[allow(clippy::large_enum_variant)] // built once per run; boxing buys nothing
-pub enum ObjectSource {
-    /// The built-in default: the paper's ring with default model parameters.
-    Ring {
-        /// Ring dimensions.
-        ring: RingParameters,
-        /// Model knobs.
-        model: ModelParameters,
-    },
-    /// A scene file.
-    Scene {
-        /// The parsed scene.
-        scene: Box<Scene>,
-        /// Folder relative mesh paths are resolved against.
-        base_dir: PathBuf,
-    },
-}
+/// The file name the embedded default scene reports in messages.
+pub const DEFAULT_SCENE_FILE: &str = "scenes/ring.toml (built in)";
 
 /// Why a scene cannot be served.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -146,7 +102,27 @@ impl ServerConfig {
     /// [`SceneConfigError`].
     pub fn from_scene(path: &Path) -> Result<Self, SceneConfigError> {
         let scene = Scene::load(path).map_err(|e| SceneConfigError::Load(e.to_string()))?;
-        let file = path.display().to_string();
+        let base_dir = path.parent().map_or_else(PathBuf::new, Path::to_path_buf);
+        Self::serving(scene, &path.display().to_string(), base_dir)
+    }
+
+    /// The configuration serving the built-in default scene ([`DEFAULT_SCENE_TOML`]).
+    pub fn default_scene() -> Self {
+        let scene = Scene::from_toml_str(DEFAULT_SCENE_TOML, DEFAULT_SCENE_FILE)
+            .expect("the embedded scenes/ring.toml loads (tested by default_scene_is_ring_toml)");
+        Self::serving(scene, DEFAULT_SCENE_FILE, PathBuf::new()).expect(
+            "the embedded scenes/ring.toml is servable (tested by default_scene_is_ring_toml)",
+        )
+    }
+
+    /// The configuration serving `scene` (`file` names it in messages; `base_dir` resolves its
+    /// relative mesh paths).
+    ///
+    /// # Errors
+    ///
+    /// [`SceneConfigError::Unsupported`] for a scene the server cannot serve.
+    pub fn serving(scene: Scene, file: &str, base_dir: PathBuf) -> Result<Self, SceneConfigError> {
+        let file = file.to_owned();
         let unsupported = |what| SceneConfigError::Unsupported {
             file: file.clone(),
             what,
@@ -178,7 +154,6 @@ impl ServerConfig {
             .as_ref()
             .map_or([0.0; 3], |m| m.position(0.0));
         let origin = Point3::new(origin[0], origin[1], origin[2]);
-        let mut c = Self::default_ring();
         let device = match scene.device.driver {
             DriverKind::Simulated => {
                 let spec = scene
@@ -199,31 +174,73 @@ impl ServerConfig {
             DriverKind::Openhaptics => DeviceChoice::OpenHaptics(None),
             DriverKind::Replay => DeviceChoice::Replay(None),
         };
-        c.scene_name.clone_from(&scene.name);
-        c.device = device;
-        c.servo.rate_hz = scene.rates.servo_hz;
-        c.servo.probe = probe;
-        c.servo.world_t_device = if matches!(c.device, DeviceChoice::Replay(_)) {
+        let world_t_device = if matches!(device, DeviceChoice::Replay(_)) {
             Iso3::identity()
         } else {
             Iso3::translation(origin.x, origin.y, origin.z)
         };
-        if scene.tools.len() > 1 {
-            c.servo.scripted = Some(ScriptedTools {
-                scene: Arc::new(scene.clone()),
-                device_tool,
-            });
-        }
-        c.object = ObjectSource::Scene {
-            base_dir: path.parent().map_or_else(PathBuf::new, Path::to_path_buf),
+        let scripted = (scene.tools.len() > 1).then(|| ScriptedTools {
+            scene: Arc::new(scene.clone()),
+            device_tool,
+        });
+        Ok(Self {
+            scene_name: scene.name.clone(),
+            prefix: shm_protocol::names::DEFAULT_PREFIX.to_owned(),
+            duration_s: None,
+            rt: RtRequest::NONE,
+            device,
+            servo: ServoConfig {
+                rate_hz: scene.rates.servo_hz,
+                world_t_device,
+                probe,
+                scripted,
+                ..ServoConfig::default()
+            },
             scene: Box::new(scene),
-        };
-        Ok(c)
+            base_dir,
+            telemetry_period_s: 0.1,
+            await_worker_s: None,
+        })
+    }
+}
+
+impl ServerConfig {
+    /// The scene's physics: its object, its model and exactly the force effects it calls for.
+    /// The one way a scene becomes the servo's physics (the server, its tests and benches).
+    ///
+    /// # Errors
+    ///
+    /// [`SceneBuildError`] when the object or the model cannot be built.
+    pub fn physics(&self) -> Result<ServoPipeline, SceneBuildError> {
+        let object = self.scene.build_object(&self.base_dir)?;
+        let params = self.scene.model_parameters(&object);
+        let model = BeamSkeletonModel::new(object, &params)?;
+        Ok(ServoPipeline::new(
+            model,
+            &self.scene.effects,
+            self.scene.effect_coefficients(),
+        ))
     }
 }
 
 impl Default for ServerConfig {
     fn default() -> Self {
-        Self::default_ring()
+        Self::default_scene()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_scene_is_ring_toml() {
+        let built_in = ServerConfig::default_scene();
+        let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/ring.toml");
+        let shipped = ServerConfig::from_scene(&file).unwrap();
+        assert_eq!(built_in.scene, shipped.scene);
+        assert_eq!(built_in.servo, shipped.servo);
+        assert_eq!(built_in.device, shipped.device);
+        assert_eq!(built_in.scene_name, "ring");
     }
 }

@@ -22,7 +22,6 @@ pub mod config;
 pub mod device;
 pub mod ipc;
 pub mod rt;
-pub mod skeleton;
 pub mod supervisor;
 
 /// The math aliases of `deform-core` (`Real = f64`, `Vec3`, `Point3`, `Iso3`, ...).

@@ -24,29 +24,24 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-use deform_core::anchors::AnchorKind;
-use deform_core::mesh::SurfaceKind;
-use deform_core::mesh::generators::ring;
 use iceoryx2::node::{Node, NodeBuilder, NodeWaitFailure};
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::{LogLevel, ipc, set_log_level_from_env_or};
 use iceoryx2::service::port_factory::PortFactory;
-use shm_protocol::scene::SNAPSHOT_VERSION;
 use shm_protocol::service::{self, ServiceCreateError};
 use shm_protocol::{
-    Header, SceneAnchor, SceneHeader, SceneSnapshot, ServiceNameError, ServiceNames,
-    TelemetryFrame, WirePayload,
+    Header, SceneHeader, SceneSnapshot, ServiceNameError, ServiceNames, TelemetryFrame, WirePayload,
 };
 
-use crate::config::{DeviceChoice, ObjectSource, ServerConfig};
+use crate::config::{DeviceChoice, ServerConfig};
 use crate::device::{HapticDevice, SimulatedDevice};
 use crate::ipc::{HandoffSink, IpcSink, frame_queue, run_publisher};
 use crate::rt::setup::{self, RtGranted};
 use crate::rt::stats::ServoStats;
 use crate::rt::{LoopControl, LoopEnd, MonotonicClock, Servo, run_loop};
-use crate::skeleton::{ForceStage, ModelStage, PipelineStage};
-use deform_core::model::{BeamSkeletonModel, ModelParameters};
-use deform_core::pipeline::ServoPipeline;
+use deform_core::model::BeamSkeletonModel;
+use deform_core::physics::Physics;
+use wire_bridge::snapshot::SnapshotRecord;
 
 /// Why `run` failed. Bad-input variants map to exit code 2 ([`RunError::is_bad_input`]).
 #[derive(Debug, thiserror::Error)]
@@ -218,71 +213,38 @@ struct ReplayEnd {
     samples: u64,
 }
 
-/// Builds the scene snapshot of a model stage.
+/// The scene snapshot of `model` served with `config` (what the `scene` topic carries).
 pub fn snapshot_of(
     model: &BeamSkeletonModel,
     config: &ServerConfig,
-    effects: Vec<String>,
-    parameters: Vec<(String, String)>,
+    stages: &[&str],
 ) -> SceneSnapshot {
-    let obj = model.object();
-    let mesh = obj.mesh();
-    SceneSnapshot {
-        snapshot_version: SNAPSHOT_VERSION,
-        name: config.scene_name.clone(),
-        positions: mesh.positions().iter().map(|p| [p.x, p.y, p.z]).collect(),
-        triangles: mesh.triangles().to_vec(),
-        surface: obj
-            .surface()
-            .iter()
-            .map(|s| match s {
-                SurfaceKind::Outer => 0,
-                SurfaceKind::Hole => 1,
-            })
-            .collect(),
-        support: obj.support().to_vec(),
-        anchors: model
-            .anchors()
-            .as_slice()
-            .iter()
-            .map(|a| SceneAnchor {
-                position: [a.position.x, a.position.y, a.position.z],
-                vertex: a.vertex,
-                kind: match a.kind {
-                    AnchorKind::Outer => 0,
-                    AnchorKind::Inner => 1,
-                },
-                normal: [a.normal.x, a.normal.y, a.normal.z],
-            })
-            .collect(),
-        effects,
-        rate_hz: config.servo.rate_hz,
-        parameters,
-    }
-}
-
-fn model_parameters_record(m: &ModelParameters, config: &ServerConfig) -> Vec<(String, String)> {
-    vec![
+    let scene = &config.scene;
+    let m = model.parameters();
+    let parameters = vec![
+        ("object".to_owned(), scene.object.kind().to_owned()),
         ("youngs_modulus_pa".into(), m.youngs_modulus.to_string()),
         ("poisson_ratio".into(), m.poisson_ratio.to_string()),
         ("force_law".into(), format!("{:?}", m.force_law)),
         ("probe".into(), format!("{:?}", config.servo.probe)),
-    ]
-}
-
-fn effects_of(m: &ModelParameters) -> Vec<String> {
-    let mut v = vec!["contact_force".to_owned(), "straight_beams".to_owned()];
-    if m.circular_beams {
-        v.push("circular_beams".into());
-    }
-    if m.tangential_load {
-        v.push("tangential_load".into());
-    }
-    // The worker picks its falloff from this list: keep it the model's own.
-    if m.interp.falloff == deform_core::interp::Falloff::Logarithmic {
-        v.push("log_falloff".into());
-    }
-    v
+        ("stages".into(), stages.join(",")),
+    ];
+    wire_bridge::snapshot::of(
+        model.object(),
+        model.anchors(),
+        &scene.interp_parameters(),
+        SnapshotRecord {
+            name: config.scene_name.clone(),
+            rate_hz: config.servo.rate_hz,
+            effects: scene
+                .effects
+                .enabled()
+                .into_iter()
+                .map(str::to_owned)
+                .collect(),
+            parameters,
+        },
+    )
 }
 
 fn ipc_err(e: impl core::fmt::Debug) -> RunError {
@@ -323,52 +285,20 @@ fn run_device<D: HapticDevice + 'static>(
     // fail on a bad namespace before the (slow) model build
     let _ = ServiceNames::new(&config.prefix, &config.scene_name)?;
 
-    // The object, the model (or the scene's pipeline) and the scene snapshot.
-    match &config.object {
-        ObjectSource::Ring { ring: r, model } => {
-            let object = ring(r).map_err(|e| RunError::Model(e.to_string()))?;
-            let stage =
-                ModelStage::new(object, model, 1).map_err(|e| RunError::Model(e.to_string()))?;
-            if config.servo.scripted.is_some() {
-                return Err(RunError::BadConfig(
-                    "scripted tools need a scene file (--scene)".into(),
-                ));
-            }
-            let mut parameters = model_parameters_record(model, config);
-            parameters.insert(0, ("object".into(), "ring".into()));
-            let snapshot = snapshot_of(stage.model(), config, effects_of(model), parameters);
-            serve(config, device, stage, snapshot, replay)
-        }
-        ObjectSource::Scene { scene, base_dir } => {
-            let object = scene
-                .build_object(base_dir)
-                .map_err(|e| RunError::Model(e.to_string()))?;
-            let params = scene.model_parameters(&object);
-            let model = BeamSkeletonModel::new(object, &params)
-                .map_err(|e| RunError::Model(e.to_string()))?;
-            let pipeline = ServoPipeline::new(model, &scene.effects, scene.effect_coefficients());
-            let stage = PipelineStage::new(pipeline, scene.tools.len());
-            let mut parameters = model_parameters_record(&params, config);
-            parameters.insert(0, ("object".into(), scene.object.kind().into()));
-            parameters.push(("stages".into(), stage.stage_names().join(",")));
-            let effects = scene
-                .effects
-                .enabled()
-                .into_iter()
-                .map(str::to_owned)
-                .collect();
-            let snapshot = snapshot_of(stage.model(), config, effects, parameters);
-            serve(config, device, stage, snapshot, replay)
-        }
-    }
+    // The object, the scene's pipeline (its physics) and the scene snapshot.
+    let physics = config
+        .physics()
+        .map_err(|e| RunError::Model(e.to_string()))?;
+    let snapshot = snapshot_of(physics.model(), config, &physics.stage_names());
+    serve(config, device, physics, snapshot, replay)
 }
 
-/// Serves `stage` with `device`: creates the services, publishes the snapshot, runs the
+/// Serves `physics` with `device`: creates the services, publishes the snapshot, runs the
 /// servo and publisher threads, supervises, and summarises.
-fn serve<D: HapticDevice + 'static, F: ForceStage + 'static>(
+fn serve<D: HapticDevice + 'static, F: Physics + 'static>(
     config: &ServerConfig,
     device: D,
-    stage: F,
+    physics: F,
     snapshot: SceneSnapshot,
     replay: Option<ReplayEnd>,
 ) -> Result<RunSummary, RunError> {
@@ -381,7 +311,7 @@ fn serve<D: HapticDevice + 'static, F: ForceStage + 'static>(
         scene = %config.scene_name,
         vertices = snapshot.positions.len(),
         triangles = snapshot.triangles.len(),
-        anchors = stage.anchor_count(),
+        anchors = physics.anchor_count(),
         scene_hash = format_args!("{scene_hash:#018x}"),
         "model built"
     );
@@ -409,7 +339,7 @@ fn serve<D: HapticDevice + 'static, F: ForceStage + 'static>(
     {
         let mut s = scene_pub.loan_slice_uninit(blob.len()).map_err(ipc_err)?;
         let mut header = Header::for_payload::<SceneHeader>(scene_hash);
-        header.publish_time_ns = crate::rt::sys::monotonic_now_ns();
+        header.publish_time_ns = wire_bridge::clock::monotonic_ns();
         *s.user_header_mut() = SceneHeader {
             header,
             blob_len: blob.len() as u64,
@@ -516,7 +446,7 @@ fn serve<D: HapticDevice + 'static, F: ForceStage + 'static>(
                 .name("servo".into())
                 .spawn_scoped(scope, move || -> Option<LoopEnd> {
                     let granted = setup::apply(&rt_request);
-                    let prepared = Servo::new(servo_config, device, stage, sink, thread_stats)
+                    let prepared = Servo::new(servo_config, device, physics, sink, thread_stats)
                         .map_err(|e| e.to_string())
                         .and_then(|mut servo| {
                             servo.start().map(|()| servo).map_err(|e| e.to_string())
@@ -703,7 +633,7 @@ pub fn telemetry_frame(
     };
     f.header.sequence = seq;
     f.header.device_time_ns = stats.last_tick_ns.load(Ordering::Relaxed);
-    f.header.publish_time_ns = crate::rt::sys::monotonic_now_ns();
+    f.header.publish_time_ns = wire_bridge::clock::monotonic_ns();
     let _ = f.scrub();
     f
 }

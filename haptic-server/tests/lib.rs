@@ -4,7 +4,7 @@ use std::sync::Arc;
 use std::sync::atomic::Ordering;
 
 use deform_core::mesh::generators::{RingParameters, ring};
-use deform_core::model::ModelParameters;
+use deform_core::model::{BeamSkeletonModel, ModelParameters};
 use haptic_server::config::ServerConfig;
 use haptic_server::device::conformance;
 use haptic_server::device::{
@@ -14,8 +14,7 @@ use haptic_server::device::{
 use haptic_server::ipc::TickSink;
 use haptic_server::math::{Real, Vec3};
 use haptic_server::rt::stats::ServoStats;
-use haptic_server::rt::{LoopControl, MockClock, Servo, run_loop};
-use haptic_server::skeleton::ModelStage;
+use haptic_server::rt::{LoopControl, MockClock, Servo, ServoConfig, run_loop};
 use shm_protocol::{AnchorFrame, DeviceFrame};
 
 const MAX_FORCE: Real = 8.5;
@@ -52,15 +51,26 @@ impl TickSink for RecordingSink {
     }
 }
 
-fn ring_stage() -> ModelStage {
+/// The paper's ring with the model's default parameters.
+fn ring_stage() -> BeamSkeletonModel {
     let object = ring(&RingParameters::default()).unwrap();
-    ModelStage::new(object, &ModelParameters::default(), 1).unwrap()
+    BeamSkeletonModel::new(object, &ModelParameters::default()).unwrap()
 }
 
-fn ring_servo<D: HapticDevice>(device: D) -> Servo<D, ModelStage, RecordingSink> {
-    let cfg = ServerConfig::default_ring();
+/// The servo configuration that goes with `SimulatedParameters::default()`: the device origin
+/// on the ring's top (z = 0.140 m) plus the 10 mm probe radius, so the default script's
+/// 0.3 mm press indents the ring.
+fn ring_servo_config() -> ServoConfig {
+    ServoConfig {
+        world_t_device: haptic_server::math::Iso3::translation(0.0, 0.0, 0.150),
+        probe: deform_core::contact::Probe::Sphere { radius: 0.010 },
+        ..ServoConfig::default()
+    }
+}
+
+fn ring_servo<D: HapticDevice>(device: D) -> Servo<D, BeamSkeletonModel, RecordingSink> {
     let mut s = Servo::new(
-        cfg.servo,
+        ring_servo_config(),
         device,
         ring_stage(),
         RecordingSink::default(),
@@ -71,7 +81,7 @@ fn ring_servo<D: HapticDevice>(device: D) -> Servo<D, ModelStage, RecordingSink>
     s
 }
 
-fn run_ticks<D: HapticDevice>(servo: &mut Servo<D, ModelStage, RecordingSink>, ticks: u64) {
+fn run_ticks<D: HapticDevice>(servo: &mut Servo<D, BeamSkeletonModel, RecordingSink>, ticks: u64) {
     let mut clock = MockClock::new(1_000_000_000);
     let control = LoopControl::new(ticks);
     let _ = run_loop(servo, &mut clock, &control);
@@ -131,7 +141,7 @@ fn servo_presses_the_ring_and_anchors_return_after_release() {
 }
 
 fn servo_frames<D: HapticDevice>(
-    servo: Servo<D, ModelStage, RecordingSink>,
+    servo: Servo<D, BeamSkeletonModel, RecordingSink>,
 ) -> Vec<(AnchorFrame, DeviceFrame)> {
     let (_dev, sink) = servo.stop_into_parts();
     sink.frames
@@ -234,10 +244,9 @@ fn nan_reading_ramps_the_force_to_zero_and_is_counted() {
 #[test]
 fn overruns_are_counted_from_lateness() {
     let dev = SimulatedDevice::new(SimulatedParameters::default()).unwrap();
-    let cfg = ServerConfig::default_ring();
     let stats = Arc::new(ServoStats::default());
     let mut servo = Servo::new(
-        cfg.servo,
+        ring_servo_config(),
         dev,
         ring_stage(),
         haptic_server::ipc::DiscardSink,
@@ -315,7 +324,7 @@ fn replay_plays_a_recording_back_bit_for_bit_and_the_force_follows() {
     let device = ReplayDevice::load(&path).unwrap();
     let _ = std::fs::remove_file(&path);
     assert_eq!(device.len(), recorded.len());
-    let mut cfg = ServerConfig::default_ring().servo;
+    let mut cfg = ring_servo_config();
     cfg.world_t_device = haptic_server::math::Iso3::identity();
     let mut servo = Servo::new(
         cfg,
@@ -361,21 +370,12 @@ fn replay_plays_a_recording_back_bit_for_bit_and_the_force_follows() {
 /// device probe's force reaches the device.
 #[test]
 fn scripted_tool_follows_its_script_and_only_the_device_tool_force_is_written() {
-    use deform_core::model::BeamSkeletonModel;
-    use deform_core::pipeline::ServoPipeline;
-    use haptic_server::config::{DeviceChoice, ObjectSource};
-    use haptic_server::skeleton::PipelineStage;
+    use haptic_server::config::DeviceChoice;
     let path =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/ring-two-contacts.toml");
     let config = ServerConfig::from_scene(&path).unwrap();
-    let ObjectSource::Scene { scene, base_dir } = &config.object else {
-        panic!("a scene config");
-    };
-    let object = scene.build_object(base_dir).unwrap();
-    let params = scene.model_parameters(&object);
-    let model = BeamSkeletonModel::new(object, &params).unwrap();
-    let pipeline = ServoPipeline::new(model, &scene.effects, scene.effect_coefficients());
-    let stage = PipelineStage::new(pipeline, scene.tools.len());
+    let scene = &config.scene;
+    let stage = config.physics().unwrap();
     let DeviceChoice::Simulated(p) = &config.device else {
         panic!("simulated");
     };

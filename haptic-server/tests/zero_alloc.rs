@@ -2,8 +2,9 @@
 //!
 //! A counting global allocator, armed only on the test's own thread, counts every
 //! `alloc`/`realloc` while 10 000 ticks (plus the force ramp-down) of the full servo loop run:
-//! simulated PHANTOM with the default press-hold-release (6 presses, so contact regions form,
-//! rebuild and release), the beam-skeleton model of the paper's ring, and the production
+//! the built-in default scene (`scenes/ring.toml`: the simulated PHANTOM's press-hold-release,
+//! about three presses, so contact regions form, rebuild and release, on the paper's ring, with
+//! the scene's physics exactly as the server builds it), and the production
 //! publishing path - the wait-free hand-off queue drained by a publisher thread into real
 //! iceoryx2 services with a connected subscriber - under the mock clock. Only the servo
 //! thread (this test's thread) is armed: the publisher thread's iceoryx2 loans allocate 48 B
@@ -16,14 +17,11 @@ use std::cell::Cell;
 use std::sync::Arc;
 use std::sync::atomic::Ordering;
 
-use deform_core::mesh::generators::{RingParameters, ring};
-use deform_core::model::ModelParameters;
-use haptic_server::config::ServerConfig;
+use haptic_server::config::{DeviceChoice, ServerConfig};
 use haptic_server::device::{SimulatedDevice, SimulatedParameters};
 use haptic_server::ipc::{HandoffSink, IpcSink, frame_queue, run_publisher};
 use haptic_server::rt::stats::ServoStats;
 use haptic_server::rt::{LoopControl, MockClock, Servo, run_loop};
-use haptic_server::skeleton::ModelStage;
 use iceoryx2::prelude::*;
 use shm_protocol::service;
 use shm_protocol::{AnchorFrame, DeviceFrame, ServiceNames};
@@ -89,11 +87,16 @@ fn servo_loop_makes_no_heap_allocation_in_10000_ticks() {
     let sub_svc = service::open::<_, AnchorFrame>(&node, &names).unwrap();
     let subscriber = sub_svc.subscriber_builder().create().unwrap();
 
-    let object = ring(&RingParameters::default()).unwrap();
-    let stage = ModelStage::new(object, &ModelParameters::default(), 1).unwrap();
+    // The built-in default scene (scenes/ring.toml), as `haptic-server run` serves it, with
+    // encoder noise so every tick's contact moves.
+    let config = ServerConfig::default_scene();
+    let stage = config.physics().unwrap();
+    let DeviceChoice::Simulated(p) = &config.device else {
+        panic!("the default scene uses the simulated device");
+    };
     let device = SimulatedDevice::new(SimulatedParameters {
         noise_std_m: 1e-5,
-        ..Default::default()
+        ..p.clone()
     })
     .unwrap();
     let queue = frame_queue();
@@ -110,7 +113,7 @@ fn servo_loop_makes_no_heap_allocation_in_10000_ticks() {
         });
         let sink = HandoffSink::new(&queue).unwrap();
         let mut servo = Servo::new(
-            ServerConfig::default_ring().servo,
+            config.servo.clone(),
             device,
             stage,
             sink,
@@ -173,11 +176,7 @@ fn drain(s: &iceoryx2::port::subscriber::Subscriber<ipc::Service, AnchorFrame, (
 /// capsule contact queries over 3024 triangles); the 10 000-tick case is the ring's above.
 #[test]
 fn servo_loop_with_scripted_fingers_makes_no_heap_allocation_while_regions_form() {
-    use deform_core::model::BeamSkeletonModel;
-    use deform_core::pipeline::ServoPipeline;
-    use haptic_server::config::{DeviceChoice, ObjectSource};
     use haptic_server::ipc::TickSink;
-    use haptic_server::skeleton::PipelineStage;
 
     /// Counts frames and the largest region count seen (allocation-free).
     struct CountingSink {
@@ -201,14 +200,7 @@ fn servo_loop_with_scripted_fingers_makes_no_heap_allocation_while_regions_form(
         config.servo.scripted.is_some(),
         "the grasp has scripted fingers"
     );
-    let ObjectSource::Scene { scene, base_dir } = &config.object else {
-        panic!("a scene config");
-    };
-    let object = scene.build_object(base_dir).unwrap();
-    let params = scene.model_parameters(&object);
-    let model = BeamSkeletonModel::new(object, &params).unwrap();
-    let pipeline = ServoPipeline::new(model, &scene.effects, scene.effect_coefficients());
-    let stage = PipelineStage::new(pipeline, scene.tools.len());
+    let stage = config.physics().unwrap();
     let DeviceChoice::Simulated(p) = &config.device else {
         panic!("the grasp scene uses the simulated device");
     };

@@ -7,8 +7,22 @@ use serde::{Deserialize, Serialize};
 use crate::{FNV_OFFSET, fnv1a64};
 
 /// Version of the snapshot's serde schema (independent of the wire protocol version,
-/// checked on decode).
-pub const SNAPSHOT_VERSION: u32 = 1;
+/// checked on decode). 2: the typed [`SnapshotInterp`] section.
+pub const SNAPSHOT_VERSION: u32 = 2;
+
+/// How the surface is interpolated from the anchors: the server derives it once from the scene
+/// and the worker follows it (the `effects` and `parameters` lists are for the record only).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SnapshotInterp {
+    /// Anchors that drive each vertex (k), >= 1.
+    pub anchors_per_vertex: u32,
+    /// Contact falloff: 0 = logarithmic (the paper's), 1 = linear ratio.
+    pub falloff: u8,
+    /// Distance from a contact: 0 = graph geodesic, 1 = Euclidean.
+    pub contact_distance: u8,
+    /// Most contact regions that dent the surface at once, >= 1.
+    pub max_contacts: u32,
+}
 
 /// One anchor of the loaded scene.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -40,7 +54,9 @@ pub struct SceneSnapshot {
     pub support: Vec<bool>,
     /// Anchors in the order of the `anchors` topic's arrays.
     pub anchors: Vec<SceneAnchor>,
-    /// Effects the pipeline was assembled from (e.g. `"contact_force"`, `"circular_beams"`).
+    /// The surface interpolation the worker runs.
+    pub interp: SnapshotInterp,
+    /// Effects the pipeline was assembled from, for the record (e.g. `"circular_beams"`).
     pub effects: Vec<String>,
     /// Servo rate \[Hz\].
     pub rate_hz: f64,
@@ -125,6 +141,15 @@ impl SceneSnapshot {
                 "per-vertex arrays differ in length",
             ));
         }
+        if s.interp.anchors_per_vertex == 0
+            || s.interp.max_contacts == 0
+            || s.interp.falloff > 1
+            || s.interp.contact_distance > 1
+        {
+            return Err(SceneDecodeError::Inconsistent(
+                "the interpolation section is out of range",
+            ));
+        }
         if s.triangles.iter().flatten().any(|&v| v as usize >= n)
             || s.anchors.iter().any(|a| a.vertex as usize >= n)
         {
@@ -159,6 +184,12 @@ mod tests {
                 kind: 0,
                 normal: [1.0, 0.0, 0.0],
             }],
+            interp: SnapshotInterp {
+                anchors_per_vertex: 8,
+                falloff: 0,
+                contact_distance: 0,
+                max_contacts: 1,
+            },
             effects: vec!["contact_force".into()],
             rate_hz: 1000.0,
             parameters: vec![("E".into(), "3e6".into())],
@@ -180,6 +211,13 @@ mod tests {
     fn inconsistent_snapshot_is_rejected() {
         let mut s = sample();
         s.triangles[0][2] = 9;
+        let (blob, hash) = s.encode().unwrap();
+        assert!(matches!(
+            SceneSnapshot::decode(&blob, hash),
+            Err(SceneDecodeError::Inconsistent(_))
+        ));
+        let mut s = sample();
+        s.interp.anchors_per_vertex = 0;
         let (blob, hash) = s.encode().unwrap();
         assert!(matches!(
             SceneSnapshot::decode(&blob, hash),

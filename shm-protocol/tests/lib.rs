@@ -188,6 +188,12 @@ fn late_joiner_reconstructs_the_scene_from_history() {
         surface: vec![0, 0, 1],
         support: vec![false; 3],
         anchors: vec![],
+        interp: shm_protocol::SnapshotInterp {
+            anchors_per_vertex: 8,
+            falloff: 0,
+            contact_distance: 0,
+            max_contacts: 1,
+        },
         effects: vec![],
         rate_hz: 1000.0,
         parameters: vec![],

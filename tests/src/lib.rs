@@ -1,73 +1,79 @@
-//! Helpers for the system tests: locating the workspace's built binaries.
-//!
-//! A test binary lives in `<target>/<profile>/deps/`; the workspace's binaries live in
-//! `<target>/<profile>/`. `cargo test --workspace` builds every binary before any test runs,
-//! so the binary is there and fresh; when a single package is tested (`cargo test -p
-//! system-tests`) and the binary is missing, the helper builds it once with the same cargo,
-//! profile and target dir. (A binary that exists is used as is: after changing the server,
-//! run `cargo test --workspace` or build `haptic-server` first.)
+//! The system tests' own support: the workspace's binaries as [`Proc`]s with the arguments
+//! every system test uses, and the scene's rest shape read from the server's snapshot. The
+//! generic helpers (unique names, waiting with deadlines, child processes, mesh collection,
+//! pacing checks) are `test-support`'s; binaries are found, and built once if missing, by
+//! [`test_support::workspace_binary`].
 #![forbid(unsafe_code)]
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::Command;
-use std::sync::Mutex;
+use std::time::{Duration, Instant};
 
-static BUILD_LOCK: Mutex<()> = Mutex::new(());
+use iceoryx2::prelude::*;
+use shm_protocol::{SceneSnapshot, ServiceNames, service};
+use test_support::{Proc, until, workspace_binary};
 
-/// The `<target>/<profile>` directory of the running test binary.
-///
-/// # Panics
-///
-/// If the test executable's path has no `deps` parent (not run by cargo).
-pub fn profile_dir() -> PathBuf {
-    let exe = std::env::current_exe().expect("current_exe");
-    let deps = exe.parent().expect("test exe has a parent");
-    let dir = if deps.file_name().is_some_and(|n| n == "deps") {
-        deps.parent().expect("deps has a parent")
-    } else {
-        deps
-    };
-    dir.to_path_buf()
+/// The rate of the servers the worker and inspector tests start \[Hz\]: a debug build keeps
+/// up on a loaded 2-core machine.
+pub const RATE_HZ: &str = "500";
+
+/// The `haptic-server` binary.
+pub fn server_bin() -> PathBuf {
+    workspace_binary("haptic-server", "haptic-server")
 }
 
-/// Path of the workspace binary `bin` of package `package`, building it if it is missing.
-///
-/// # Panics
-///
-/// If the build fails.
-pub fn workspace_binary(package: &str, bin: &str) -> PathBuf {
-    let dir = profile_dir();
-    let path = dir.join(bin);
-    let _guard = BUILD_LOCK.lock().unwrap_or_else(|e| e.into_inner());
-    if !path.exists() {
-        build(package, &dir);
-    }
-    assert!(path.exists(), "{} was not built", path.display());
-    path
+/// The `mesh-worker` binary.
+pub fn worker_bin() -> PathBuf {
+    workspace_binary("mesh-worker", "mesh-worker")
 }
 
-fn build(package: &str, profile_dir: &Path) {
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_owned());
-    let target_dir = profile_dir.parent().expect("profile dir has a parent");
-    let mut cmd = Command::new(cargo);
-    let _ = cmd
-        .args(["build", "-p", package, "--bins"])
-        .arg("--target-dir")
-        .arg(target_dir);
-    if profile_dir.file_name().is_some_and(|n| n == "release") {
-        let _ = cmd.arg("--release");
-    }
-    let status = cmd
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .status()
-        .expect("run cargo build");
-    assert!(status.success(), "cargo build -p {package} failed");
+/// The `deform` binary.
+pub fn deform_bin() -> PathBuf {
+    workspace_binary("deform-cli", "deform")
 }
 
-/// A service-name prefix no other test or run uses: `systest-<pid>-<ns>-<tag>`.
-pub fn unique_prefix(tag: &str) -> String {
-    let ns = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_nanos());
-    format!("systest-{}-{ns}-{tag}", std::process::id())
+/// `haptic-server run --prefix P --rate-hz RATE_HZ --json EXTRA...`, logging at info.
+pub fn spawn_server(prefix: &str, extra: &[&str]) -> Proc {
+    let mut c = Command::new(server_bin());
+    let _ = c
+        .args(["run", "--prefix", prefix, "--rate-hz", RATE_HZ, "--json"])
+        .args(extra)
+        .env("RUST_LOG", "info");
+    Proc::spawn("haptic-server", c)
+}
+
+/// `mesh-worker --prefix P --scene ring --json EXTRA...`, logging at info (the tests read its
+/// "server stale" / "server stopped" lines).
+pub fn spawn_worker(prefix: &str, extra: &[&str]) -> Proc {
+    let mut c = Command::new(worker_bin());
+    let _ = c
+        .args(["--prefix", prefix, "--scene", "ring", "--json"])
+        .args(extra)
+        .env("RUST_LOG", "info");
+    Proc::spawn("mesh-worker", c)
+}
+
+/// `deform ARGS...` as a running child.
+pub fn spawn_deform(args: &[&str]) -> Proc {
+    let mut c = Command::new(deform_bin());
+    let _ = c.args(args).env("RUST_LOG", "info");
+    Proc::spawn("deform", c)
+}
+
+/// The rest positions from the server's scene snapshot (waits up to 60 s for it).
+pub fn rest_positions(node: &Node<ipc::Service>, names: &ServiceNames) -> Vec<[f64; 3]> {
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let scene = until(deadline, "the scene service", || {
+        service::open_scene(node, names).ok()
+    });
+    let sub = scene.subscriber_builder().create().expect("scene subscriber");
+    until(deadline, "the scene snapshot", || {
+        let s = sub.receive().expect("receive scene")?;
+        let h = s.user_header().header;
+        Some(
+            SceneSnapshot::decode(s.payload(), h.scene_hash)
+                .expect("a valid snapshot")
+                .positions,
+        )
+    })
 }

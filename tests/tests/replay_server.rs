@@ -7,26 +7,15 @@
 //! The test holds the server's loop at its start (`--await-worker-s`, released by creating a
 //! `mesh` publisher as a worker would) until its subscribers are connected, so it sees every
 //! tick from the first.
-use std::io::Read;
-use std::process::{Child, Command, Stdio};
+use std::process::Command;
 use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
 use shm_protocol::record::{RecordEntry, RecordHeader, RecordWriter, RecordedSample};
 use shm_protocol::service;
 use shm_protocol::{DeviceFrame, ServiceNames};
-use system_tests::{unique_prefix, workspace_binary};
-
-struct Guard(Option<Child>);
-
-impl Drop for Guard {
-    fn drop(&mut self) {
-        if let Some(c) = &mut self.0 {
-            let _ = c.kill();
-            let _ = c.wait();
-        }
-    }
-}
+use system_tests::server_bin;
+use test_support::{Proc, node, unique_prefix, until};
 
 /// The recorded press of the default ring's top (probe radius 10 mm, ring top z = 140 mm):
 /// 200 ticks 10 mm above, press to 0.3 mm into the ring over 400 ticks, hold 400, release
@@ -58,7 +47,6 @@ fn recorded_frames() -> Vec<DeviceFrame> {
 
 #[test]
 fn replay_driver_plays_the_recording_bit_for_bit_and_the_force_follows() {
-    set_log_level_from_env_or(LogLevel::Error);
     let frames = recorded_frames();
     let path = std::env::temp_dir().join(format!("systest-replay-{}.bskrec", std::process::id()));
     {
@@ -74,42 +62,25 @@ fn replay_driver_plays_the_recording_bit_for_bit_and_the_force_follows() {
     }
     let prefix = unique_prefix("replay");
     let names = ServiceNames::new(&prefix, "ring").unwrap();
-    let bin = workspace_binary("haptic-server", "haptic-server");
-    let mut g = Guard(Some(
-        Command::new(bin)
-            .args(["run", "--prefix", &prefix, "--json"])
-            .args(["--device", "replay", "--recording"])
-            .arg(&path)
-            .args(["--await-worker-s", "60"])
-            .env("RUST_LOG", "warn")
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("spawn haptic-server"),
-    ));
-    let node = NodeBuilder::new().create::<ipc::Service>().unwrap();
+    let mut cmd = Command::new(server_bin());
+    let _ = cmd
+        .args(["run", "--prefix", &prefix, "--json"])
+        .args(["--device", "replay", "--recording"])
+        .arg(&path)
+        .args(["--await-worker-s", "60"])
+        .env("RUST_LOG", "warn");
+    let mut server = Proc::spawn("haptic-server", cmd);
+    let node = node();
     let deadline = Instant::now() + Duration::from_secs(120);
-    let device = loop {
-        if let Ok(s) = service::open::<_, DeviceFrame>(&node, &names) {
-            break s;
-        }
-        assert!(Instant::now() < deadline, "no device service");
-        assert!(
-            g.0.as_mut().unwrap().try_wait().unwrap().is_none(),
-            "the server exited before serving"
-        );
-        std::thread::sleep(Duration::from_millis(10));
-    };
+    let device = until(deadline, "the device service", || {
+        assert!(server.is_running(), "the server exited before serving");
+        service::open::<_, DeviceFrame>(&node, &names).ok()
+    });
     let sub = device.subscriber_builder().create().unwrap();
     // release the server's start gate, as a worker that loaded the scene would
-    let mesh = loop {
-        if let Ok(m) = service::open_mesh::<ipc::Service>(&node, &names) {
-            break m;
-        }
-        assert!(Instant::now() < deadline, "no mesh service");
-        std::thread::sleep(Duration::from_millis(5));
-    };
+    let mesh = until(deadline, "the mesh service", || {
+        service::open_mesh::<ipc::Service>(&node, &names).ok()
+    });
     let _gate = mesh
         .publisher_builder()
         .initial_max_slice_len(3)
@@ -118,7 +89,7 @@ fn replay_driver_plays_the_recording_bit_for_bit_and_the_force_follows() {
 
     let mut received: Vec<DeviceFrame> = Vec::new();
     loop {
-        let exited = g.0.as_mut().unwrap().try_wait().unwrap().is_some();
+        let exited = !server.is_running();
         while let Some(s) = sub.receive().unwrap() {
             received.push(*s.payload());
         }
@@ -131,15 +102,12 @@ fn replay_driver_plays_the_recording_bit_for_bit_and_the_force_follows() {
         );
         std::thread::sleep(Duration::from_millis(5));
     }
-    let child = g.0.as_mut().unwrap();
-    let status = child.wait().unwrap();
-    let mut err = String::new();
-    let _ = child.stderr.take().unwrap().read_to_string(&mut err);
-    let _ = g.0.take();
+    let exit = server.wait(Duration::from_secs(30));
     let _ = std::fs::remove_file(&path);
-    assert!(
-        status.success(),
-        "the server stops cleanly at the end:\n{err}"
+    assert_eq!(
+        exit.code, 0,
+        "the server stops cleanly at the end:\n{}",
+        exit.stderr
     );
 
     // tick k (its sequence number) plays recorded sample k; a reader stalled for more than

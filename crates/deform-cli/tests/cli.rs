@@ -1,12 +1,9 @@
 //! `deform` end to end: the real binary, its stdout, stderr and exit code.
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn deform(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_deform"))
-        .args(args)
-        .output()
-        .expect("run deform")
-}
+use test_support::run;
+
+const DEFORM: &str = env!("CARGO_BIN_EXE_deform");
 
 fn json(out: &Output) -> serde_json::Value {
     assert!(
@@ -37,7 +34,7 @@ const QUARTER: &[&str] = &[
 fn beam_json_has_exactly_the_documented_keys() {
     let mut args = QUARTER.to_vec();
     args.extend(["--radial", "1", "--json"]);
-    let v = json(&deform(&args));
+    let v = json(&run(DEFORM, &args));
     let mut keys: Vec<&str> = v.as_object().unwrap().keys().map(|k| k.as_str()).collect();
     keys.sort();
     assert_eq!(keys, ["clamp", "compliance", "model", "plane", "u", "v"]);
@@ -59,7 +56,7 @@ fn beam_quarter_ring_matches_the_classical_result() {
     for clamp in ["radial", "axial", "mean"] {
         let mut args = QUARTER.to_vec();
         args.extend(["--radial", "1", "--clamp", clamp, "--json"]);
-        let v = json(&deform(&args));
+        let v = json(&run(DEFORM, &args));
         let u = v["u"].as_f64().unwrap();
         assert!(
             (u - classical).abs() < 1e-9 * classical.abs(),
@@ -75,7 +72,7 @@ fn beam_loads_scale_with_thickness_and_superpose() {
         let mut args = QUARTER.to_vec();
         args.extend(extra);
         args.push("--json");
-        let v = json(&deform(&args));
+        let v = json(&run(DEFORM, &args));
         (v["u"].as_f64().unwrap(), v["v"].as_f64().unwrap())
     };
     let (u1, v1) = run(&["--radial", "2"]);
@@ -90,7 +87,7 @@ fn beam_loads_scale_with_thickness_and_superpose() {
 
 #[test]
 fn beam_mid_radius_form_equals_radii_form() {
-    let a = json(&deform(&[
+    let a = json(&run(DEFORM, &[
         "beam",
         "--inner-radius",
         "0.05",
@@ -106,7 +103,7 @@ fn beam_mid_radius_form_equals_radii_form() {
         "1",
         "--json",
     ]));
-    let b = json(&deform(&[
+    let b = json(&run(DEFORM, &[
         "beam",
         "--mid-radius",
         "0.055",
@@ -139,7 +136,7 @@ fn beam_large_radius_tends_to_the_straight_cantilever() {
     for (clamp, want) in [("radial", eb + shear), ("axial", eb)] {
         let r = "1e10";
         let span = format!("{}", l / 1e10);
-        let v = json(&deform(&[
+        let v = json(&run(DEFORM, &[
             "beam",
             "--mid-radius",
             r,
@@ -168,7 +165,7 @@ fn beam_large_radius_tends_to_the_straight_cantilever() {
 #[test]
 fn beam_thin_model_approaches_exact_for_a_thin_bar() {
     let run = |model: &str| {
-        json(&deform(&[
+        json(&run(DEFORM, &[
             "beam",
             "--mid-radius",
             "0.1",
@@ -461,7 +458,7 @@ fn beam_bad_input_is_one_line_on_stderr_exit_2_nothing_on_stdout() {
         ),
     ];
     for (args, names) in cases {
-        let out = deform(args);
+        let out = run(DEFORM, args);
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
         assert!(out.stdout.is_empty(), "{args:?}: stdout not empty");
@@ -475,7 +472,7 @@ fn beam_bad_input_is_one_line_on_stderr_exit_2_nothing_on_stdout() {
 
 #[test]
 fn help_answers_the_conventions() {
-    let out = deform(&["beam", "--help"]);
+    let out = run(DEFORM, &["beam", "--help"]);
     assert!(out.status.success());
     // clap wraps the help to the terminal width: compare with whitespace folded.
     let text = String::from_utf8_lossy(&out.stdout)
@@ -499,7 +496,7 @@ fn workspace_file(rel: &str) -> String {
 
 #[test]
 fn scene_check_prints_only_the_called_for_stages() {
-    let v = json(&deform(&[
+    let v = json(&run(DEFORM, &[
         "scene",
         "check",
         &workspace_file("scenes/ellipsoid.toml"),
@@ -524,7 +521,7 @@ fn scene_check_prints_only_the_called_for_stages() {
     );
     assert!(v["memory_bytes"]["total"].as_u64().unwrap() > 0);
 
-    let g = json(&deform(&[
+    let g = json(&run(DEFORM, &[
         "scene",
         "check",
         &workspace_file("scenes/holed-cylinder-grasp.toml"),
@@ -544,7 +541,7 @@ fn scene_check_prints_only_the_called_for_stages() {
 #[test]
 fn scene_check_of_a_bad_scene_is_one_located_line_exit_2() {
     let file = workspace_file("tests/data/bad-scenes/poisson-out-of-range.toml");
-    let out = deform(&["scene", "check", &file]);
+    let out = run(DEFORM, &["scene", "check", &file]);
     assert_eq!(out.status.code(), Some(2));
     assert!(out.stdout.is_empty());
     let err = String::from_utf8_lossy(&out.stderr);
@@ -557,7 +554,7 @@ fn scene_check_of_a_bad_scene_is_one_located_line_exit_2() {
 
 #[test]
 fn scene_run_prints_a_force_table() {
-    let out = deform(&[
+    let out = run(DEFORM, &[
         "scene",
         "run",
         &workspace_file("scenes/ring.toml"),

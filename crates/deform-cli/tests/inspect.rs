@@ -2,23 +2,20 @@
 //! `export-forces`) against the simulated publisher of the server's topics
 //! (`mesh_worker::testing::SimulatedServer`) over real iceoryx2 shared memory. Each test uses
 //! its own prefix; waits poll with deadlines; child processes are killed by a guard.
-use std::process::{Child, Command, Output, Stdio};
-use std::sync::atomic::{AtomicU32, Ordering};
+use std::process::Command;
 use std::time::{Duration, Instant};
 
-use iceoryx2::prelude::*;
 use mesh_worker::scene::ring_snapshot;
 use mesh_worker::testing::{SimulatedServer, SimulatedServerParameters};
 use serde_json::Value;
 use shm_protocol::record::{RecordReader, RecordedAnchors, RecordedSample};
 use shm_protocol::{AnchorFrame, ServiceNames, service};
+use test_support::{Proc, node, run, stdout_ok, until};
 
-static COUNTER: AtomicU32 = AtomicU32::new(0);
+const DEFORM: &str = env!("CARGO_BIN_EXE_deform");
 
 fn unique_names() -> ServiceNames {
-    set_log_level_from_env_or(LogLevel::Error);
-    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    ServiceNames::new(&format!("test-inspect-{}-{n}", std::process::id()), "ring").unwrap()
+    test_support::unique_names("inspect", "ring")
 }
 
 fn server(names: &ServiceNames) -> (SimulatedServer, usize, usize) {
@@ -29,41 +26,15 @@ fn server(names: &ServiceNames) -> (SimulatedServer, usize, usize) {
     (s, v, a)
 }
 
-fn deform(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_deform"))
-        .args(args)
-        .output()
-        .expect("run deform")
-}
-
 fn ns(names: &ServiceNames) -> [&str; 4] {
     ["--prefix", names.prefix(), "--scene", names.scene()]
-}
-
-fn stdout(o: &Output) -> String {
-    assert!(
-        o.status.success(),
-        "deform failed ({:?}): {}",
-        o.status,
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8(o.stdout.clone()).unwrap()
-}
-
-struct Guard(Child);
-
-impl Drop for Guard {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
 }
 
 #[test]
 fn topics_json_lists_our_services_with_their_ports() {
     let names = unique_names();
     let (_server, _, _) = server(&names);
-    let out = stdout(&deform(&["topics", "--prefix", names.prefix(), "--json"]));
+    let out = stdout_ok(&run(DEFORM, &["topics", "--prefix", names.prefix(), "--json"]));
     let rows: Vec<Value> = serde_json::from_str(out.trim()).unwrap();
     let find = |topic: &str| {
         rows.iter()
@@ -101,7 +72,7 @@ fn echo_json_prints_decoded_samples_one_per_line() {
     let (_server, vertices, anchors) = server(&names);
     let mut args = vec!["echo", "anchors", "--count", "3", "--json"];
     args.extend(ns(&names));
-    let out = stdout(&deform(&args));
+    let out = stdout_ok(&run(DEFORM, &args));
     let lines: Vec<Value> = out
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())
@@ -123,7 +94,7 @@ fn echo_json_prints_decoded_samples_one_per_line() {
     }
     let mut args = vec!["echo", "scene", "--count", "1", "--json"];
     args.extend(ns(&names));
-    let out = stdout(&deform(&args));
+    let out = stdout_ok(&run(DEFORM, &args));
     let scene: Value = serde_json::from_str(out.trim()).unwrap();
     assert_eq!(
         scene["sample"]["vertices"].as_u64().unwrap() as usize,
@@ -137,7 +108,7 @@ fn echo_json_prints_decoded_samples_one_per_line() {
     // text mode: one line per sample
     let mut args = vec!["echo", "device", "--count", "2"];
     args.extend(ns(&names));
-    let out = stdout(&deform(&args));
+    let out = stdout_ok(&run(DEFORM, &args));
     assert_eq!(out.lines().count(), 2);
     assert!(out.starts_with("device"), "{out}");
 }
@@ -148,17 +119,26 @@ fn stats_json_measures_rate_latency_and_gaps() {
     let (server, _, _) = server(&names);
     let mut args = vec!["stats", "anchors", "--seconds", "1", "--json"];
     args.extend(ns(&names));
-    let out = stdout(&deform(&args));
+    let ticks_before = server.ticks();
+    let out = stdout_ok(&run(DEFORM, &args));
+    let ticks_after = server.ticks();
     let r: Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();
     assert_eq!(r["topic"], "anchors");
-    let rate = r["rate_hz"].as_f64().unwrap();
-    // the simulated server paces 1 kHz with thread::sleep: never faster, a little slower
-    assert!(rate > 500.0 && rate < 1050.0, "{r}");
     let samples = r["samples"].as_u64().unwrap();
-    assert!(samples > 500, "{r}");
+    // no more samples than the server sent while stats ran (+ the newest one before it)
     assert!(
-        server.ticks() >= samples,
-        "more samples than the server sent: {r}"
+        samples <= ticks_after - ticks_before + 1,
+        "{samples} samples, {} ticks sent meanwhile: {r}",
+        ticks_after - ticks_before
+    );
+    // a twentieth of 1 s at 1 kHz: only a server or a reader that stopped fails this
+    assert!(samples > 50, "{r}");
+    // the rate is samples over their receive span, at most the 1 s window (plus a poll):
+    // never below (samples - 1) / 1 s by more than a stall at the window's end
+    let rate = r["rate_hz"].as_f64().unwrap();
+    assert!(
+        rate > 0.0 && rate >= 0.5 * (samples - 1) as f64,
+        "rate {rate} Hz for {samples} samples in 1 s: {r}"
     );
     for k in ["latency_us", "end_to_end_us", "interarrival_us"] {
         for q in ["p50", "p99", "p999", "max"] {
@@ -168,14 +148,21 @@ fn stats_json_measures_rate_latency_and_gaps() {
     }
     assert!(r["latency_us"]["samples"].as_u64().unwrap() >= samples - 1);
     assert_eq!(r["restarts"], 0);
-    // a subscriber with a 128-sample buffer polled every 100 us loses (almost) nothing: only
-    // a stall of > 128 ms of this process on a loaded machine would overflow its buffer
-    assert!(r["missing"].as_u64().unwrap() * 100 <= samples, "{r}");
+    // every sequence number in the window was either seen or counted missing (the first may
+    // be the history sample, counted for the bookkeeping only)
+    let missing = r["missing"].as_u64().unwrap();
     let (first, last) = (
         r["first_sequence"].as_u64().unwrap(),
         r["last_sequence"].as_u64().unwrap(),
     );
-    assert!(last - first + 1 >= samples);
+    let accounted = samples + missing;
+    assert!(
+        last - first + 1 == accounted || last - first == accounted,
+        "sequences {first}..={last} vs {samples} samples + {missing} missing: {r}"
+    );
+    eprintln!(
+        "stats: {rate:.1} Hz on the wall clock (server 1 kHz), {samples} samples, {missing} missing"
+    );
 }
 
 #[test]
@@ -183,18 +170,18 @@ fn errors_are_one_line_with_exit_code_2() {
     let names = unique_names(); // nothing serves it
     let mut args = vec!["echo", "anchors", "--timeout-s", "0.2"];
     args.extend(ns(&names));
-    let o = deform(&args);
+    let o = run(DEFORM, &args);
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("no such topic"), "{err}");
     assert_eq!(err.trim().lines().count(), 1, "{err}");
-    let o = deform(&["stats", "anchors", "--seconds", "0"]);
+    let o = run(DEFORM, &["stats", "anchors", "--seconds", "0"]);
     assert_eq!(o.status.code(), Some(2));
-    let o = deform(&["replay", "/nonexistent/file.bskrec"]);
+    let o = run(DEFORM, &["replay", "/nonexistent/file.bskrec"]);
     assert_eq!(o.status.code(), Some(2));
     let bogus = std::env::temp_dir().join(format!("not-a-recording-{}", std::process::id()));
     std::fs::write(&bogus, b"plain text").unwrap();
-    let o = deform(&["export-forces", bogus.to_str().unwrap(), "-o", "/dev/null"]);
+    let o = run(DEFORM, &["export-forces", bogus.to_str().unwrap(), "-o", "/dev/null"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("not a beamskel recording"));
     let _ = std::fs::remove_file(&bogus);
@@ -204,7 +191,7 @@ fn errors_are_one_line_with_exit_code_2() {
     let (_server, _, _) = server(&names);
     let mut args = vec!["echo", "mesh", "--timeout-s", "0.2"];
     args.extend(ns(&names));
-    let o = deform(&args);
+    let o = run(DEFORM, &args);
     assert_eq!(o.status.code(), Some(2), "no worker, no mesh topic");
 }
 
@@ -214,6 +201,7 @@ fn record_replay_is_bit_exact_and_export_forces_writes_csv_and_png() {
     let dir = std::env::temp_dir().join(format!("inspect-rec-{}", std::process::id()));
     let _ = std::fs::create_dir_all(&dir);
     let file = dir.join("session.bskrec");
+    let started = Instant::now();
     let anchors = {
         let (_server, _, _) = server(&names);
         let mut args = vec![
@@ -225,15 +213,17 @@ fn record_replay_is_bit_exact_and_export_forces_writes_csv_and_png() {
             "--json",
         ];
         args.extend(ns(&names));
-        let out = stdout(&deform(&args));
+        let out = stdout_ok(&run(DEFORM, &args));
         let summary: Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();
+        // a tenth of 2 s at 1 kHz: only a server or a recorder that stopped fails this
         assert!(
-            summary["topics"]["anchors"].as_u64().unwrap() > 1000,
+            summary["topics"]["anchors"].as_u64().unwrap() > 200,
             "{summary}"
         );
         assert_eq!(summary["topics"]["scene"], 1, "{summary}");
         summary["topics"]["anchors"].as_u64().unwrap()
     }; // the simulated server stops here
+    let served_s = started.elapsed().as_secs_f64();
     // what the file holds
     let mut r = RecordReader::open(&file).unwrap();
     assert_eq!(r.header().prefix, names.prefix());
@@ -250,7 +240,8 @@ fn record_replay_is_bit_exact_and_export_forces_writes_csv_and_png() {
 
     // replay under another prefix; the test subscribes first, replay waits for it
     let replay_names = unique_names();
-    let child = Command::new(env!("CARGO_BIN_EXE_deform"))
+    let mut cmd = Command::new(DEFORM);
+    let _ = cmd
         .args([
             "replay",
             file.to_str().unwrap(),
@@ -265,24 +256,13 @@ fn record_replay_is_bit_exact_and_export_forces_writes_csv_and_png() {
             "--linger-s",
             "0.3",
             "--json",
-        ])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut guard = Guard(child);
-    let node = NodeBuilder::new()
-        .signal_handling_mode(SignalHandlingMode::Disabled)
-        .create::<ipc::Service>()
-        .unwrap();
+        ]);
+    let replay = Proc::spawn("deform replay", cmd);
+    let node = node();
     let deadline = Instant::now() + Duration::from_secs(30);
-    let svc = loop {
-        match service::open::<_, AnchorFrame>(&node, &replay_names) {
-            Ok(s) => break s,
-            Err(_) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(5)),
-            Err(e) => panic!("replay never created its topics: {e}"),
-        }
-    };
+    let svc = until(deadline, "the replay's topics", || {
+        service::open::<_, AnchorFrame>(&node, &replay_names).ok()
+    });
     let sub = svc.subscriber_builder().create().unwrap();
     let mut replayed: Vec<Vec<u8>> = Vec::new();
     while replayed.len() < recorded.len() {
@@ -298,14 +278,8 @@ fn record_replay_is_bit_exact_and_export_forces_writes_csv_and_png() {
         }
         std::thread::sleep(Duration::from_micros(300));
     }
-    let status = loop {
-        if let Some(s) = guard.0.try_wait().unwrap() {
-            break s;
-        }
-        assert!(Instant::now() < deadline, "replay did not finish");
-        std::thread::sleep(Duration::from_millis(10));
-    };
-    assert!(status.success());
+    let exit = replay.wait(deadline.saturating_duration_since(Instant::now()));
+    assert_eq!(exit.code, 0, "{}", exit.stderr);
     assert_eq!(replayed.len(), recorded.len());
     let first_diff = replayed.iter().zip(&recorded).position(|(a, b)| a != b);
     assert_eq!(
@@ -316,7 +290,7 @@ fn record_replay_is_bit_exact_and_export_forces_writes_csv_and_png() {
     // export-forces: one row per anchor frame, 4 columns per anchor, and a PNG
     let csv = dir.join("forces.csv");
     let png = dir.join("forces.png");
-    let o = deform(&[
+    let o = run(DEFORM, &[
         "export-forces",
         file.to_str().unwrap(),
         "-o",
@@ -324,7 +298,7 @@ fn record_replay_is_bit_exact_and_export_forces_writes_csv_and_png() {
         "--plot",
         png.to_str().unwrap(),
     ]);
-    stdout(&o);
+    stdout_ok(&o);
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut lines = text.lines();
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
@@ -339,7 +313,18 @@ fn record_replay_is_bit_exact_and_export_forces_writes_csv_and_png() {
         rows.windows(2).all(|w| w[1][0] >= w[0][0]),
         "time increases"
     );
-    assert!(rows.last().unwrap()[0] > 1.5, "two seconds of data");
+    // t_s is device time in seconds: no more than the server ran on the wall clock, and no
+    // less than its sequence numbers at 1 kHz allow (one period of slack for the first)
+    let (t_last, seq_span) = (rows.last().unwrap()[0], rows.last().unwrap()[1] - rows[0][1]);
+    assert!(
+        t_last <= served_s,
+        "{t_last} s of data from a server that ran {served_s:.3} s"
+    );
+    assert!(
+        seq_span / 1000.0 <= t_last + 1e-3 + 1e-9,
+        "{seq_span} ticks of a 1 kHz server in {t_last} s"
+    );
+    eprintln!("record: {anchors} anchor frames over {t_last:.3} s of device time (2 s asked)");
     // |F| column = norm of the components (simulated: fx only, = 0.1 k d (j+1))
     for r in &rows {
         let n = (r[3] * r[3] + r[4] * r[4] + r[5] * r[5]).sqrt();

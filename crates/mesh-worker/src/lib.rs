@@ -18,9 +18,11 @@
 #![forbid(unsafe_code)]
 
 pub mod cli;
-pub mod clock;
+/// `CLOCK_MONOTONIC` in nanoseconds: the workspace's one clock (`wire_bridge::clock`).
+pub use wire_bridge::clock;
 pub mod export;
 pub mod scene;
+#[cfg(feature = "testing")]
 pub mod testing;
 pub mod worker;
 

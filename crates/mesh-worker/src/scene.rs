@@ -12,21 +12,20 @@
 //!   x'       = x + u(x), written as f32 \[m\] for the `mesh` topic
 //! ```
 //!
-//! Interpolation settings follow the snapshot's effects: `log_falloff` picks the logarithmic
-//! falloff (else the linear ratio), `multi_contact` lets up to [`MAX_CONTACTS`] regions act
-//! (else one), exactly as `deform_core::scene` configures the server's own interpolator; a
-//! parameter `interp.anchors_per_vertex = k` in the snapshot overrides k (default 8).
-use deform_core::anchors::{AnchorKind, AnchorParameters};
-use deform_core::anchors::{AnchorSelectError, AnchorSet};
+//! Interpolation settings follow the snapshot's typed interpolation section
+//! (`wire_bridge::snapshot::interp_of`), which the server derived once from the scene
+//! (`deform_core::scene::Scene::interp_parameters`): the worker runs exactly the server's own
+//! interpolation (anchors per vertex, falloff, contact distance, contact capacity).
+use deform_core::anchors::{AnchorParameters, AnchorSelectError, AnchorSet};
 use deform_core::interp::{
-    ContactInfluence, Falloff, InterpBuildError, InterpParameters, SurfaceInterpolator,
+    ContactInfluence, InterpBuildError, InterpParameters, SurfaceInterpolator,
 };
 use deform_core::math::{Point3, Real, Vec3};
 use deform_core::mesh::GenerateError;
 use deform_core::mesh::generators::{self, RingParameters};
 use deform_core::mesh::{ElasticObject, MeshBuildError, ObjectBuildError, SurfaceKind, TriMesh};
-use shm_protocol::scene::SNAPSHOT_VERSION;
-use shm_protocol::{AnchorFrame, MAX_ANCHORS, MAX_CONTACTS, SceneAnchor, SceneSnapshot};
+use shm_protocol::{AnchorFrame, MAX_ANCHORS, MAX_CONTACTS, SceneSnapshot};
+use wire_bridge::snapshot::{SnapshotRecord, interp_of};
 
 /// Why the scene could not be rebuilt from a snapshot.
 #[derive(Debug, thiserror::Error)]
@@ -69,47 +68,6 @@ pub enum SceneRebuildError {
     Interp(#[from] InterpBuildError),
 }
 
-/// The interpolation settings a snapshot calls for (module docs).
-///
-/// # Example
-///
-/// ```
-/// use deform_core::interp::Falloff;
-/// use mesh_worker::scene::interp_parameters;
-/// let mut s = mesh_worker::scene::ring_snapshot(24, 8).unwrap();
-/// s.effects = vec!["log_falloff".into()];
-/// assert_eq!(interp_parameters(&s).falloff, Falloff::Logarithmic);
-/// s.effects.clear(); // no log_falloff: the linear ratio, one contact
-/// assert_eq!(interp_parameters(&s).falloff, Falloff::Linear);
-/// assert_eq!(interp_parameters(&s).max_contacts, 1);
-/// ```
-pub fn interp_parameters(s: &SceneSnapshot) -> InterpParameters {
-    let has = |e: &str| s.effects.iter().any(|x| x == e);
-    let mut p = InterpParameters {
-        falloff: if has("log_falloff") {
-            Falloff::Logarithmic
-        } else {
-            Falloff::Linear
-        },
-        max_contacts: if has("multi_contact") {
-            MAX_CONTACTS
-        } else {
-            1
-        },
-        ..InterpParameters::default()
-    };
-    if let Some(k) = s
-        .parameters
-        .iter()
-        .find(|(k, _)| k == "interp.anchors_per_vertex")
-        .and_then(|(_, v)| v.trim().parse::<usize>().ok())
-        .filter(|k| *k > 0)
-    {
-        p.anchors_per_vertex = k;
-    }
-    p
-}
-
 /// The rebuilt scene and the per-frame buffers (sized once in [`DeformedScene::new`]).
 #[derive(Debug)]
 pub struct DeformedScene {
@@ -119,6 +77,7 @@ pub struct DeformedScene {
     interp: SurfaceInterpolator,
     /// Snapshot anchor j is interpolator anchor `to_interp[j]`.
     to_interp: Vec<usize>,
+    params: InterpParameters,
     anchor_disp: Vec<Vec3>,
     contacts: Vec<ContactInfluence>,
     displacement: Vec<Vec3>,
@@ -127,7 +86,8 @@ pub struct DeformedScene {
 impl DeformedScene {
     /// Rebuilds the object and precomputes the weights.
     ///
-    /// `p` = `None` takes [`interp_parameters`] of the snapshot.
+    /// `p` = `None` takes the snapshot's interpolation section
+    /// (`wire_bridge::snapshot::interp_of`).
     ///
     /// # Errors
     ///
@@ -171,19 +131,25 @@ impl DeformedScene {
                     .unwrap_or(0)
             })
             .collect();
-        let params = p.copied().unwrap_or_else(|| interp_parameters(s));
+        let params = p.copied().unwrap_or_else(|| interp_of(s));
         let interp = SurfaceInterpolator::new(&object, &anchors, &params)?;
         let n = object.vertex_count();
         Ok(Self {
             name: s.name.clone(),
             scene_hash,
             to_interp,
+            params,
             anchor_disp: vec![Vec3::zeros(); anchors.len()],
             contacts: Vec::with_capacity(MAX_CONTACTS),
             displacement: vec![Vec3::zeros(); n],
             object,
             interp,
         })
+    }
+
+    /// The interpolation this scene runs.
+    pub fn interp_parameters(&self) -> InterpParameters {
+        self.params
     }
 
     /// The scene name.
@@ -232,14 +198,11 @@ impl DeformedScene {
         }
         self.contacts.clear();
         let regions = (frame.contact_count as usize).min(MAX_CONTACTS);
-        for c in &frame.contacts[..regions] {
-            let n = Vec3::new(c.normal[0], c.normal[1], c.normal[2]);
-            self.contacts.push(ContactInfluence {
-                point: Point3::new(c.point[0], c.point[1], c.point[2]),
-                displacement: -c.depth * n,
-                radius: c.radius,
-            });
-        }
+        self.contacts.extend(
+            frame.contacts[..regions]
+                .iter()
+                .map(wire_bridge::region::influence),
+        );
         self.interp
             .apply(&self.anchor_disp, &self.contacts, &mut self.displacement);
     }
@@ -267,44 +230,9 @@ impl DeformedScene {
     }
 }
 
-/// The snapshot a server would publish for `object` with `anchors` and `effects` (the inverse
-/// of [`DeformedScene::new`]; for tests, benchmarks and fake publishers).
-pub fn snapshot_of(object: &ElasticObject, anchors: &AnchorSet, effects: &[&str]) -> SceneSnapshot {
-    SceneSnapshot {
-        snapshot_version: SNAPSHOT_VERSION,
-        name: object.name().to_owned(),
-        positions: object.positions().iter().map(|p| [p.x, p.y, p.z]).collect(),
-        triangles: object.mesh().triangles().to_vec(),
-        surface: object
-            .surface()
-            .iter()
-            .map(|k| match k {
-                SurfaceKind::Outer => 0,
-                SurfaceKind::Hole => 1,
-            })
-            .collect(),
-        support: object.support().to_vec(),
-        anchors: anchors
-            .as_slice()
-            .iter()
-            .map(|a| SceneAnchor {
-                position: [a.position.x, a.position.y, a.position.z],
-                vertex: a.vertex,
-                kind: match a.kind {
-                    AnchorKind::Outer => 0,
-                    AnchorKind::Inner => 1,
-                },
-                normal: [a.normal.x, a.normal.y, a.normal.z],
-            })
-            .collect(),
-        effects: effects.iter().map(|e| (*e).to_owned()).collect(),
-        rate_hz: 1000.0,
-        parameters: Vec::new(),
-    }
-}
-
 /// The snapshot of the paper's ring (default dimensions) meshed with `major_segments` x
-/// `tube_segments` vertices, default anchors, effects `log_falloff` and `multi_contact`.
+/// `tube_segments` vertices, default anchors and the default interpolation (logarithmic falloff,
+/// geodesic distance, up to 8 contacts).
 ///
 /// # Errors
 ///
@@ -320,32 +248,43 @@ pub fn ring_snapshot(
     })
     .map_err(|e: GenerateError| SceneRebuildError::Generate(e.to_string()))?;
     let anchors = AnchorSet::select(&ring, &AnchorParameters::default())?;
-    Ok(snapshot_of(
+    Ok(wire_bridge::snapshot::of(
         &ring,
         &anchors,
-        &[
-            "contact_force=duffing",
-            "circular_beams",
-            "multi_contact",
-            "log_falloff",
-        ],
+        &InterpParameters::default(),
+        SnapshotRecord {
+            name: ring.name().to_owned(),
+            rate_hz: 1000.0,
+            effects: vec!["contact_force=duffing".into(), "circular_beams".into()],
+            parameters: Vec::new(),
+        },
     ))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use deform_core::interp::Falloff;
 
     #[test]
-    fn snapshot_parameters_override_anchors_per_vertex() {
+    fn the_worker_follows_the_snapshot_interpolation_section() {
         let mut s = ring_snapshot(16, 6).unwrap();
-        assert_eq!(interp_parameters(&s).anchors_per_vertex, 8);
-        s.parameters
-            .push(("interp.anchors_per_vertex".into(), " 3 ".into()));
-        assert_eq!(interp_parameters(&s).anchors_per_vertex, 3);
-        s.parameters[0].1 = "0".into(); // invalid: keep the default
-        assert_eq!(interp_parameters(&s).anchors_per_vertex, 8);
-        assert_eq!(interp_parameters(&s).max_contacts, MAX_CONTACTS); // multi_contact
+        s.interp.anchors_per_vertex = 3;
+        s.interp.falloff = 1;
+        let scene = DeformedScene::new(&s, 0, None).unwrap();
+        assert_eq!(scene.interp_parameters(), interp_of(&s));
+        assert_eq!(scene.interp_parameters().anchors_per_vertex, 3);
+        assert_eq!(scene.interp_parameters().falloff, Falloff::Linear);
+        // the record lists steer nothing
+        s.effects = vec!["log_falloff".into()];
+        s.parameters = vec![("interp.anchors_per_vertex".into(), "5".into())];
+        assert_eq!(
+            DeformedScene::new(&s, 0, None)
+                .unwrap()
+                .interp_parameters()
+                .anchors_per_vertex,
+            3
+        );
     }
 
     #[test]

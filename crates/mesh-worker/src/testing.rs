@@ -15,6 +15,8 @@
 //! ```
 //!
 //! Time stamps are real `CLOCK_MONOTONIC` \[ns\]; sequence numbers start at 0.
+//!
+//! Compiled only with the `testing` feature (tests enable it through their dev-dependency).
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::thread::JoinHandle;

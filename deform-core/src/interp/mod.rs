@@ -57,6 +57,20 @@ pub struct ContactInfluence {
     pub radius: Real,
 }
 
+impl ContactInfluence {
+    /// The dent of a region pressed `depth` \[m\] at `point` along its outward unit `normal`:
+    /// displacement `-depth * normal`, radius `radius` \[m\]. The one place this formula lives
+    /// (the model's regions and the worker's wire regions both use it).
+    #[must_use]
+    pub fn dent(point: Point3, normal: Vec3, depth: Real, radius: Real) -> Self {
+        Self {
+            point,
+            displacement: -normal * depth,
+            radius,
+        }
+    }
+}
+
 /// Which contact falloff the interpolator uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Falloff {

@@ -16,7 +16,8 @@ use crate::mesh::generators::{
 };
 use crate::mesh::io::{self, MeshLoadError};
 use crate::mesh::{ElasticObject, ObjectBuildError, SurfaceKind};
-use crate::model::{AnchorChoice, BeamSkeletonModel, ModelBuildError, ModelParameters, StepOutput};
+use crate::model::{AnchorChoice, BeamSkeletonModel, ModelBuildError, ModelParameters};
+use crate::physics::{Physics, TickOutput};
 use crate::pipeline::{EffectCoefficients, ServoPipeline};
 use crate::skeleton::AnchorRule;
 
@@ -276,8 +277,7 @@ pub struct HeadlessRun {
     scene: Scene,
     pipeline: ServoPipeline,
     interp: SurfaceInterpolator,
-    out: StepOutput,
-    torques: Vec<Vec3>,
+    out: TickOutput,
     tools: Vec<ToolState>,
     contacts: Vec<ContactInfluence>,
     displacements: Vec<Vec3>,
@@ -295,7 +295,6 @@ impl HeadlessRun {
         let model = BeamSkeletonModel::new(object, &params)?;
         let interp =
             SurfaceInterpolator::new(model.object(), model.anchors(), &scene.interp_parameters())?;
-        let out = StepOutput::new(&model, scene.tools.len());
         let tools = scene
             .probes()
             .into_iter()
@@ -307,12 +306,12 @@ impl HeadlessRun {
             .collect();
         let n = model.object().mesh().positions().len();
         let pipeline = ServoPipeline::new(model, &scene.effects, scene.effect_coefficients());
+        let out = TickOutput::for_physics(&pipeline, scene.tools.len());
         Ok(Self {
             scene: scene.clone(),
             pipeline,
             interp,
             out,
-            torques: vec![Vec3::zeros(); scene.tools.len()],
             tools,
             contacts: Vec::with_capacity(2 * scene.tools.len()),
             displacements: vec![Vec3::zeros(); n],
@@ -330,8 +329,7 @@ impl HeadlessRun {
             }
         }
         self.time = t;
-        self.pipeline
-            .tick(&self.tools, &mut self.out, &mut self.torques);
+        self.pipeline.step(&self.tools, &mut self.out);
     }
 
     /// Interpolates the whole mesh from the latest step; the vertex displacements \[m\].
@@ -347,8 +345,8 @@ impl HeadlessRun {
         &self.displacements
     }
 
-    /// The latest step's output (forces, anchor displacements, regions, faults).
-    pub fn output(&self) -> &StepOutput {
+    /// The latest step's output (forces, torques, anchor displacements, regions, faults).
+    pub fn output(&self) -> &TickOutput {
         &self.out
     }
 
@@ -360,11 +358,6 @@ impl HeadlessRun {
     /// The servo pipeline (its stages and their invocation counts).
     pub fn pipeline(&self) -> &ServoPipeline {
         &self.pipeline
-    }
-
-    /// The latest step's torque on each tool about its centre \[N m\] (zero without `torque`).
-    pub fn torques(&self) -> &[Vec3] {
-        &self.torques
     }
 
     /// The tools' current states.

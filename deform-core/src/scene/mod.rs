@@ -20,8 +20,8 @@
 //! [model]     anchor_motion, depth_share_gamma, rebuild_tolerance_m, beam_width_fraction, epsilon_m,
 //!             damping_ns_per_m, friction_coefficient
 //! [effects]   contact_force = "linear" | "duffing" (required), and the booleans contact_damping,
-//!             friction, straight_beams, circular_beams, tangential_load, anchor_release,
-//!             multi_contact, log_falloff, torque (absent = off)
+//!             friction, straight_beams, circular_beams, tangential_load, multi_contact,
+//!             log_falloff, torque (absent = off)
 //! ```
 //!
 //! Motions (`kind`): `press_hold_release` (from a start point along a direction by `travel_m`,

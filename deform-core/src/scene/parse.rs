@@ -6,10 +6,12 @@ use toml::de::{DeTable, DeValue};
 
 use super::types::*;
 
-/// Most anchors a scene may ask for: the capacity of the anchor frame on the wire
-/// (`shm-protocol`'s `MAX_ANCHORS`), so that every loadable scene can be published.
+/// Most anchors a scene may ask for: at most the capacity of the anchor frame on the wire
+/// (`shm-protocol`'s `MAX_ANCHORS`; `wire-bridge` asserts it at compile time), so that every
+/// loadable scene can be published.
 pub const MAX_SCENE_ANCHORS: u32 = 64;
-/// Most tools a scene may have (the wire's `MAX_TOOLS`).
+/// Most tools a scene may have (at most the wire's `MAX_TOOLS`, and two contact regions per
+/// tool within its `MAX_CONTACTS`; asserted at compile time by `wire-bridge`).
 pub const MAX_SCENE_TOOLS: usize = 8;
 
 /// A scene file could not be loaded. Display: `file:line:column: key: problem`.
@@ -729,21 +731,6 @@ fn validate(s: &Scene) -> Check {
                 s.tools.len()
             ),
         );
-    }
-    match (md.anchor_motion, fx.anchor_release) {
-        (AnchorMotion::ReleasedEnd, false) => {
-            return contradiction(
-                k.key("anchor_motion"),
-                "anchor_motion = \"released_end\" needs the effect anchor_release = true",
-            );
-        }
-        (AnchorMotion::DepthShare, true) => {
-            return contradiction(
-                e.key("anchor_release"),
-                "the anchor_release effect needs [model] anchor_motion = \"released_end\"",
-            );
-        }
-        _ => {}
     }
     Ok(())
 }

@@ -509,7 +509,7 @@ pub enum AnchorMotion {
     /// (A) the contact depth shared out in proportion to the beam forces (default).
     #[default]
     DepthShare,
-    /// (C) the released anchor end moves elastically; needs the `anchor_release` effect.
+    /// (C) the released anchor end moves elastically.
     ReleasedEnd,
 }
 
@@ -604,9 +604,6 @@ pub struct EffectSpec {
     /// The tangential component of the beam load (with its end couple); off = radial only.
     #[serde(default)]
     pub tangential_load: bool,
-    /// The released-end anchor-motion rule (§3.7 C).
-    #[serde(default)]
-    pub anchor_release: bool,
     /// Several contact regions at once, accumulated in formation order (§3.8).
     #[serde(default)]
     pub multi_contact: bool,
@@ -631,7 +628,6 @@ impl EffectSpec {
             (self.straight_beams, "straight_beams"),
             (self.circular_beams, "circular_beams"),
             (self.tangential_load, "tangential_load"),
-            (self.anchor_release, "anchor_release"),
             (self.multi_contact, "multi_contact"),
             (self.log_falloff, "log_falloff"),
             (self.torque, "torque"),

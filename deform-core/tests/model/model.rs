@@ -13,9 +13,8 @@ use deform_core::contact::{Probe, ToolState};
 use deform_core::interp::{InterpParameters, SurfaceInterpolator};
 use deform_core::math::{Iso3, Point3, Real, UnitVec3, Vec3};
 use deform_core::mesh::{ElasticObject, generators};
-use deform_core::model::{
-    AnchorChoice, BeamSkeletonModel, ModelBuildError, ModelParameters, StepOutput,
-};
+use deform_core::model::{AnchorChoice, BeamSkeletonModel, ModelBuildError, ModelParameters};
+use deform_core::physics::TickOutput;
 use deform_core::skeleton::{
     AnchorRule, SkeletonBuildError, SkeletonBuilder, SkeletonFormError, SkeletonInput,
     SkeletonParameters,
@@ -103,7 +102,7 @@ fn paper_objects() -> Vec<(&'static str, ElasticObject, ModelParameters, Point3,
 fn beam_forces_sum_to_the_contact_force_on_every_paper_object() {
     for (name, object, params, p, n) in paper_objects() {
         let mut model = BeamSkeletonModel::new(object, &params).unwrap();
-        let mut out = StepOutput::new(&model, 1);
+        let mut out = TickOutput::for_physics(&model, 1);
         for depth in [0.5e-3, 2e-3, 4e-3] {
             model.step(&[press(&p, &n, depth)], &mut out);
             assert!(!out.faults.any(), "{name}: {:?}", out.faults);
@@ -130,9 +129,9 @@ fn zero_force_gives_zero_displacement_everywhere() {
     let mut model = BeamSkeletonModel::new(object.clone(), &ModelParameters::default()).unwrap();
     let mut interp =
         SurfaceInterpolator::new(&object, model.anchors(), &InterpParameters::default()).unwrap();
-    let mut out = StepOutput::new(&model, 1);
+    let mut out = TickOutput::for_physics(&model, 1);
     let mut field = vec![Vec3::new(1.0, 1.0, 1.0); object.vertex_count()];
-    let check = |out: &StepOutput, interp: &mut SurfaceInterpolator, field: &mut [Vec3]| {
+    let check = |out: &TickOutput, interp: &mut SurfaceInterpolator, field: &mut [Vec3]| {
         assert!(out.regions.is_empty());
         assert_eq!(out.tool_forces[0], Vec3::zeros());
         assert!(out.anchor_displacements.iter().all(|u| *u == Vec3::zeros()));
@@ -166,7 +165,7 @@ fn displacements_and_anchor_forces_scale_linearly_with_force_at_fixed_p() {
             ..ModelParameters::default()
         };
         let mut model = BeamSkeletonModel::new(ring(), &params).unwrap();
-        let mut out = StepOutput::new(&model, 1);
+        let mut out = TickOutput::for_physics(&model, 1);
         model.step(&[top_press(1e-3)], &mut out);
         let (f1, d1) = (out.regions[0].force.norm(), out.regions[0].depth);
         let (u1, a1) = (out.anchor_displacements.clone(), out.anchor_forces.clone());
@@ -224,7 +223,7 @@ fn check_ring_symmetry(
         ..ModelParameters::default()
     };
     let mut model = BeamSkeletonModel::new(object.clone(), &params).unwrap();
-    let mut out = StepOutput::new(&model, 1);
+    let mut out = TickOutput::for_physics(&model, 1);
     model.step(&[top_press(2e-3)], &mut out);
     assert!(!out.faults.any(), "{:?}", out.faults);
     let umax = out
@@ -301,7 +300,7 @@ fn a_press_on_the_ring_axis_keeps_the_meshs_exact_half_turn_symmetry() {
 fn shell_press() -> (Vec<Real>, Vec<Vec<Real>>) {
     let (_, object, params, p, n) = paper_objects().swap_remove(1);
     let mut model = BeamSkeletonModel::new(object, &params).unwrap();
-    let mut out = StepOutput::new(&model, 1);
+    let mut out = TickOutput::for_physics(&model, 1);
     let dist: Vec<Real> = model
         .anchors()
         .as_slice()
@@ -354,7 +353,7 @@ fn anchors_nearer_to_the_contact_carry_more_force() {
     // The convex base model (straight beams only): the nearer half outweighs the farther half.
     let (_, object, params, p, n) = paper_objects().swap_remove(3);
     let mut model = BeamSkeletonModel::new(object, &params).unwrap();
-    let mut out = StepOutput::new(&model, 1);
+    let mut out = TickOutput::for_physics(&model, 1);
     model.step(&[press(&p, &n, 2e-3)], &mut out);
     let mut by_dist: Vec<(Real, Real)> = model
         .anchors()
@@ -561,7 +560,7 @@ fn regions_accumulate_in_formation_order_and_a_release_drops_its_contribution() 
         ..ModelParameters::default()
     };
     let mut model = BeamSkeletonModel::new(ring(), &params).unwrap();
-    let mut out = StepOutput::new(&model, 2);
+    let mut out = TickOutput::for_physics(&model, 2);
     model.step(&[press(&pa, &na, 2e-3), press(&pb, &nb, -1e-3)], &mut out);
     let alone_a = out.anchor_displacements.clone();
     model.step(&[press(&pa, &na, 2e-3), press(&pb, &nb, 2e-3)], &mut out);
@@ -590,7 +589,7 @@ fn regions_accumulate_in_formation_order_and_a_release_drops_its_contribution() 
     assert_eq!(out.regions.len(), 1);
     let remaining = out.anchor_displacements.clone();
     let mut fresh = BeamSkeletonModel::new(ring(), &params).unwrap();
-    let mut fresh_out = StepOutput::new(&fresh, 2);
+    let mut fresh_out = TickOutput::for_physics(&fresh, 2);
     fresh.step(&[far_tool(), press(&pb, &nb, 2e-3)], &mut fresh_out);
     for (x, y) in remaining.iter().zip(&fresh_out.anchor_displacements) {
         assert!((x - y).norm() < 1e-12, "{x} vs {y}");
@@ -600,7 +599,7 @@ fn regions_accumulate_in_formation_order_and_a_release_drops_its_contribution() 
 #[test]
 fn non_finite_input_is_contained_and_flagged() {
     let mut model = BeamSkeletonModel::new(ring(), &ModelParameters::default()).unwrap();
-    let mut out = StepOutput::new(&model, 2);
+    let mut out = TickOutput::for_physics(&model, 2);
     model.step(&[top_press(2e-3)], &mut out);
     let held = out.anchor_displacements.clone();
     let mut bad = top_press(2e-3);
@@ -637,7 +636,7 @@ fn capacity_overflows_are_flagged_not_fatal() {
         ..ModelParameters::default()
     };
     let mut model = BeamSkeletonModel::new(ring(), &params).unwrap();
-    let mut out = StepOutput::new(&model, 3);
+    let mut out = TickOutput::for_physics(&model, 3);
     let (pa, na) = ring_point(0.9);
     let (pb, nb) = ring_point(-0.9);
     model.step(
@@ -661,7 +660,7 @@ fn capacity_overflows_are_flagged_not_fatal() {
         },
     )
     .unwrap();
-    let mut wrong = StepOutput::new(&other, 1);
+    let mut wrong = TickOutput::for_physics(&other, 1);
     model.step(&[top_press(2e-3)], &mut wrong);
     assert!(wrong.faults.output_mismatch);
 }
@@ -673,7 +672,7 @@ fn the_skeleton_is_rebuilt_only_when_p_moves_more_than_the_tolerance() {
         ..ModelParameters::default()
     };
     let mut model = BeamSkeletonModel::new(ring(), &params).unwrap();
-    let mut out = StepOutput::new(&model, 1);
+    let mut out = TickOutput::for_physics(&model, 1);
     let mut rebuilt = Vec::new();
     for k in 0..=20 {
         let (p, n) = ring_point(0.002 * k as Real); // P slides 140 um per step
@@ -716,7 +715,7 @@ fn a_later_region_is_measured_against_the_surface_moved_by_the_earlier_ones() {
             ..ModelParameters::default()
         };
         let mut model = BeamSkeletonModel::new(ring(), &params).unwrap();
-        let mut out = StepOutput::new(&model, 2);
+        let mut out = TickOutput::for_physics(&model, 2);
         let (a, b) = (press(&pa, &na, 2e-3), press(&pb, &nb, 2e-3));
         let (a_off, b_off) = (press(&pa, &na, -1e-3), press(&pb, &nb, -1e-3));
         let first = if a_first { [a, b_off] } else { [a_off, b] };
@@ -759,7 +758,7 @@ fn the_paper_ratio_split_is_selectable_and_reports_its_residual() {
         ..ModelParameters::default()
     };
     let mut model = BeamSkeletonModel::new(ring(), &params).unwrap();
-    let mut out = StepOutput::new(&model, 1);
+    let mut out = TickOutput::for_physics(&model, 1);
     model.step(&[top_press(2e-3)], &mut out);
     assert!(!out.faults.any());
     let region = out.regions[0];
@@ -783,7 +782,7 @@ fn the_rendered_force_follows_the_frozen_law_of_the_region() {
             ..ModelParameters::default()
         };
         let mut model = BeamSkeletonModel::new(ring(), &params).unwrap();
-        let mut out = StepOutput::new(&model, 1);
+        let mut out = TickOutput::for_physics(&model, 1);
         model.step(&[top_press(1e-3)], &mut out);
         let id = out.regions[0].id;
         let law = model.force_law_of(id).unwrap();
@@ -861,7 +860,7 @@ fn a_region_without_admissible_anchors_renders_its_force_and_moves_nothing() {
         ..ModelParameters::default()
     };
     let mut model = BeamSkeletonModel::new(ring(), &params).unwrap();
-    let mut out = StepOutput::new(&model, 1);
+    let mut out = TickOutput::for_physics(&model, 1);
     for depth in [1e-3, 2e-3] {
         model.step(&[top_press(depth)], &mut out);
         assert!(out.faults.skeleton_failed);
@@ -902,7 +901,7 @@ fn ring_scene_anchor_forces_fall_with_distance_within_each_surface_kind() {
             ..params.clone()
         };
         let mut model = BeamSkeletonModel::new(object.clone(), &params).unwrap();
-        let mut out = StepOutput::new(&model, 1);
+        let mut out = TickOutput::for_physics(&model, 1);
         model.step(&[top_press(0.4e-3)], &mut out);
         assert!(!out.faults.any(), "{:?}", out.faults);
         let p = out.regions[0].point;

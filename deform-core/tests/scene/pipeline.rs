@@ -20,16 +20,16 @@ fn convex_base_model_runs_no_circular_beam_and_no_optional_stage() {
     let r = run(&scene, 1000);
     assert_eq!(r.pipeline().stage_names(), ["beam_skeleton_model"]);
     assert_eq!(r.pipeline().stage_counts(), [("beam_skeleton_model", 1000)]);
-    let built = r.pipeline().beams_built();
+    let built = r.model().beams_built();
     assert!(built.straight > 0, "{built:?}");
     assert_eq!(built.circular, 0, "{built:?}");
-    assert!(r.torques().iter().all(|t| t.norm() == 0.0));
+    assert!(r.output().tool_torques.iter().all(|t| t.norm() == 0.0));
 }
 
 #[test]
 fn ring_builds_circular_beams() {
     let r = run(&load("ring"), 1000);
-    assert!(r.pipeline().beams_built().circular > 0);
+    assert!(r.model().beams_built().circular > 0);
 }
 
 #[test]

@@ -10,8 +10,8 @@ use crate::ipc::DiscardSink;
 use crate::rt::setup;
 use crate::rt::stats::ServoStats;
 use crate::rt::{LoopControl, MonotonicClock, RtRequest, Servo, ServoConfig, run_loop};
-use crate::skeleton::NoPhysics;
 use crate::supervisor::{LatencySummary, RunError, RunSummary};
+use deform_core::physics::NoPhysics;
 
 /// Runs the baseline loop and prints its summary.
 ///

@@ -12,7 +12,7 @@ use crate::supervisor::{self, RunError, RunSummary};
 pub fn config_from(args: &RunArgs) -> Result<ServerConfig, RunError> {
     let mut c = match &args.scene {
         Some(path) => ServerConfig::from_scene(path)?,
-        None => ServerConfig::default_ring(),
+        None => ServerConfig::default_scene(),
     };
     c.prefix.clone_from(&args.prefix);
     if let Some(n) = &args.scene_name {

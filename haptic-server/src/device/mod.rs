@@ -173,15 +173,16 @@ pub enum DeviceFault {
 }
 
 impl DeviceFault {
-    /// A bit for the wire's fault field.
+    /// A bit for the wire's fault field (layout: `wire_bridge::faults`).
     pub const fn bit(self) -> u32 {
+        use wire_bridge::faults as w;
         match self {
-            DeviceFault::NotOpen => 1 << 0,
-            DeviceFault::NonFiniteReading => 1 << 1,
-            DeviceFault::OutOfWorkspace => 1 << 2,
-            DeviceFault::SchedulerStopped => 1 << 3,
-            DeviceFault::NotDeviceClocked => 1 << 4,
-            DeviceFault::Vendor { .. } => 1 << 5,
+            DeviceFault::NotOpen => w::DEVICE_NOT_OPEN,
+            DeviceFault::NonFiniteReading => w::DEVICE_NON_FINITE_READING,
+            DeviceFault::OutOfWorkspace => w::DEVICE_OUT_OF_WORKSPACE,
+            DeviceFault::SchedulerStopped => w::DEVICE_SCHEDULER_STOPPED,
+            DeviceFault::NotDeviceClocked => w::DEVICE_NOT_DEVICE_CLOCKED,
+            DeviceFault::Vendor { .. } => w::DEVICE_VENDOR_ERROR,
         }
     }
 }

@@ -26,7 +26,7 @@ pub use tick::{Servo, ServoBuildError, ServoConfig, ServoStartError, TickReport}
 
 use crate::device::{Clocking, HapticDevice};
 use crate::ipc::TickSink;
-use crate::skeleton::ForceStage;
+use deform_core::physics::Physics;
 
 /// After a stall longer than this many periods, the loop realigns instead of catching up.
 pub const MAX_CATCH_UP: u64 = 50;
@@ -78,7 +78,7 @@ pub fn run_loop<D, F, K, C>(
 ) -> LoopEnd
 where
     D: HapticDevice,
-    F: ForceStage,
+    F: Physics,
     K: TickSink,
     C: Clock,
 {

@@ -6,17 +6,9 @@
 #![allow(unsafe_code)]
 #![warn(clippy::undocumented_unsafe_blocks)]
 
-/// `clock_gettime(CLOCK_MONOTONIC)` in nanoseconds (the time base of every wire timestamp).
-pub fn monotonic_now_ns() -> u64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: `ts` is a valid, writable timespec for the duration of the call; CLOCK_MONOTONIC
-    // is always supported on Linux, so the call cannot fail.
-    let _ = unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
-    (ts.tv_sec as u64) * 1_000_000_000 + ts.tv_nsec as u64
-}
+/// `CLOCK_MONOTONIC` now in nanoseconds (the time base of every wire timestamp): the
+/// workspace's one clock, `wire_bridge::clock::monotonic_ns`.
+pub use wire_bridge::clock::monotonic_ns as monotonic_now_ns;
 
 /// Sleeps until the absolute `CLOCK_MONOTONIC` time `deadline_ns`
 /// (`clock_nanosleep(TIMER_ABSTIME)`), resuming after signals.

@@ -1,7 +1,7 @@
 //! The servo tick (docs/runtime.md §2): one call does
 //!
 //! ```text
-//! read device -> tool pose (world) -> stage: contact, force, skeleton, anchors
+//! read device -> tool pose (world) -> physics: contact, force, skeleton, anchors
 //!   -> limit -> write device (once) -> publish anchors + device -> count
 //! ```
 //!
@@ -11,7 +11,7 @@
 //!
 //! Tools: one follows the device; a multi-tool scene's other tools are script-driven
 //! ([`ScriptedTools`]: `Scene::scripted_tool_position(i, t)` with `t` = time since the first
-//! tick) and move before the stage steps. Every tool's position goes on the wire
+//! tick) and move before the physics steps. Every tool's position goes on the wire
 //! (`DeviceFrame::tool_positions`, `tool_count`); only the device tool's force (and torque)
 //! is written to the device.
 //!
@@ -19,7 +19,7 @@
 //! (the object's frame). Forces are computed in the world and rotated back for the device.
 //! Wire frames carry world-frame values.
 //!
-//! Faults (docs/runtime.md §4): a fault in reading (not open, NaN, out of workspace) or a fatal stage
+//! Faults (docs/runtime.md §4): a fault in reading (not open, NaN, out of workspace) or a fatal physics
 //! fault ramps the force to zero through the limiter and is counted; the tick carries on and
 //! the force ramps back in once the fault clears. Nothing non-finite reaches the device or
 //! the wire.
@@ -27,6 +27,7 @@ use std::sync::Arc;
 use std::sync::atomic::Ordering;
 
 use deform_core::contact::{Probe, ToolState};
+use deform_core::physics::{Physics, TickOutput};
 use deform_core::scene::Scene;
 use shm_protocol::{
     AnchorFrame, DeviceFrame, Header, MAX_ANCHORS, MAX_CONTACTS, MAX_TOOLS, WirePayload,
@@ -40,16 +41,11 @@ use crate::device::{
 };
 use crate::ipc::TickSink;
 use crate::math::{Iso3, Real, Vec3};
-use crate::skeleton::{ForceStage, STAGE_FATAL, StageOutput};
+use wire_bridge::faults::{
+    PHYSICS_FATAL, SERVO_COMMAND_REJECTED, SERVO_PUBLISH_FAILED, SERVO_WRITE_FAILED, physics_bits,
+};
 
-/// Servo fault bit: publishing a frame failed.
-pub const SERVO_PUBLISH_FAILED: u32 = 1 << 16;
-/// Servo fault bit: writing the device failed.
-pub const SERVO_WRITE_FAILED: u32 = 1 << 17;
-/// Servo fault bit: the limiter rejected a non-finite command.
-pub const SERVO_COMMAND_REJECTED: u32 = 1 << 18;
-
-/// Servo configuration (everything `new` needs besides device, stage and sink).
+/// Servo configuration (everything `new` needs besides device, physics and sink).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ServoConfig {
     /// Tick rate \[Hz\], 1..=10 000. Default 1000.
@@ -106,26 +102,26 @@ pub enum ServoBuildError {
     /// The rate is not in 1..=10 000 Hz. Fix: `--rate-hz` in that range.
     #[error("rate {0} Hz is out of range; use 1..=10000 Hz")]
     BadRate(Real),
-    /// The stage has more anchors than the wire carries. Fix: fewer anchors (at most
+    /// The physics has more anchors than the wire carries. Fix: fewer anchors (at most
     /// `shm_protocol::MAX_ANCHORS`).
     #[error("the model has {count} anchors but the wire carries at most {max}; use fewer anchors")]
     TooManyAnchors {
-        /// The stage's anchors.
+        /// The physics' anchors.
         count: usize,
         /// The wire's capacity.
         max: usize,
     },
-    /// The stage reports more regions than the wire carries. Fix: lower `max_contacts`.
+    /// The physics reports more regions than the wire carries. Fix: lower `max_contacts`.
     #[error(
         "the model reports up to {count} regions but the wire carries at most {max}; lower max_contacts"
     )]
     TooManyRegions {
-        /// The stage's capacity.
+        /// The physics' capacity.
         count: usize,
         /// The wire's capacity.
         max: usize,
     },
-    /// The stage accepts no tool. Fix: size the stage for at least one tool.
+    /// The physics accepts no tool. Fix: size the physics for at least one tool.
     #[error("the model accepts no tool; size it for at least one")]
     NoTool,
     /// The probe is not finite and positive. Fix: a positive radius.
@@ -134,12 +130,12 @@ pub enum ServoBuildError {
     /// `world_t_device` is not finite. Fix: a finite transform.
     #[error("world_T_device is not finite")]
     BadTransform,
-    /// More tools than the stage or the wire accepts. Fix: at most `max` tools.
+    /// More tools than the physics or the wire accepts. Fix: at most `max` tools.
     #[error("the scene has {count} tools but at most {max} are accepted; use fewer tools")]
     TooManyTools {
         /// Tools asked for.
         count: usize,
-        /// The capacity (the stage's, or the wire's `MAX_TOOLS`).
+        /// The capacity (the physics', or the wire's `MAX_TOOLS`).
         max: usize,
     },
     /// `scripted.device_tool` is not a tool of the scene. Fix: the index of the
@@ -169,16 +165,16 @@ pub enum ServoStartError {
 pub struct TickReport {
     /// Force written (device frame) \[N\].
     pub force: Vec3,
-    /// Fault bits of this tick (device `DeviceFault::bit`, `STAGE_*`, `SERVO_*`).
+    /// Fault bits of this tick (layout: `wire_bridge::faults`).
     pub faults: u32,
 }
 
 /// The assembled tick.
-pub struct Servo<D: HapticDevice, F: ForceStage, K: TickSink> {
+pub struct Servo<D: HapticDevice, F: Physics, K: TickSink> {
     config: ServoConfig,
     period_ns: u64,
     limiter: ForceLimiter<D>,
-    stage: F,
+    physics: F,
     sink: K,
     stats: Arc<ServoStats>,
     state: DeviceState,
@@ -187,7 +183,7 @@ pub struct Servo<D: HapticDevice, F: ForceStage, K: TickSink> {
     device_tool: usize,
     /// `world_t_device` is exactly the identity (tool poses are taken as read).
     identity_frame: bool,
-    out: StageOutput,
+    out: TickOutput,
     anchors: AnchorFrame,
     device: DeviceFrame,
     sequence: u64,
@@ -196,7 +192,7 @@ pub struct Servo<D: HapticDevice, F: ForceStage, K: TickSink> {
     first_tick_ns: Option<u64>,
 }
 
-impl<D: HapticDevice, F: ForceStage, K: TickSink> core::fmt::Debug for Servo<D, F, K> {
+impl<D: HapticDevice, F: Physics, K: TickSink> core::fmt::Debug for Servo<D, F, K> {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.debug_struct("Servo")
             .field("rate_hz", &self.config.rate_hz)
@@ -205,7 +201,7 @@ impl<D: HapticDevice, F: ForceStage, K: TickSink> core::fmt::Debug for Servo<D, 
     }
 }
 
-impl<D: HapticDevice, F: ForceStage, K: TickSink> Servo<D, F, K> {
+impl<D: HapticDevice, F: Physics, K: TickSink> Servo<D, F, K> {
     /// Assembles the tick and sizes every buffer.
     ///
     /// # Errors
@@ -214,26 +210,26 @@ impl<D: HapticDevice, F: ForceStage, K: TickSink> Servo<D, F, K> {
     pub fn new(
         config: ServoConfig,
         device: D,
-        stage: F,
+        physics: F,
         sink: K,
         stats: Arc<ServoStats>,
     ) -> Result<Self, ServoBuildError> {
         if !(config.rate_hz.is_finite() && (1.0..=10_000.0).contains(&config.rate_hz)) {
             return Err(ServoBuildError::BadRate(config.rate_hz));
         }
-        if stage.anchor_count() > MAX_ANCHORS {
+        if physics.anchor_count() > MAX_ANCHORS {
             return Err(ServoBuildError::TooManyAnchors {
-                count: stage.anchor_count(),
+                count: physics.anchor_count(),
                 max: MAX_ANCHORS,
             });
         }
-        if stage.max_regions() > MAX_CONTACTS {
+        if physics.max_regions() > MAX_CONTACTS {
             return Err(ServoBuildError::TooManyRegions {
-                count: stage.max_regions(),
+                count: physics.max_regions(),
                 max: MAX_CONTACTS,
             });
         }
-        if stage.max_tools() == 0 {
+        if physics.max_tools() == 0 {
             return Err(ServoBuildError::NoTool);
         }
         if !config.probe.is_valid() {
@@ -283,7 +279,7 @@ impl<D: HapticDevice, F: ForceStage, K: TickSink> Servo<D, F, K> {
                 (tools, s.device_tool)
             }
         };
-        let max_tools = stage.max_tools().min(MAX_TOOLS);
+        let max_tools = physics.max_tools().min(MAX_TOOLS);
         if tools.len() > max_tools {
             return Err(ServoBuildError::TooManyTools {
                 count: tools.len(),
@@ -291,10 +287,10 @@ impl<D: HapticDevice, F: ForceStage, K: TickSink> Servo<D, F, K> {
             });
         }
         let period_ns = (1e9 / config.rate_hz).round() as u64;
-        let out = StageOutput::new(tools.len(), stage.anchor_count(), stage.max_regions());
+        let out = TickOutput::for_physics(&physics, tools.len());
         let anchors = AnchorFrame {
             header: Header::for_payload::<AnchorFrame>(config.scene_hash),
-            anchor_count: stage.anchor_count() as u32,
+            anchor_count: physics.anchor_count() as u32,
             ..AnchorFrame::default()
         };
         let device_frame = DeviceFrame {
@@ -309,7 +305,7 @@ impl<D: HapticDevice, F: ForceStage, K: TickSink> Servo<D, F, K> {
             limiter: ForceLimiter::new(device, config.limiter),
             period_ns,
             config,
-            stage,
+            physics,
             sink,
             stats,
             state: DeviceState::default(),
@@ -430,7 +426,7 @@ impl<D: HapticDevice, F: ForceStage, K: TickSink> Servo<D, F, K> {
             healthy = false;
         }
 
-        // 2. tools in the world (the device's, then the scripted ones), 3. stage
+        // 2. tools in the world (the device's, then the scripted ones), 3. physics
         if let Some(s) = &self.config.scripted {
             let t_scene = t.saturating_sub(t0) as Real * 1e-9;
             let dt = prev_start.map_or(0.0, |p| t.saturating_sub(p) as Real * 1e-9);
@@ -462,9 +458,10 @@ impl<D: HapticDevice, F: ForceStage, K: TickSink> Servo<D, F, K> {
                 self.tools[dt_idx].world_t_tool = w * pose;
                 self.tools[dt_idx].velocity = w.rotation * v_dev;
             }
-            self.stage.step(&self.tools, &mut self.out);
-            faults |= self.out.faults;
-            if self.out.faults & STAGE_FATAL != 0 {
+            self.physics.step(&self.tools, &mut self.out);
+            let bits = physics_bits(&self.out.faults);
+            faults |= bits;
+            if bits & PHYSICS_FATAL != 0 {
                 healthy = false;
             }
             world_force = self
@@ -556,7 +553,9 @@ impl<D: HapticDevice, F: ForceStage, K: TickSink> Servo<D, F, K> {
             *dst = [src.x, src.y, src.z];
         }
         let n = self.out.regions.len().min(MAX_CONTACTS);
-        a.contacts[..n].copy_from_slice(&self.out.regions[..n]);
+        for (dst, src) in a.contacts.iter_mut().zip(&self.out.regions[..n]) {
+            *dst = wire_bridge::region::to_wire(src);
+        }
         a.contact_count = n as u32;
 
         let d = &mut self.device;

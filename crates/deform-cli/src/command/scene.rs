@@ -3,7 +3,7 @@ use std::io::Write;
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use deform_core::scene::{HeadlessRun, Scene};
+use deform_core::scene::{AnchorMotion, HeadlessRun, Scene};
 
 use super::InputError;
 use crate::cli::SceneCommand;
@@ -80,7 +80,8 @@ fn check(file: &Path, json: bool) -> Result<()> {
             match (fx.straight_beams, fx.circular_beams) {
                 (true, true) => "straight + circular beams",
                 (true, false) => "straight beams only",
-                (false, true) => "circular beams (straight only where the chord lies inside)",
+                (false, true) =>
+                    "circular beams only (anchors whose chord lies inside get no beam)",
                 (false, false) => "none",
             },
             if fx.tangential_load {
@@ -91,10 +92,9 @@ fn check(file: &Path, json: bool) -> Result<()> {
         ),
         format!(
             "anchor motion: {}",
-            if fx.anchor_release {
-                "released end (elastic)"
-            } else {
-                "depth share"
+            match scene.model.anchor_motion {
+                AnchorMotion::ReleasedEnd => "released end (elastic)",
+                AnchorMotion::DepthShare => "depth share",
             }
         ),
     ];

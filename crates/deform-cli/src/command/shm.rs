@@ -5,7 +5,6 @@ use std::time::{Duration, Instant};
 use anyhow::Result;
 use iceoryx2::node::Node;
 use iceoryx2::prelude::{NodeBuilder, SignalHandlingMode, ipc};
-use iceoryx2_bb_posix::clock::{ClockType, Time};
 use serde_json::{Value, json};
 use shm_protocol::record::{RecordedAnchors, RecordedDevice, RecordedTelemetry};
 use shm_protocol::service::ServiceOpenError;
@@ -67,16 +66,8 @@ pub fn open_error(e: ServiceOpenError, names: &ServiceNames) -> anyhow::Error {
     }
 }
 
-/// `CLOCK_MONOTONIC` \[ns\] (the time base of every header).
-pub fn now_ns() -> u64 {
-    match Time::now_with_clock(ClockType::Monotonic) {
-        Ok(t) => t
-            .seconds()
-            .saturating_mul(1_000_000_000)
-            .saturating_add(u64::from(t.nanoseconds())),
-        Err(_) => 0,
-    }
-}
+/// `CLOCK_MONOTONIC` \[ns\] (the time base of every header): the workspace's one clock.
+pub use wire_bridge::clock::monotonic_ns as now_ns;
 
 /// Prints a progress line on stderr at most once per second.
 #[derive(Debug)]
@@ -266,14 +257,14 @@ impl AnySample {
                 let depth = f.contacts[..c].iter().map(|r| r.depth).fold(0.0, f64::max);
                 let force: f64 = f.contacts[..c].iter().map(|r| norm(&r.force)).sum();
                 format!(
-                    "{head}  anchors {n}  max |U| {:.3} mm  regions {c}  max depth {:.3} mm  |F| {force:.3} N  faults {:#x}",
+                    "{head}  anchors {n}  max |U| {:.3} mm  regions {c}  max depth {:.3} mm  |F| {force:.3} N  faults {}",
                     umax * 1e3,
                     depth * 1e3,
-                    f.faults
+                    wire_bridge::faults::describe(f.faults)
                 )
             }
             AnySample::Device(f) => format!(
-                "{head}  position [{:.4}, {:.4}, {:.4}] m  force [{:.3}, {:.3}, {:.3}] N  buttons {:#x}  enabled {}",
+                "{head}  position [{:.4}, {:.4}, {:.4}] m  force [{:.3}, {:.3}, {:.3}] N  buttons {:#x}  enabled {}  faults {}",
                 f.position[0],
                 f.position[1],
                 f.position[2],
@@ -281,7 +272,8 @@ impl AnySample {
                 f.commanded_force[1],
                 f.commanded_force[2],
                 f.buttons,
-                f.forces_enabled
+                f.forces_enabled,
+                wire_bridge::faults::describe(f.faults)
             ),
             AnySample::Telemetry(f) => format!(
                 "{head}  ticks {}  rate {:.1} Hz (of {:.0})  overruns {}  lateness p50 {} p99 {} max {} us  faults {}",

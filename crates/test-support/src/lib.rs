@@ -1,0 +1,134 @@
+//! # test-support
+//!
+//! The helpers the workspace's integration and system tests share, in one place (a
+//! `publish = false` crate used only as a dev-dependency):
+//!
+//! ```text
+//! names     unique_prefix / unique_names   a service namespace no other test or run uses
+//!           node                           an iceoryx2 node with quiet logs, no signal handlers
+//! wait      until / wait_for               poll a condition until a deadline (never sleep-and-hope)
+//! process   Proc                           a child with stdout + stderr drained, killed on drop
+//!           run / stdout_ok                run a binary to completion; its stdout on success
+//!           workspace_binary               a workspace binary next to the test executable
+//! mesh      collect_mesh                   received `mesh` samples, checked against the rest shape
+//! pacing    assert_paced                   sequence numbers vs device time stamps: never faster
+//!                                          than the publisher's configured rate
+//! clock     monotonic_ns                   CLOCK_MONOTONIC [ns], the clock of every header
+//! ```
+//!
+//! Rates measured on the wall clock are *reported* (printed), not asserted: on a loaded
+//! machine they say more about the machine than about the code. What the tests assert is
+//! load-independent: counts, order, and the relation between sequence numbers and the
+//! device clock.
+#![forbid(unsafe_code)]
+
+mod mesh;
+mod process;
+
+pub use mesh::{MeshSample, collect_mesh};
+pub use process::{Exit, Proc, profile_dir, run, stdout_ok, workspace_binary};
+/// `CLOCK_MONOTONIC` \[ns\], the clock of every header's time stamps (the workspace's one
+/// clock, `wire_bridge::clock`).
+pub use wire_bridge::clock::monotonic_ns;
+
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::time::{Duration, Instant};
+
+use iceoryx2::prelude::*;
+use shm_protocol::ServiceNames;
+
+static COUNTER: AtomicU32 = AtomicU32::new(0);
+
+/// A service-name prefix no other test or run uses: `test-<tag>-<pid>-<n>-<ns>`.
+pub fn unique_prefix(tag: &str) -> String {
+    let ns = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.subsec_nanos());
+    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+    format!("test-{tag}-{}-{n}-{ns}", std::process::id())
+}
+
+/// The namespace `<unique_prefix(tag)>/<scene>`; also quiets iceoryx2's log.
+///
+/// # Panics
+///
+/// If `tag` or `scene` is not a valid service-name part.
+pub fn unique_names(tag: &str, scene: &str) -> ServiceNames {
+    quiet_iceoryx2();
+    ServiceNames::new(&unique_prefix(tag), scene).expect("valid service names")
+}
+
+/// iceoryx2 logs errors only (unless `IOX2_LOG_LEVEL` says otherwise).
+pub fn quiet_iceoryx2() {
+    set_log_level_from_env_or(LogLevel::Error);
+}
+
+/// An iceoryx2 node of this test process: quiet logs, no signal handlers installed.
+///
+/// # Panics
+///
+/// If the node cannot be created.
+pub fn node() -> Node<ipc::Service> {
+    quiet_iceoryx2();
+    NodeBuilder::new()
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .expect("iceoryx2 node")
+}
+
+/// Polls `f` until it returns `Some`; panics with "timed out waiting for {what}" at `deadline`.
+pub fn until<T>(deadline: Instant, what: &str, mut f: impl FnMut() -> Option<T>) -> T {
+    loop {
+        if let Some(v) = f() {
+            return v;
+        }
+        assert!(Instant::now() < deadline, "timed out waiting for {what}");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}
+
+/// Polls `cond` until it holds; panics after `within`.
+pub fn wait_for(what: &str, within: Duration, mut cond: impl FnMut() -> bool) {
+    until(Instant::now() + within, what, || cond().then_some(()));
+}
+
+/// Checks a publisher's pacing on its own clock: for every sample `j` after the first,
+/// `(seq_j - seq_0) / rate_hz <= (t_j - t_0) + slack`, i.e. no stretch of samples came faster
+/// than the configured rate, whatever the load. `samples` are `(sequence, device time [ns])`
+/// in receive order; sequences and times must rise strictly. `slack` is what the publisher's
+/// schedule allows the first sample to be late by (the haptic server: its largest lateness;
+/// a sleep-paced publisher: one period). Returns the device-clock rate over the samples
+/// \[Hz\], for the report.
+///
+/// A slow machine makes the publisher slower, never faster, so this cannot fail from load;
+/// it fails when the ticks outrun their schedule or the time stamps do not belong to the
+/// sequence numbers.
+///
+/// # Panics
+///
+/// On fewer than two samples, a sequence or time that does not rise, or a stretch faster
+/// than the rate.
+pub fn assert_paced(what: &str, samples: &[(u64, u64)], rate_hz: f64, slack: Duration) -> f64 {
+    assert!(samples.len() >= 2, "{what}: {} samples", samples.len());
+    for w in samples.windows(2) {
+        assert!(
+            w[1].0 > w[0].0 && w[1].1 > w[0].1,
+            "{what}: sequence and device time must rise: {:?} then {:?}",
+            w[0],
+            w[1]
+        );
+    }
+    let (s0, t0) = samples[0];
+    let slack_s = slack.as_secs_f64();
+    for &(s, t) in &samples[1..] {
+        let ticks_s = (s - s0) as f64 / rate_hz;
+        let span_s = (t - t0) as f64 * 1e-9;
+        assert!(
+            ticks_s <= span_s + slack_s + 1e-9,
+            "{what}: sequences {s0}..{s} ({ticks_s:.6} s at {rate_hz} Hz) within {span_s:.6} s \
+             of device time (+ {slack_s:.6} s slack): faster than the configured rate"
+        );
+    }
+    let (s1, t1) = samples[samples.len() - 1];
+    (s1 - s0) as f64 / ((t1 - t0) as f64 * 1e-9)
+}
