@@ -180,30 +180,35 @@ fn killing_the_server_makes_the_worker_report_it_stale_and_resume_with_a_new_one
     let node = node();
     let rest = rest_positions(&node, &names);
     let worker = spawn_worker(&prefix, &["--fps", "30", "--stale-ms", "400"]);
-    let _ = collect_mesh(&node, &names, &rest, 5, Duration::from_secs(60), 0);
+    let before = collect_mesh(&node, &names, &rest, 5, Duration::from_secs(60), 0);
     server.signal("-KILL");
     assert_eq!(server.wait_killed(), None, "SIGKILL leaves no exit code");
     let killed = Instant::now();
     // "server stale" after --stale-ms; or "server stopped" (no publisher left) when another
     // iceoryx2 process - e.g. a worker of a parallel test starting up - cleaned up the dead
     // server's node first (dead-node cleanup is machine-wide).
-    let how = until(
+    let (how, seen_ns) = until(
         Instant::now() + Duration::from_secs(10),
         "the worker's stale report",
         || {
             if worker.has("server stale") {
-                Some("stale")
+                Some(("stale", now_ns()))
             } else if worker.has("server stopped") {
-                Some("stopped")
+                Some(("stopped", now_ns()))
             } else {
                 None
             }
         },
     );
     if how == "stale" {
+        // The worker received the frame behind its last mesh here after that frame's device
+        // time, so its last frame came no earlier: stale is due --stale-ms after that at the
+        // soonest, whenever this test got to run (the server may have stalled before the kill).
+        let last_frame_ns = before.last().unwrap().device_ns;
         assert!(
-            killed.elapsed() >= Duration::from_millis(400),
-            "reported stale before its --stale-ms"
+            seen_ns >= last_frame_ns + 400_000_000,
+            "reported stale {:.0} ms after a frame it received, before its --stale-ms",
+            (seen_ns - last_frame_ns) as f64 * 1e-6
         );
     }
     eprintln!(

@@ -10,7 +10,9 @@ use std::time::{Duration, Instant};
 use mesh_worker::scene::ring_snapshot;
 use mesh_worker::testing::{SimulatedServer, SimulatedServerParameters};
 use shm_protocol::{ServiceNames, service};
-use test_support::{MeshSample, Proc, assert_paced, node, unique_names, wait_for};
+use test_support::{
+    MeshSample, Proc, assert_paced, monotonic_ns, node, unique_names, until, wait_for,
+};
 
 /// The simulated server's tick rate (`SimulatedServerParameters::new`) \[Hz\].
 const SERVER_HZ: f64 = 1000.0;
@@ -360,18 +362,24 @@ fn a_silent_publisher_is_declared_stale_after_the_stale_time() {
     let server =
         SimulatedServer::start(SimulatedServerParameters::new(names.clone(), snapshot)).unwrap();
     let worker = spawn_worker(&names, &["--fps", "30", "--stale-ms", "400"]);
-    let _ = collect_mesh(&names, &rest, Duration::from_secs(30), 3);
+    let frames = collect_mesh(&names, &rest, Duration::from_secs(30), 3);
     let node = node();
     let svc = service::open::<_, AnchorFrame>(&node, &names).unwrap();
     let silent = svc.publisher_builder().create().unwrap();
     drop(server);
-    let quiet = Instant::now();
-    wait_for("the stale report", Duration::from_secs(10), || {
-        worker.has("server stale")
-    });
+    let seen_ns = until(
+        Instant::now() + Duration::from_secs(10),
+        "the stale report",
+        || worker.has("server stale").then(monotonic_ns),
+    );
+    // the worker received the frame behind its last mesh here after that frame's device
+    // time, so its last frame came no earlier: stale is due --stale-ms after that at the
+    // soonest, however late this test gets to look
+    let last_frame_ns = frames.last().unwrap().device_ns;
     assert!(
-        quiet.elapsed() >= Duration::from_millis(400),
-        "stale before --stale-ms"
+        seen_ns >= last_frame_ns + 400_000_000,
+        "stale {:.0} ms after a frame it received, before --stale-ms",
+        (seen_ns - last_frame_ns) as f64 * 1e-6
     );
     assert!(!worker.has("server stopped"), "a publisher is still there");
     worker.signal("-TERM");
