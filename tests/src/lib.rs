@@ -66,7 +66,10 @@ pub fn rest_positions(node: &Node<ipc::Service>, names: &ServiceNames) -> Vec<[f
     let scene = until(deadline, "the scene service", || {
         service::open_scene(node, names).ok()
     });
-    let sub = scene.subscriber_builder().create().expect("scene subscriber");
+    let sub = scene
+        .subscriber_builder()
+        .create()
+        .expect("scene subscriber");
     until(deadline, "the scene snapshot", || {
         let s = sub.receive().expect("receive scene")?;
         let h = s.user_header().header;

@@ -143,16 +143,19 @@ fn a_recorded_session_replays_bit_for_bit_and_the_worker_follows_the_replay() {
     let dir = std::env::temp_dir().join(format!("systest-rec-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join(format!("{prefix}.bskrec"));
-    let out = stdout_ok(&run(&deform, &[
-        "record",
-        "--seconds",
-        "2",
-        "-o",
-        file.to_str().unwrap(),
-        "--prefix",
-        &prefix,
-        "--json",
-    ]));
+    let out = stdout_ok(&run(
+        &deform,
+        &[
+            "record",
+            "--seconds",
+            "2",
+            "-o",
+            file.to_str().unwrap(),
+            "--prefix",
+            &prefix,
+            "--json",
+        ],
+    ));
     let summary: Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();
     // a tenth of 2 s at the configured rate: only a server or a recorder that stopped fails
     assert!(

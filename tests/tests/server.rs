@@ -131,7 +131,11 @@ fn server_publishes_every_tick_deforms_under_the_press_and_keeps_force_bounded()
     // the device clock: no stretch of ticks came faster than the configured rate (a tick is
     // never earlier than its deadline, so only the first one's lateness is slack)
     let lateness_max = Duration::from_secs_f64(v["lateness_us"]["max"].as_f64().unwrap() * 1e-6);
-    let paced: Vec<(u64, u64)> = seqs.iter().copied().zip(dev_times.iter().copied()).collect();
+    let paced: Vec<(u64, u64)> = seqs
+        .iter()
+        .copied()
+        .zip(dev_times.iter().copied())
+        .collect();
     let device_rate = assert_paced("anchor frames", &paced, RATE_HZ, lateness_max);
     // telemetry counts the ticks of the frames on the wire: its time stamp is one of their
     // device times, and its count includes that tick (tick k has sequence k)

@@ -65,7 +65,10 @@ fn worker_follows_the_server_frame_by_frame_and_deforms_under_the_press() {
     let tail = &frames[frames.len() - 91..];
     let span_s = (tail[90].publish_ns - tail[0].publish_ns) as f64 * 1e-9;
     let rate = 90.0 / span_s;
-    assert!(rate <= 1.5 * 30.0, "mesh at {rate:.2} Hz, above 30 fps; worker: {v}");
+    assert!(
+        rate <= 1.5 * 30.0,
+        "mesh at {rate:.2} Hz, above 30 fps; worker: {v}"
+    );
     let deepest = frames
         .iter()
         .map(|f| f.max_displacement_m)
@@ -75,7 +78,10 @@ fn worker_follows_the_server_frame_by_frame_and_deforms_under_the_press() {
         "largest vertex displacement {deepest:e} m: no deformation seen"
     );
     let fps = v["fps"].as_f64().unwrap();
-    assert!(fps > 0.0 && fps <= 1.5 * 30.0, "worker reports {fps:.2} fps");
+    assert!(
+        fps > 0.0 && fps <= 1.5 * 30.0,
+        "worker reports {fps:.2} fps"
+    );
     // it published at least every mesh this test received
     assert!(v["frames"].as_u64().unwrap() >= frames.len() as u64, "{v}");
     assert!(v["latency_samples"].as_u64().unwrap() > 100, "{v}");

@@ -87,38 +87,44 @@ fn beam_loads_scale_with_thickness_and_superpose() {
 
 #[test]
 fn beam_mid_radius_form_equals_radii_form() {
-    let a = json(&run(DEFORM, &[
-        "beam",
-        "--inner-radius",
-        "0.05",
-        "--outer-radius",
-        "0.06",
-        "--span-rad",
-        "2",
-        "--youngs",
-        "1e6",
-        "--poisson",
-        "0.3",
-        "--tangential",
-        "1",
-        "--json",
-    ]));
-    let b = json(&run(DEFORM, &[
-        "beam",
-        "--mid-radius",
-        "0.055",
-        "--width",
-        "0.01",
-        "--span-rad",
-        "2",
-        "--youngs",
-        "1e6",
-        "--poisson",
-        "0.3",
-        "--tangential",
-        "1",
-        "--json",
-    ]));
+    let a = json(&run(
+        DEFORM,
+        &[
+            "beam",
+            "--inner-radius",
+            "0.05",
+            "--outer-radius",
+            "0.06",
+            "--span-rad",
+            "2",
+            "--youngs",
+            "1e6",
+            "--poisson",
+            "0.3",
+            "--tangential",
+            "1",
+            "--json",
+        ],
+    ));
+    let b = json(&run(
+        DEFORM,
+        &[
+            "beam",
+            "--mid-radius",
+            "0.055",
+            "--width",
+            "0.01",
+            "--span-rad",
+            "2",
+            "--youngs",
+            "1e6",
+            "--poisson",
+            "0.3",
+            "--tangential",
+            "1",
+            "--json",
+        ],
+    ));
     for k in ["u", "v"] {
         let (x, y) = (a[k].as_f64().unwrap(), b[k].as_f64().unwrap());
         assert!((x - y).abs() <= 1e-12 * x.abs(), "{k}: {x} vs {y}");
@@ -136,24 +142,27 @@ fn beam_large_radius_tends_to_the_straight_cantilever() {
     for (clamp, want) in [("radial", eb + shear), ("axial", eb)] {
         let r = "1e10";
         let span = format!("{}", l / 1e10);
-        let v = json(&run(DEFORM, &[
-            "beam",
-            "--mid-radius",
-            r,
-            "--width",
-            "0.1",
-            "--span-rad",
-            &span,
-            "--youngs",
-            "3e6",
-            "--poisson",
-            "0.47",
-            "--radial",
-            "1",
-            "--clamp",
-            clamp,
-            "--json",
-        ]));
+        let v = json(&run(
+            DEFORM,
+            &[
+                "beam",
+                "--mid-radius",
+                r,
+                "--width",
+                "0.1",
+                "--span-rad",
+                &span,
+                "--youngs",
+                "3e6",
+                "--poisson",
+                "0.47",
+                "--radial",
+                "1",
+                "--clamp",
+                clamp,
+                "--json",
+            ],
+        ));
         let u = v["u"].as_f64().unwrap();
         assert!(
             (u - want).abs() < 1e-6 * want.abs(),
@@ -165,24 +174,27 @@ fn beam_large_radius_tends_to_the_straight_cantilever() {
 #[test]
 fn beam_thin_model_approaches_exact_for_a_thin_bar() {
     let run = |model: &str| {
-        json(&run(DEFORM, &[
-            "beam",
-            "--mid-radius",
-            "0.1",
-            "--width",
-            "0.001",
-            "--span-rad",
-            "1.5",
-            "--youngs",
-            "3e6",
-            "--poisson",
-            "0.47",
-            "--radial",
-            "1",
-            "--model",
-            model,
-            "--json",
-        ]))["u"]
+        json(&run(
+            DEFORM,
+            &[
+                "beam",
+                "--mid-radius",
+                "0.1",
+                "--width",
+                "0.001",
+                "--span-rad",
+                "1.5",
+                "--youngs",
+                "3e6",
+                "--poisson",
+                "0.47",
+                "--radial",
+                "1",
+                "--model",
+                model,
+                "--json",
+            ],
+        ))["u"]
             .as_f64()
             .unwrap()
     };
@@ -496,12 +508,15 @@ fn workspace_file(rel: &str) -> String {
 
 #[test]
 fn scene_check_prints_only_the_called_for_stages() {
-    let v = json(&run(DEFORM, &[
-        "scene",
-        "check",
-        &workspace_file("scenes/ellipsoid.toml"),
-        "--json",
-    ]));
+    let v = json(&run(
+        DEFORM,
+        &[
+            "scene",
+            "check",
+            &workspace_file("scenes/ellipsoid.toml"),
+            "--json",
+        ],
+    ));
     assert_eq!(v["object"]["kind"], "ellipsoid");
     assert_eq!(v["object"]["triangles"], 2016);
     let stages: Vec<String> = v["servo_stages"]
@@ -521,12 +536,15 @@ fn scene_check_prints_only_the_called_for_stages() {
     );
     assert!(v["memory_bytes"]["total"].as_u64().unwrap() > 0);
 
-    let g = json(&run(DEFORM, &[
-        "scene",
-        "check",
-        &workspace_file("scenes/holed-cylinder-grasp.toml"),
-        "--json",
-    ]));
+    let g = json(&run(
+        DEFORM,
+        &[
+            "scene",
+            "check",
+            &workspace_file("scenes/holed-cylinder-grasp.toml"),
+            "--json",
+        ],
+    ));
     assert_eq!(g["object"]["triangles"], 3024);
     assert_eq!(g["capacities"]["tools"], 3);
     assert!(
@@ -554,15 +572,18 @@ fn scene_check_of_a_bad_scene_is_one_located_line_exit_2() {
 
 #[test]
 fn scene_run_prints_a_force_table() {
-    let out = run(DEFORM, &[
-        "scene",
-        "run",
-        &workspace_file("scenes/ring.toml"),
-        "--seconds",
-        "2",
-        "--rows-per-s",
-        "10",
-    ]);
+    let out = run(
+        DEFORM,
+        &[
+            "scene",
+            "run",
+            &workspace_file("scenes/ring.toml"),
+            "--seconds",
+            "2",
+            "--rows-per-s",
+            "10",
+        ],
+    );
     assert!(
         out.status.success(),
         "{}",

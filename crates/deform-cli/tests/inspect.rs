@@ -34,7 +34,10 @@ fn ns(names: &ServiceNames) -> [&str; 4] {
 fn topics_json_lists_our_services_with_their_ports() {
     let names = unique_names();
     let (_server, _, _) = server(&names);
-    let out = stdout_ok(&run(DEFORM, &["topics", "--prefix", names.prefix(), "--json"]));
+    let out = stdout_ok(&run(
+        DEFORM,
+        &["topics", "--prefix", names.prefix(), "--json"],
+    ));
     let rows: Vec<Value> = serde_json::from_str(out.trim()).unwrap();
     let find = |topic: &str| {
         rows.iter()
@@ -181,7 +184,10 @@ fn errors_are_one_line_with_exit_code_2() {
     assert_eq!(o.status.code(), Some(2));
     let bogus = std::env::temp_dir().join(format!("not-a-recording-{}", std::process::id()));
     std::fs::write(&bogus, b"plain text").unwrap();
-    let o = run(DEFORM, &["export-forces", bogus.to_str().unwrap(), "-o", "/dev/null"]);
+    let o = run(
+        DEFORM,
+        &["export-forces", bogus.to_str().unwrap(), "-o", "/dev/null"],
+    );
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("not a beamskel recording"));
     let _ = std::fs::remove_file(&bogus);
@@ -290,14 +296,17 @@ fn record_replay_is_bit_exact_and_export_forces_writes_csv_and_png() {
     // export-forces: one row per anchor frame, 4 columns per anchor, and a PNG
     let csv = dir.join("forces.csv");
     let png = dir.join("forces.png");
-    let o = run(DEFORM, &[
-        "export-forces",
-        file.to_str().unwrap(),
-        "-o",
-        csv.to_str().unwrap(),
-        "--plot",
-        png.to_str().unwrap(),
-    ]);
+    let o = run(
+        DEFORM,
+        &[
+            "export-forces",
+            file.to_str().unwrap(),
+            "-o",
+            csv.to_str().unwrap(),
+            "--plot",
+            png.to_str().unwrap(),
+        ],
+    );
     stdout_ok(&o);
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut lines = text.lines();
@@ -315,7 +324,10 @@ fn record_replay_is_bit_exact_and_export_forces_writes_csv_and_png() {
     );
     // t_s is device time in seconds: no more than the server ran on the wall clock, and no
     // less than its sequence numbers at 1 kHz allow (one period of slack for the first)
-    let (t_last, seq_span) = (rows.last().unwrap()[0], rows.last().unwrap()[1] - rows[0][1]);
+    let (t_last, seq_span) = (
+        rows.last().unwrap()[0],
+        rows.last().unwrap()[1] - rows[0][1],
+    );
     assert!(
         t_last <= served_s,
         "{t_last} s of data from a server that ran {served_s:.3} s"

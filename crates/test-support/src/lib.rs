@@ -132,3 +132,55 @@ pub fn assert_paced(what: &str, samples: &[(u64, u64)], rate_hz: f64, slack: Dur
     let (s1, t1) = samples[samples.len() - 1];
     (s1 - s0) as f64 / ((t1 - t0) as f64 * 1e-9)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// 1 kHz ticks, the first 3 ms late and caught up (two ticks 0.5 ms apart).
+    fn paced() -> Vec<(u64, u64)> {
+        vec![
+            (10, 13_000_000),
+            (11, 13_500_000),
+            (12, 14_000_000),
+            (13, 15_000_000),
+            (14, 16_000_000),
+        ]
+    }
+
+    #[test]
+    fn a_caught_up_stall_is_paced_within_its_lateness() {
+        let r = assert_paced("t", &paced(), 1000.0, Duration::from_millis(3));
+        assert!((r - 4.0 / 3e-3).abs() < 1e-6, "{r}");
+    }
+
+    #[test]
+    #[should_panic(expected = "faster than the configured rate")]
+    fn ticks_faster_than_the_rate_fail() {
+        let _ = assert_paced("t", &paced(), 1000.0, Duration::ZERO);
+    }
+
+    #[test]
+    #[should_panic(expected = "must rise")]
+    fn a_time_that_does_not_rise_fails() {
+        let mut s = paced();
+        s[2].1 = s[1].1;
+        let _ = assert_paced("t", &s, 1000.0, Duration::from_secs(1));
+    }
+
+    #[test]
+    fn unique_prefixes_differ_and_make_valid_names() {
+        let (a, b) = (unique_names("x", "ring"), unique_names("x", "ring"));
+        assert_ne!(a.prefix(), b.prefix());
+    }
+
+    #[test]
+    fn a_process_is_waited_on_with_its_output() {
+        let mut c = std::process::Command::new("sh");
+        let _ = c.args(["-c", "echo out; echo err >&2; echo '{\"k\":1}'; exit 3"]);
+        let e = Proc::spawn("sh", c).wait(Duration::from_secs(30));
+        assert_eq!(e.code, 3);
+        assert_eq!(e.stderr, "err");
+        assert_eq!(e.json()["k"], 1);
+    }
+}
