@@ -1,4 +1,5 @@
 //! The single integration-test binary of `deform-core`: one module per area.
 mod beam;
+mod common;
 mod model;
 mod scene;

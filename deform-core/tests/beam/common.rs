@@ -48,7 +48,4 @@ pub fn curved_rh(
     CurvedBeam::new(&p).expect("valid beam")
 }
 
-/// Relative difference |x − y| / |y|.
-pub fn rel(x: f64, y: f64) -> f64 {
-    (x - y).abs() / y.abs()
-}
+pub use crate::common::rel;

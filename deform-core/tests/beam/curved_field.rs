@@ -4,6 +4,7 @@
 //! the scale used.
 
 use super::common::{ARMS, CLAMPS, curved, rel};
+use crate::common::simpson;
 use deform_core::beam::{Clamp, CurvedBeam, CurvedModel, EndLoad, TangentialArm};
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -196,17 +197,6 @@ fn each_clamp_condition_holds_at_the_clamp_point() {
             );
         }
     }
-}
-
-/// Composite Simpson over [a, b] with `n` (even) intervals.
-fn simpson(f: impl Fn(f64) -> f64, a: f64, b: f64, n: usize) -> f64 {
-    let h = (b - a) / n as f64;
-    let mut s = f(a) + f(b);
-    for i in 1..n {
-        let x = a + i as f64 * h;
-        s += if i % 2 == 1 { 4.0 } else { 2.0 } * f(x);
-    }
-    s * h / 3.0
 }
 
 #[test]

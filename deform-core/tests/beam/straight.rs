@@ -6,12 +6,10 @@ use nalgebra::{Matrix3, Unit, Vector3};
 use proptest::prelude::*;
 use std::f64::consts::PI;
 
+use crate::common::rel;
+
 fn steel() -> Material {
     Material::new(2.1e11, 0.3, Plane::Stress).expect("material")
-}
-
-fn rel(x: f64, y: f64) -> f64 {
-    (x - y).abs() / y.abs()
 }
 
 #[test]

@@ -9,6 +9,8 @@ use deform_core::force::{
 };
 use proptest::prelude::*;
 
+use crate::common::simpson;
+
 fn cal(e_star: f64, r: f64, depth: f64) -> HertzCalibration {
     HertzCalibration {
         effective_modulus: e_star,
@@ -18,15 +20,6 @@ fn cal(e_star: f64, r: f64, depth: f64) -> HertzCalibration {
         contact_radius: 1e-3,
         flat_radius: 1e3,
     }
-}
-
-fn simpson(f: impl Fn(f64) -> f64, a: f64, b: f64, n: usize) -> f64 {
-    let h = (b - a) / n as f64;
-    let mut s = f(a) + f(b);
-    for i in 1..n {
-        s += f(a + i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 };
-    }
-    s * h / 3.0
 }
 
 #[test]

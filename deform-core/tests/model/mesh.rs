@@ -8,6 +8,8 @@
 use std::f64::consts::PI;
 use std::sync::OnceLock;
 
+use crate::common::rel;
+
 use deform_core::math::{Point3, Real, UnitVec3, Vec3};
 use deform_core::mesh::generators::{
     self, EllipsoidParameters, GenerateError, HalfShellParameters, HoledCylinderParameters,
@@ -89,10 +91,6 @@ fn generated_meshes_are_closed_with_the_right_topology() {
         let m = o.mesh();
         assert_eq!(2 * m.edges().len(), 3 * m.triangle_count(), "{}", o.name());
     }
-}
-
-fn rel(a: Real, b: Real) -> Real {
-    ((a - b) / b).abs()
 }
 
 #[test]
