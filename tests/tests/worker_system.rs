@@ -13,7 +13,8 @@ use shm_protocol::service;
 use shm_protocol::{ServiceNames, TelemetryFrame};
 use system_tests::{RATE_HZ, rest_positions, spawn_server, spawn_worker};
 use test_support::{
-    MeshSample, assert_paced, collect_mesh, monotonic_ns as now_ns, node, unique_prefix, until,
+    MeshPacing, MeshSample, assert_mesh_follows, collect_mesh, monotonic_ns as now_ns, node,
+    unique_prefix, until,
 };
 
 /// Every sample has the rest shape's vertex count.
@@ -38,36 +39,19 @@ fn worker_follows_the_server_frame_by_frame_and_deforms_under_the_press() {
     let (code, v) = worker.finish_json(Duration::from_secs(30));
     assert_eq!(code, 0, "{v}");
     assert_rest_shape(&frames, &rest);
-    // order: the worker's own sequence rises, each mesh comes from a newer anchor frame
-    assert!(
-        frames
-            .windows(2)
-            .all(|w| w[1].sequence > w[0].sequence && w[1].anchor_sequence > w[0].anchor_sequence),
-        "each mesh comes from a newer anchor frame"
-    );
-    // the device clock: the anchor frames behind the meshes came no faster than the server's
-    // rate (their sequence numbers against their device times). Slack: the servo catches up
-    // a stall of at most MAX_CATCH_UP = 50 periods, so a tick is never more than ~51 periods
-    // ahead of the one before it; 60 is generous.
+    // order, the device clock and the worker's ticker. Server slack: the servo catches up a
+    // stall of at most MAX_CATCH_UP = 50 periods, so a tick is never more than ~51 periods
+    // early against the one before it; 60 is generous.
     let nominal: f64 = RATE_HZ.parse().unwrap();
-    let anchors: Vec<(u64, u64)> = frames
-        .iter()
-        .map(|f| (f.anchor_sequence, f.device_ns))
-        .collect();
-    let server_rate = assert_paced(
-        "anchor frames behind the meshes",
-        &anchors,
+    let MeshPacing {
+        anchor_rate_hz: server_rate,
+        mesh_rate_hz: rate,
+    } = assert_mesh_follows(
+        &frames,
         nominal,
         Duration::from_secs_f64(60.0 / nominal),
-    );
-    // the worker never runs ahead of its 30 fps ticker: over the last 90 meshes at least 60
-    // periods pass (a first mesh late by up to 30 periods still passes)
-    let tail = &frames[frames.len() - 91..];
-    let span_s = (tail[90].publish_ns - tail[0].publish_ns) as f64 * 1e-9;
-    let rate = 90.0 / span_s;
-    assert!(
-        rate <= 1.5 * 30.0,
-        "mesh at {rate:.2} Hz, above 30 fps; worker: {v}"
+        30.0,
+        90,
     );
     let deepest = frames
         .iter()

@@ -11,7 +11,8 @@ use mesh_worker::scene::ring_snapshot;
 use mesh_worker::testing::{SimulatedServer, SimulatedServerParameters};
 use shm_protocol::{ServiceNames, service};
 use test_support::{
-    MeshSample, Proc, assert_paced, monotonic_ns, node, unique_names, until, wait_for,
+    MeshPacing, MeshSample, Proc, assert_mesh_follows, monotonic_ns, node, unique_names, until,
+    wait_for,
 };
 
 /// The simulated server's tick rate (`SimulatedServerParameters::new`) \[Hz\].
@@ -57,36 +58,20 @@ fn worker_publishes_a_deformed_mesh_per_newer_anchor_frame() {
     let frames = collect_mesh(&names, &rest, Duration::from_secs(30), 75);
     let (code, json) = worker.finish_json(Duration::from_secs(30));
     assert_eq!(code, 0);
-    // order: the worker's sequence and the anchor sequence only increase (newest frame each
-    // time), and every anchor frame behind a mesh was sent by the server
-    assert!(
-        frames
-            .windows(2)
-            .all(|w| w[1].sequence > w[0].sequence && w[1].anchor_sequence > w[0].anchor_sequence)
-    );
-    assert!(server.ticks() > frames.last().unwrap().anchor_sequence);
-    // the device clock: each mesh carries its anchor frame's sequence and device time, and
-    // those came no faster than the server's 1 kHz (it sleeps to absolute deadlines: at
-    // most one period of slack)
-    let anchors: Vec<(u64, u64)> = frames
-        .iter()
-        .map(|f| (f.anchor_sequence, f.device_ns))
-        .collect();
-    let server_rate = assert_paced(
-        "anchor frames behind the meshes",
-        &anchors,
+    // order (newest frame each time), the device clock (the server sleeps to absolute
+    // deadlines: at most one period of slack) and the worker's 50 fps ticker
+    let MeshPacing {
+        anchor_rate_hz: server_rate,
+        mesh_rate_hz: rate,
+    } = assert_mesh_follows(
+        &frames,
         SERVER_HZ,
         Duration::from_secs_f64(1.0 / SERVER_HZ),
+        50.0,
+        60,
     );
-    // the worker never runs ahead of its 50 fps ticker: over the last 60 meshes at least 40
-    // periods pass (a first mesh late by up to 20 periods still passes)
-    let tail = &frames[frames.len() - 61..];
-    let span_s = (tail[60].publish_ns - tail[0].publish_ns) as f64 * 1e-9;
-    let rate = 60.0 / span_s;
-    assert!(
-        rate <= 1.5 * 50.0,
-        "subscriber saw {rate:.2} Hz, above 50 fps"
-    );
+    // every anchor frame behind a mesh was sent by the server
+    assert!(server.ticks() > frames.last().unwrap().anchor_sequence);
     let fps = json["fps"].as_f64().unwrap();
     assert!(
         fps > 0.0 && fps <= 1.5 * 50.0,

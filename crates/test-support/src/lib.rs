@@ -11,6 +11,8 @@
 //!           run / stdout_ok                run a binary to completion; its stdout on success
 //!           workspace_binary               a workspace binary next to the test executable
 //! mesh      collect_mesh                   received `mesh` samples, checked against the rest shape
+//!           assert_mesh_follows            meshes in order, from anchor frames paced on the device
+//!                                          clock, never faster than the worker's fps
 //! pacing    assert_paced                   sequence numbers vs device time stamps: never faster
 //!                                          than the publisher's configured rate
 //! clock     monotonic_ns                   CLOCK_MONOTONIC [ns], the clock of every header
@@ -25,7 +27,7 @@
 mod mesh;
 mod process;
 
-pub use mesh::{MeshSample, collect_mesh};
+pub use mesh::{MeshPacing, MeshSample, assert_mesh_follows, collect_mesh};
 pub use process::{Exit, Proc, profile_dir, run, stdout_ok, workspace_binary};
 /// `CLOCK_MONOTONIC` \[ns\], the clock of every header's time stamps (the workspace's one
 /// clock, `wire_bridge::clock`).

@@ -93,3 +93,68 @@ pub fn collect_mesh(
     }
     got
 }
+
+/// What [`assert_mesh_follows`] measured, for the report.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeshPacing {
+    /// Rate of the anchor frames behind the meshes on the device clock \[Hz\].
+    pub anchor_rate_hz: f64,
+    /// Mesh rate on the wall clock over the last `window` meshes \[Hz\].
+    pub mesh_rate_hz: f64,
+}
+
+/// Checks a worker's meshes against its server without trusting the wall clock:
+///
+/// - order: the worker's sequence rises and each mesh comes from a newer anchor frame;
+/// - the device clock: the anchor frames behind the meshes came no faster than `server_hz`
+///   (their sequence numbers against their device times, [`crate::assert_paced`] with
+///   `server_slack`);
+/// - the worker never runs ahead of its ticker: over the last `window` meshes at least
+///   `window / 1.5` periods of `fps` pass (a first mesh late by up to a third of the window
+///   still passes; a slow machine only makes the span longer).
+///
+/// # Panics
+///
+/// When one of these fails, or with fewer than `window + 1` meshes.
+pub fn assert_mesh_follows(
+    frames: &[MeshSample],
+    server_hz: f64,
+    server_slack: Duration,
+    fps: f64,
+    window: usize,
+) -> MeshPacing {
+    assert!(
+        frames.len() > window,
+        "{} meshes for a window of {window}",
+        frames.len()
+    );
+    for w in frames.windows(2) {
+        assert!(
+            w[1].sequence > w[0].sequence && w[1].anchor_sequence > w[0].anchor_sequence,
+            "each mesh comes from a newer anchor frame: {:?} then {:?}",
+            w[0],
+            w[1]
+        );
+    }
+    let anchors: Vec<(u64, u64)> = frames
+        .iter()
+        .map(|f| (f.anchor_sequence, f.device_ns))
+        .collect();
+    let anchor_rate_hz = crate::assert_paced(
+        "anchor frames behind the meshes",
+        &anchors,
+        server_hz,
+        server_slack,
+    );
+    let tail = &frames[frames.len() - 1 - window..];
+    let span_s = (tail[window].publish_ns - tail[0].publish_ns) as f64 * 1e-9;
+    let mesh_rate_hz = window as f64 / span_s;
+    assert!(
+        mesh_rate_hz <= 1.5 * fps,
+        "meshes at {mesh_rate_hz:.2} Hz over the last {window}, above {fps} fps"
+    );
+    MeshPacing {
+        anchor_rate_hz,
+        mesh_rate_hz,
+    }
+}
