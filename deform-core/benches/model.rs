@@ -58,7 +58,7 @@ fn skeleton_build<const N: usize>(bencher: Bencher, name: &str) {
     let anchors = anchors(&object, N);
     let positions: Vec<Point3> = anchors.as_slice().iter().map(|a| a.position).collect();
     let normals: Vec<UnitVec3> = anchors.as_slice().iter().map(|a| a.normal).collect();
-    let params = ModelParameters::default().skeleton();
+    let params = ModelParameters::default().skeleton;
     let mut builder = SkeletonBuilder::new(&object, anchors.len(), &params).expect("builder");
     let mut skeleton = Skeleton::new(anchors.len());
     let inputs: Vec<SkeletonInput> = contact_vertices(&object)

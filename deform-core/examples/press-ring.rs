@@ -89,7 +89,7 @@ fn build(name: &str) -> Result<(ElasticObject, ModelParameters, Vec3), String> {
             ));
         }
     };
-    params.epsilon = epsilon;
+    params.skeleton.epsilon = epsilon;
     let object = object.map_err(|e| format!("cannot generate the {name}: {e}"))?;
     Ok((object, params, outward))
 }

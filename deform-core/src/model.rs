@@ -54,7 +54,6 @@
 //! docs/model.md §3 (pipeline) and docs/runtime.md §2 (allocation-free, linearity).
 
 use crate::anchors::{AnchorParameters, AnchorSelectError, AnchorSet};
-use crate::beam::CurvedModel;
 use crate::contact::{ContactTracker, ContactTrackerBuildError, ToolState};
 use crate::force::{
     ForceCalibrateError, ForceLaw, ForceLawKind, HertzCalibration, effective_modulus,
@@ -64,8 +63,7 @@ use crate::math::{Point3, Real, UnitVec3, Vec3};
 use crate::mesh::ElasticObject;
 use crate::physics::{Physics, TickOutput};
 use crate::skeleton::{
-    AnchorRule, BeamKind, Distribution, Skeleton, SkeletonBuildError, SkeletonBuilder,
-    SkeletonInput, SkeletonParameters,
+    BeamKind, Skeleton, SkeletonBuildError, SkeletonBuilder, SkeletonInput, SkeletonParameters,
 };
 
 /// Which anchors the model uses.
@@ -89,10 +87,6 @@ impl Default for AnchorChoice {
 pub struct ModelParameters {
     /// The anchors. Default: the anchor module's default selection.
     pub anchors: AnchorChoice,
-    /// Young's modulus `E` \[Pa\] of the object. Default 3e6 (Table I).
-    pub youngs_modulus: Real,
-    /// Poisson's ratio `mu`. Default 0.47 (Table I).
-    pub poisson_ratio: Real,
     /// The force law's shape. Default [`ForceLawKind::Duffing`].
     pub force_law: ForceLawKind,
     /// Working-depth range `D` of the Hertz fit \[m\]; `None` = 0.3 x minimum wall thickness for
@@ -101,33 +95,11 @@ pub struct ModelParameters {
     /// Rebuild a region's skeleton when P or an anchor moved more than this \[m\] since the last
     /// build. Default 1 mm (a knob of the accuracy study; 0 rebuilds every tick).
     pub rebuild_tolerance: Real,
-    /// `epsilon` of `b = 1/|rho_min| + epsilon` \[m\]. Default 1 mm (Table I, ring).
-    pub epsilon: Real,
-    /// Beam width as a fraction of the minimum wall thickness. Default 0.2.
-    pub beam_width_fraction: Real,
-    /// Circular beams where P-A leaves the object. Default true.
-    pub circular_beams: bool,
-    /// Tangential load on circular beams. Default true.
-    pub tangential_load: bool,
-    /// The force split. Default [`Distribution::Compatible`].
-    pub distribution: Distribution,
-    /// The anchor-motion rule. Default rule (A) with `gamma = 1`.
-    pub anchor_rule: AnchorRule,
-    /// Anchor exclusion `L_min = max(3 a_c, fraction x bbox diagonal)`. Default 0.1.
-    pub min_length_fraction: Real,
-    /// The curved-beam theory (exact plane elasticity or thin Castigliano beam). Default
-    /// exact (the paper's).
-    pub curved_model: CurvedModel,
-    /// Search rotated planes for a circular beam when the paper's plane has no arc through
-    /// material (see [`SkeletonParameters::arc_plane_search`]). Default false.
-    pub arc_plane_search: bool,
-    /// Try the circle through P, A and the section's mid-wall point when the circle of the
-    /// paper's radius leaves the material (see [`SkeletonParameters::mid_wall_arc`]). Default
-    /// true.
-    pub mid_wall_arc: bool,
-    /// Circular beams carry no force along their chord, like the bending-only straight beams
-    /// (see [`SkeletonParameters::chord_release`]). Default true.
-    pub chord_release: bool,
+    /// Everything the skeleton builder uses: material (E, Poisson), epsilon, beam width, beam
+    /// kinds, the tangential load, the split, the anchor rule, the anchor exclusion, the
+    /// curved-beam theory, the plane search, the mid-wall arc, the chord release. Default:
+    /// [`SkeletonParameters::default`].
+    pub skeleton: SkeletonParameters,
     /// Most simultaneous contact regions. Default 8.
     pub max_contacts: usize,
     /// Most tools. Default 5 (a hand).
@@ -143,52 +115,16 @@ pub struct ModelParameters {
 
 impl Default for ModelParameters {
     fn default() -> Self {
-        let s = SkeletonParameters::default();
         Self {
             anchors: AnchorChoice::default(),
-            youngs_modulus: s.youngs_modulus,
-            poisson_ratio: s.poisson_ratio,
             force_law: ForceLawKind::Duffing,
             depth_range: None,
             rebuild_tolerance: 1.0e-3,
-            epsilon: s.epsilon,
-            beam_width_fraction: s.width_fraction,
-            circular_beams: s.circular_beams,
-            tangential_load: s.tangential_load,
-            distribution: s.distribution,
-            anchor_rule: s.anchor_rule,
-            min_length_fraction: s.min_length_fraction,
-            curved_model: s.curved_model,
-            arc_plane_search: s.arc_plane_search,
-            mid_wall_arc: s.mid_wall_arc,
-            chord_release: s.chord_release,
+            skeleton: SkeletonParameters::default(),
             max_contacts: 8,
             max_tools: 5,
             sequential_geometry: true,
             interp: InterpParameters::default(),
-        }
-    }
-}
-
-impl ModelParameters {
-    /// The skeleton parameters these model parameters imply.
-    #[must_use]
-    pub fn skeleton(&self) -> SkeletonParameters {
-        SkeletonParameters {
-            youngs_modulus: self.youngs_modulus,
-            poisson_ratio: self.poisson_ratio,
-            epsilon: self.epsilon,
-            width_fraction: self.beam_width_fraction,
-            circular_beams: self.circular_beams,
-            tangential_load: self.tangential_load,
-            distribution: self.distribution,
-            anchor_rule: self.anchor_rule,
-            min_length_fraction: self.min_length_fraction,
-            curved_model: self.curved_model,
-            arc_plane_search: self.arc_plane_search,
-            mid_wall_arc: self.mid_wall_arc,
-            chord_release: self.chord_release,
-            ..SkeletonParameters::default()
         }
     }
 }
@@ -392,7 +328,7 @@ impl BeamSkeletonModel {
         if params.max_tools == 0 || params.max_tools > u16::MAX as usize {
             return Err(ModelBuildError::BadParameter("max_tools"));
         }
-        let builder = SkeletonBuilder::new(&object, anchors.len(), &params.skeleton())?;
+        let builder = SkeletonBuilder::new(&object, anchors.len(), &params.skeleton)?;
         let tracker = ContactTracker::new(
             object.positions(),
             object.mesh().triangles(),
@@ -406,7 +342,10 @@ impl BeamSkeletonModel {
             None if object.has_hole() => 0.3 * object.min_wall_thickness(),
             None => 0.1 * object.bbox_diagonal(),
         };
-        let e_star = effective_modulus(params.youngs_modulus, params.poisson_ratio);
+        let e_star = effective_modulus(
+            params.skeleton.youngs_modulus,
+            params.skeleton.poisson_ratio,
+        );
         let flat_radius = 1.0e3 * object.bbox_diagonal();
         // Check that a calibration succeeds at all (catches a bad modulus or depth range).
         let _probe = ForceLaw::calibrate(

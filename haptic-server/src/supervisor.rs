@@ -223,8 +223,11 @@ pub fn snapshot_of(
     let m = model.parameters();
     let parameters = vec![
         ("object".to_owned(), scene.object.kind().to_owned()),
-        ("youngs_modulus_pa".into(), m.youngs_modulus.to_string()),
-        ("poisson_ratio".into(), m.poisson_ratio.to_string()),
+        (
+            "youngs_modulus_pa".into(),
+            m.skeleton.youngs_modulus.to_string(),
+        ),
+        ("poisson_ratio".into(), m.skeleton.poisson_ratio.to_string()),
         ("force_law".into(), format!("{:?}", m.force_law)),
         ("probe".into(), format!("{:?}", config.servo.probe)),
         ("stages".into(), stages.join(",")),

@@ -19,7 +19,7 @@ use crate::mesh::{ElasticObject, ObjectBuildError, SurfaceKind};
 use crate::model::{AnchorChoice, BeamSkeletonModel, ModelBuildError, ModelParameters};
 use crate::physics::{Physics, TickOutput};
 use crate::pipeline::{EffectCoefficients, ServoPipeline};
-use crate::skeleton::AnchorRule;
+use crate::skeleton::{AnchorRule, SkeletonParameters};
 
 /// Why a valid scene could not be turned into a running model.
 #[derive(Debug, thiserror::Error)]
@@ -177,22 +177,26 @@ impl Scene {
         let fx = &self.effects;
         ModelParameters {
             anchors,
-            youngs_modulus: self.material.youngs_pa,
-            poisson_ratio: self.material.poisson,
             force_law: match fx.contact_force {
                 ContactForceLaw::Linear => ForceLawKind::Linear,
                 ContactForceLaw::Duffing => ForceLawKind::Duffing,
             },
             rebuild_tolerance: self.model.rebuild_tolerance_m,
-            epsilon: self.model.epsilon_m,
-            beam_width_fraction: self.model.beam_width_fraction,
-            circular_beams: fx.circular_beams,
-            tangential_load: fx.tangential_load,
-            anchor_rule: match self.model.anchor_motion {
-                AnchorMotion::DepthShare => AnchorRule::DepthShare {
-                    gamma: self.model.depth_share_gamma,
+            skeleton: SkeletonParameters {
+                youngs_modulus: self.material.youngs_pa,
+                poisson_ratio: self.material.poisson,
+                epsilon: self.model.epsilon_m,
+                width_fraction: self.model.beam_width_fraction,
+                straight_beams: fx.straight_beams,
+                circular_beams: fx.circular_beams,
+                tangential_load: fx.tangential_load,
+                anchor_rule: match self.model.anchor_motion {
+                    AnchorMotion::DepthShare => AnchorRule::DepthShare {
+                        gamma: self.model.depth_share_gamma,
+                    },
+                    AnchorMotion::ReleasedEnd => AnchorRule::ReleasedEnd,
                 },
-                AnchorMotion::ReleasedEnd => AnchorRule::ReleasedEnd,
+                ..SkeletonParameters::default()
             },
             max_contacts: self.contact_capacity(),
             max_tools: self.tools.len(),

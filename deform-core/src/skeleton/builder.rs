@@ -4,8 +4,8 @@
 use super::arc::{self, Chord};
 use super::stiffness::BeamSection;
 use super::{
-    AnchorRule, BeamReport, Distribution, Skeleton, SkeletonBuildError, SkeletonFormError,
-    SkeletonParameters, StraightReason, distribute, plane, section,
+    AnchorRule, BeamKind, BeamReport, Distribution, Skeleton, SkeletonBuildError,
+    SkeletonFormError, SkeletonParameters, StraightReason, distribute, plane, section,
 };
 use crate::beam::{Material, Plane};
 use crate::math::{Mat3, Point3, Real, UnitVec3, Vec3};
@@ -212,13 +212,24 @@ impl SkeletonBuilder {
         if self.index.is_empty() {
             return Err(SkeletonFormError::NoAdmissibleAnchor { l_min });
         }
+        // Anchors whose beam is not built (a straight one with straight beams off) keep kind
+        // `None` and leave the split.
+        let mut m = 0;
         for k in 0..self.index.len() {
             let j = self.index[k];
-            let beam = self.beam(object, &anchor_positions[j], &anchor_normals[j], input);
-            self.stiffness[k] = beam.stiffness;
+            let Some(beam) = self.beam(object, &anchor_positions[j], &anchor_normals[j], input)
+            else {
+                continue;
+            };
+            self.stiffness[m] = beam.stiffness;
+            self.index[m] = j;
             out.beams[j] = beam;
+            m += 1;
         }
-        let m = self.index.len();
+        self.index.truncate(m);
+        if m == 0 {
+            return Err(SkeletonFormError::NoBeam);
+        }
         let f = input.direction.into_inner();
         let report = match self.params.distribution {
             Distribution::Compatible => {
@@ -255,19 +266,38 @@ impl SkeletonBuilder {
     }
 
     /// One anchor's beam (module docs, the table): straight if P-A lies inside the object,
-    /// else a circular beam in the first plane that holds an arc, else straight.
+    /// else a circular beam in the first plane that holds an arc, else straight; `None` where
+    /// that would be a straight beam and straight beams are off (nothing is built).
     fn beam(
         &mut self,
         object: &ElasticObject,
         anchor: &Point3,
         anchor_normal: &UnitVec3,
         input: &SkeletonInput,
+    ) -> Option<BeamReport> {
+        let p = input.point;
+        let inside = object.segment_inside(&p, anchor);
+        if inside && !self.params.straight_beams {
+            return None;
+        }
+        let beam = self.beam_of_kind(object, anchor, anchor_normal, input, inside);
+        (beam.kind != BeamKind::Straight || self.params.straight_beams).then_some(beam)
+    }
+
+    /// [`Self::beam`] once it is known whether P-A lies `inside` the object.
+    fn beam_of_kind(
+        &mut self,
+        object: &ElasticObject,
+        anchor: &Point3,
+        anchor_normal: &UnitVec3,
+        input: &SkeletonInput,
+        inside: bool,
     ) -> BeamReport {
         let p = input.point;
         let chord_vec = anchor - p;
         let length = chord_vec.norm();
         let e = chord_vec / length;
-        if object.segment_inside(&p, anchor) {
+        if inside {
             return self.beams.straight(length, &e, StraightReason::Regular);
         }
         if !self.params.circular_beams {

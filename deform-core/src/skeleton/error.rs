@@ -43,6 +43,10 @@ pub enum SkeletonFormError {
         /// The exclusion radius \[m\].
         l_min: Real,
     },
+    /// Every admissible anchor would need a beam kind that is switched off (straight beams off
+    /// and no circular beam found). Fix: turn `straight_beams` on, or move the anchors.
+    #[error("no beam: every admissible anchor needs a straight beam and straight beams are off")]
+    NoBeam,
     /// The anchor arrays do not match the builder's anchor count. Fix: pass one position and
     /// one normal per anchor.
     #[error("expected {expected} anchors, got {got}")]

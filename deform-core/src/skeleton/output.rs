@@ -9,7 +9,8 @@ use crate::math::{Mat3, Point3, Real, Vec3};
 /// What one anchor's beam is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum BeamKind {
-    /// No beam: the anchor is not admissible (closer than `L_min`).
+    /// No beam: the anchor is not admissible (closer than `L_min`), or its beam would be
+    /// straight and straight beams are off.
     #[default]
     None,
     /// A straight cantilever.

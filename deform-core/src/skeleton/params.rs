@@ -51,6 +51,10 @@ pub struct SkeletonParameters {
     /// Beam width as a fraction of the minimum wall thickness, `w = f t_min`. Default 0.2
     /// ("much smaller than the minimum thickness" \[paper\]).
     pub width_fraction: Real,
+    /// Build straight beams where the segment P-A lies inside the object (and as the fallback
+    /// of a circular beam that finds no arc). Default true (off: those anchors get no beam and
+    /// carry no force; the scene's `straight_beams` effect).
+    pub straight_beams: bool,
     /// Build circular beams where the segment P-A leaves the object. Default true (off: every
     /// beam is straight, the Luo & Xiao base model).
     pub circular_beams: bool,
@@ -94,6 +98,7 @@ impl Default for SkeletonParameters {
             poisson_ratio: 0.47,
             epsilon: 1.0e-3,
             width_fraction: 0.2,
+            straight_beams: true,
             circular_beams: true,
             tangential_load: true,
             flat_ratio: 20.0,

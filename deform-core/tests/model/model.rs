@@ -60,7 +60,10 @@ fn far_tool() -> ToolState {
 fn paper_objects() -> Vec<(&'static str, ElasticObject, ModelParameters, Point3, Vec3)> {
     let shell_params = ModelParameters {
         anchors: AnchorChoice::Select(AnchorParameters::half_shell()),
-        epsilon: 0.5e-3,
+        skeleton: SkeletonParameters {
+            epsilon: 0.5e-3,
+            ..SkeletonParameters::default()
+        },
         ..ModelParameters::default()
     };
     vec![
@@ -82,7 +85,10 @@ fn paper_objects() -> Vec<(&'static str, ElasticObject, ModelParameters, Point3,
             "cylinder",
             generators::holed_cylinder(&Default::default()).unwrap(),
             ModelParameters {
-                epsilon: 0.5e-3,
+                skeleton: SkeletonParameters {
+                    epsilon: 0.5e-3,
+                    ..SkeletonParameters::default()
+                },
                 ..ModelParameters::default()
             },
             Point3::new(0.040, 0.0, 0.050),
@@ -160,8 +166,11 @@ fn displacements_and_anchor_forces_scale_linearly_with_force_at_fixed_p() {
         AnchorRule::ReleasedEnd,
     ] {
         let params = ModelParameters {
-            anchor_rule: rule,
             rebuild_tolerance: 5e-3,
+            skeleton: SkeletonParameters {
+                anchor_rule: rule,
+                ..SkeletonParameters::default()
+            },
             ..ModelParameters::default()
         };
         let mut model = BeamSkeletonModel::new(ring(), &params).unwrap();
@@ -447,7 +456,7 @@ fn every_vertex_as_contact_point_gives_finite_forces_and_displacements() {
         ] {
             let sp = SkeletonParameters {
                 anchor_rule: rule,
-                ..params.skeleton()
+                ..params.skeleton
             };
             let mut builder = SkeletonBuilder::new(&object, anchors.len(), &sp).unwrap();
             let mut skeleton = deform_core::skeleton::Skeleton::new(anchors.len());
@@ -490,7 +499,10 @@ fn impossible_anchors_are_typed_errors() {
     ));
     // Bad numbers are named.
     let params = ModelParameters {
-        youngs_modulus: -1.0,
+        skeleton: SkeletonParameters {
+            youngs_modulus: -1.0,
+            ..SkeletonParameters::default()
+        },
         ..ModelParameters::default()
     };
     assert_eq!(
@@ -524,7 +536,7 @@ fn a_contact_outside_the_object_is_a_typed_error() {
         .map(|a| a.normal)
         .collect();
     let mut builder =
-        SkeletonBuilder::new(&object, anchors.len(), &model.parameters().skeleton()).unwrap();
+        SkeletonBuilder::new(&object, anchors.len(), &model.parameters().skeleton).unwrap();
     let mut skeleton = deform_core::skeleton::Skeleton::new(anchors.len());
     let mut input = SkeletonInput {
         point: Point3::new(0.0, 0.0, 0.150),
@@ -754,7 +766,10 @@ fn a_later_region_is_measured_against_the_surface_moved_by_the_earlier_ones() {
 fn the_paper_ratio_split_is_selectable_and_reports_its_residual() {
     use deform_core::skeleton::Distribution;
     let params = ModelParameters {
-        distribution: Distribution::PaperRatio,
+        skeleton: SkeletonParameters {
+            distribution: Distribution::PaperRatio,
+            ..SkeletonParameters::default()
+        },
         ..ModelParameters::default()
     };
     let mut model = BeamSkeletonModel::new(ring(), &params).unwrap();
@@ -897,7 +912,10 @@ fn ring_scene_anchor_forces_fall_with_distance_within_each_surface_kind() {
     let params = scene.model_parameters(&object);
     for chord_release in [true, false] {
         let params = ModelParameters {
-            chord_release,
+            skeleton: SkeletonParameters {
+                chord_release,
+                ..params.skeleton
+            },
             ..params.clone()
         };
         let mut model = BeamSkeletonModel::new(object.clone(), &params).unwrap();
@@ -958,7 +976,7 @@ fn circular_share(
         .collect();
     let sp = SkeletonParameters {
         arc_plane_search: search,
-        ..params.skeleton()
+        ..params.skeleton
     };
     let mut builder = SkeletonBuilder::new(object, anchors.len(), &sp).unwrap();
     let mut skeleton = Skeleton::new(anchors.len());
@@ -1015,7 +1033,10 @@ fn most_beams_that_leave_the_material_are_circular_on_the_paper_objects() {
         let paper_only = circular_share(
             &object,
             &ModelParameters {
-                mid_wall_arc: false,
+                skeleton: SkeletonParameters {
+                    mid_wall_arc: false,
+                    ..params.skeleton
+                },
                 ..params.clone()
             },
             false,

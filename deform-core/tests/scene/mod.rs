@@ -226,4 +226,5 @@ fn every_shipped_scene_runs_headless() {
         );
     }
 }
+mod effects;
 mod pipeline;
