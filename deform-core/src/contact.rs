@@ -64,6 +64,7 @@
 //! (closest point on a triangle).
 
 use crate::math::{Iso3, Point3, Real, UnitVec3, Vec3};
+use crate::mesh::ElasticObject;
 
 /// The rigid probe's shape, in the tool frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -255,21 +256,15 @@ impl Probe {
 }
 
 /// Why a contact tracker could not be built.
+///
+/// The surface itself needs no check here: [`ElasticObject::new`] only accepts a validated
+/// [`TriMesh`](crate::mesh::TriMesh) (finite positions, indices in range, closed and manifold)
+/// and computes one normal and one area per vertex from it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 pub enum ContactTrackerBuildError {
-    /// The per-vertex arrays have different lengths. Fix: pass one normal and one area per
-    /// position.
-    #[error("positions, normals and areas must have the same length")]
-    LengthMismatch,
-    /// A triangle names a vertex that does not exist. Fix: validate the mesh first.
-    #[error("triangle {0} references a vertex out of range")]
-    BadTriangle(usize),
     /// `max_regions` is 0 or above `u16::MAX`. Fix: pass 1..=65535.
     #[error("max_regions must be in 1..=65535")]
     BadCapacity,
-    /// A position, normal or area is not finite. Fix: clean the mesh.
-    #[error("vertex {0} has a non-finite position, normal or area")]
-    NonFinite(usize),
 }
 
 /// One tracked contact region (see the module docs for the definitions).
@@ -323,12 +318,7 @@ const NONE: u32 = u32::MAX;
 /// [`ContactTracker::update`] allocates nothing.
 #[derive(Debug, Clone)]
 pub struct ContactTracker {
-    positions: Vec<Point3>,
-    normals: Vec<UnitVec3>,
-    areas: Vec<Real>,
-    triangles: Vec<[u32; 3]>,
-    adj_offsets: Vec<u32>,
-    adj: Vec<u32>,
+    // what the object does not hold: the vertex->triangle incidence (CSR)
     tri_offsets: Vec<u32>,
     tri_of: Vec<u32>,
     mean_edge: Real,
@@ -353,86 +343,28 @@ pub struct ContactTracker {
 }
 
 impl ContactTracker {
-    /// Builds a tracker over a surface mesh (rest positions, triangles, outward vertex normals,
-    /// vertex areas) for at most `max_regions` simultaneous regions.
+    /// Builds a tracker over the surface of `object` (its rest positions, triangles, outward
+    /// vertex normals, vertex areas and one-rings, read from the object at every update) for at
+    /// most `max_regions` simultaneous regions. The tracker keeps only what the object does not
+    /// hold: the vertex->triangle incidence, the mean edge length over the triangles' sides and
+    /// the scratch buffers of [`update`](Self::update).
     ///
     /// # Errors
     ///
-    /// [`ContactTrackerBuildError`] for inconsistent or non-finite input.
+    /// [`ContactTrackerBuildError::BadCapacity`] for `max_regions` outside 1..=65535.
     pub fn new(
-        positions: &[Point3],
-        triangles: &[[u32; 3]],
-        normals: &[UnitVec3],
-        areas: &[Real],
+        object: &ElasticObject,
         max_regions: usize,
     ) -> Result<Self, ContactTrackerBuildError> {
-        let n = positions.len();
-        if normals.len() != n || areas.len() != n {
-            return Err(ContactTrackerBuildError::LengthMismatch);
-        }
         if max_regions == 0 || max_regions > u16::MAX as usize {
             return Err(ContactTrackerBuildError::BadCapacity);
         }
-        for v in 0..n {
-            let ok = positions[v].coords.iter().all(|x| x.is_finite())
-                && normals[v].iter().all(|x| x.is_finite())
-                && areas[v].is_finite();
-            if !ok {
-                return Err(ContactTrackerBuildError::NonFinite(v));
-            }
-        }
-        for (i, t) in triangles.iter().enumerate() {
-            if t.iter().any(|&v| v as usize >= n) {
-                return Err(ContactTrackerBuildError::BadTriangle(i));
-            }
-        }
-        // Vertex adjacency and vertex->triangle incidence (CSR).
-        let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(triangles.len() * 6);
-        let mut tri_count = vec![0u32; n + 1];
-        let mut edge_sum = 0.0;
-        for t in triangles {
-            for k in 0..3 {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                pairs.push((a, b));
-                pairs.push((b, a));
-                edge_sum += (positions[a as usize] - positions[b as usize]).norm();
-                tri_count[a as usize + 1] += 1;
-            }
-        }
-        let mean_edge = if triangles.is_empty() {
-            0.0
-        } else {
-            edge_sum / (3 * triangles.len()) as Real
-        };
-        pairs.sort_unstable();
-        pairs.dedup();
-        let mut adj_offsets = vec![0u32; n + 1];
-        for &(a, _) in &pairs {
-            adj_offsets[a as usize + 1] += 1;
-        }
-        for v in 0..n {
-            adj_offsets[v + 1] += adj_offsets[v];
-            tri_count[v + 1] += tri_count[v];
-        }
-        let adj: Vec<u32> = pairs.iter().map(|&(_, b)| b).collect();
-        let mut fill = tri_count.clone();
-        let mut tri_of = vec![0u32; tri_count[n] as usize];
-        for (i, t) in triangles.iter().enumerate() {
-            for &v in t {
-                tri_of[fill[v as usize] as usize] = i as u32;
-                fill[v as usize] += 1;
-            }
-        }
+        let n = object.vertex_count();
+        let (tri_offsets, tri_of) = triangle_incidence(n, object.mesh().triangles());
         Ok(Self {
-            positions: positions.to_vec(),
-            normals: normals.to_vec(),
-            areas: areas.to_vec(),
-            triangles: triangles.to_vec(),
-            adj_offsets,
-            adj,
-            tri_offsets: tri_count,
+            tri_offsets,
             tri_of,
-            mean_edge,
+            mean_edge: mean_side_length(object.positions(), object.mesh().triangles()),
             max_regions,
             tool_of: vec![NONE; n],
             penetration: vec![0.0; n],
@@ -467,19 +399,11 @@ impl ContactTracker {
             .unwrap_or(&[])
     }
 
-    /// Mean edge length of the mesh \[m\] (the floor of the equivalent radius).
+    /// Mean edge length of the mesh \[m\] (the floor of the equivalent radius), averaged over
+    /// the triangles' sides.
     #[must_use]
     pub fn mean_edge_length(&self) -> Real {
         self.mean_edge
-    }
-
-    /// The vertex neighbours of `v` over mesh edges (empty for an out-of-range index).
-    #[must_use]
-    pub fn neighbours(&self, v: usize) -> &[u32] {
-        if v >= self.positions.len() {
-            return &[];
-        }
-        &self.adj[self.adj_offsets[v] as usize..self.adj_offsets[v + 1] as usize]
     }
 
     /// Forgets every region (they are released without events).
@@ -492,13 +416,41 @@ impl ContactTracker {
         self.slot_used.iter_mut().for_each(|s| *s = false);
     }
 
-    /// Detects the contacts of `tools` with the surface and updates the tracked regions.
+    /// Detects the contacts of `tools` with the surface of `object` (the object the tracker
+    /// was built over) and updates the tracked regions: detect, components, match the
+    /// previous regions, create the new ones, measure them all, remember the membership.
     ///
-    /// Tools with an invalid probe or a non-finite pose are ignored. Allocation-free.
-    pub fn update(&mut self, tools: &[ToolState]) -> ContactEvents {
-        let mut events = ContactEvents::default();
-        let n = self.positions.len();
-        // 1. Per-vertex contact test.
+    /// Tools with an invalid probe or a non-finite pose are ignored. An object with another
+    /// vertex or triangle count than the tracker's is not looked at: the tracker forgets its
+    /// regions and reports no event. Allocation-free.
+    pub fn update(&mut self, object: &ElasticObject, tools: &[ToolState]) -> ContactEvents {
+        if !self.fits(object) {
+            self.clear();
+            return ContactEvents::default();
+        }
+        self.detect(object, tools);
+        self.components(object);
+        let mut events = ContactEvents {
+            released: self.match_previous(),
+            ..ContactEvents::default()
+        };
+        (events.created, events.dropped) = self.create_new();
+        self.measure_all(object, tools, &mut events);
+        self.remember();
+        events
+    }
+
+    /// Whether `object` has the vertex and triangle counts the buffers were sized for.
+    fn fits(&self, object: &ElasticObject) -> bool {
+        object.vertex_count() == self.label.len()
+            && 3 * object.mesh().triangle_count() == self.tri_of.len()
+    }
+
+    /// Step 1, the per-vertex contact test: `tool_of`, `penetration`, `probe_curv` of every
+    /// vertex (a vertex inside several probes belongs to the deepest one); clears the labels.
+    fn detect(&mut self, object: &ElasticObject, tools: &[ToolState]) {
+        let positions = object.positions();
+        let n = positions.len();
         for v in 0..n {
             self.tool_of[v] = NONE;
             self.label[v] = NONE;
@@ -507,8 +459,8 @@ impl ContactTracker {
             if !tool.probe.is_valid() || !iso_is_finite(&tool.world_t_tool) {
                 continue;
             }
-            for v in 0..n {
-                let d = tool.probe.distance(&tool.world_t_tool, &self.positions[v]);
+            for (v, x) in positions.iter().enumerate() {
+                let d = tool.probe.distance(&tool.world_t_tool, x);
                 if d.distance < 0.0
                     && (self.tool_of[v] == NONE || -d.distance > self.penetration[v])
                 {
@@ -518,11 +470,17 @@ impl ContactTracker {
                 }
             }
         }
-        // 2. Connected components per tool.
+    }
+
+    /// Step 2, the connected components per tool over the mesh edges: `comps` (first, len, tool) into
+    /// `members`, `label` of every in-contact vertex; the previous update's members move to
+    /// `prev_members`.
+    fn components(&mut self, object: &ElasticObject) {
+        let (adj_offsets, adj) = (object.adjacency_offsets(), object.adjacency());
         std::mem::swap(&mut self.members, &mut self.prev_members);
         self.members.clear();
         self.comps.clear();
-        for seed in 0..n {
+        for seed in 0..self.tool_of.len() {
             if self.tool_of[seed] == NONE || self.label[seed] != NONE {
                 continue;
             }
@@ -535,11 +493,11 @@ impl ContactTracker {
             while let Some(v) = self.stack.pop() {
                 self.members.push(v);
                 let (lo, hi) = (
-                    self.adj_offsets[v as usize] as usize,
-                    self.adj_offsets[v as usize + 1] as usize,
+                    adj_offsets[v as usize] as usize,
+                    adj_offsets[v as usize + 1] as usize,
                 );
-                for i in lo..hi {
-                    let w = self.adj[i] as usize;
+                for &w in &adj[lo..hi] {
+                    let w = w as usize;
                     if self.tool_of[w] == tool && self.label[w] == NONE {
                         self.label[w] = c;
                         self.stack.push(w as u32);
@@ -549,7 +507,13 @@ impl ContactTracker {
             let len = self.members.len() as u32 - first;
             self.comps.push((first, len, tool as u16));
         }
-        // 3. Overlap of components with the previous regions (by slot).
+    }
+
+    /// Steps 3-4: the overlap of every component with the previous regions (by slot); then the
+    /// previous regions, oldest first, claim their best unclaimed component of the same tool
+    /// into `next_regions`. Returns how many previous regions claimed none (released; their
+    /// slots are freed).
+    fn match_previous(&mut self) -> u16 {
         let m = self.max_regions;
         let nc = self.comps.len();
         self.overlap[..nc * m].iter_mut().for_each(|x| *x = 0);
@@ -562,8 +526,8 @@ impl ContactTracker {
         }
         self.comp_region.clear();
         self.comp_region.resize(nc, NONE);
-        // 4. Previous regions, oldest first, claim their best unclaimed component.
         self.next_regions.clear();
+        let mut released = 0;
         for r in 0..self.regions.len() {
             let region = self.regions[r];
             let s = region.slot as usize;
@@ -579,7 +543,7 @@ impl ContactTracker {
             }
             if best == NONE {
                 self.slot_used[s] = false;
-                events.released += 1;
+                released += 1;
             } else {
                 self.comp_region[best as usize] = self.next_regions.len() as u32;
                 let mut next = region;
@@ -589,13 +553,20 @@ impl ContactTracker {
                 self.next_regions.push(next);
             }
         }
-        // 5. New regions.
-        for c in 0..nc {
+        released
+    }
+
+    /// Step 5: every unclaimed component becomes a new region in the first free slot, appended to
+    /// `next_regions` in discovery order. Returns `(created, dropped)`: dropped components
+    /// found no free slot.
+    fn create_new(&mut self) -> (u16, u16) {
+        let (mut created, mut dropped) = (0, 0);
+        for c in 0..self.comps.len() {
             if self.comp_region[c] != NONE {
                 continue;
             }
             let Some(slot) = self.slot_used.iter().position(|u| !*u) else {
-                events.dropped += 1;
+                dropped += 1;
                 continue;
             };
             self.slot_used[slot] = true;
@@ -619,14 +590,25 @@ impl ContactTracker {
                 len,
             });
             self.next_id = self.next_id.wrapping_add(1);
-            events.created += 1;
+            created += 1;
         }
-        // 6. Geometry of every region; regions with no positive depth are released.
+        (created, dropped)
+    }
+
+    /// Step 6: the geometry of every region of `next_regions`, which become the tracked regions;
+    /// regions with no positive depth are released (a region created in this update is
+    /// uncounted instead).
+    fn measure_all(
+        &mut self,
+        object: &ElasticObject,
+        tools: &[ToolState],
+        events: &mut ContactEvents,
+    ) {
         std::mem::swap(&mut self.regions, &mut self.next_regions);
         let mut r = 0;
         while r < self.regions.len() {
             let tool = tools.get(self.regions[r].tool as usize);
-            if self.measure(r, tool) {
+            if self.measure(object, r, tool) {
                 r += 1;
             } else {
                 let region = self.regions.remove(r);
@@ -638,7 +620,10 @@ impl ContactTracker {
                 }
             }
         }
-        // 7. Remember slot membership for the next update.
+    }
+
+    /// Step 7: remembers the slot of every member vertex for the next update's overlaps.
+    fn remember(&mut self) {
         for &v in &self.prev_members {
             self.prev_slot[v as usize] = NONE;
         }
@@ -648,11 +633,12 @@ impl ContactTracker {
                 self.prev_slot[v as usize] = region.slot as u32;
             }
         }
-        events
     }
 
     /// Computes P, n_c, d, A_c, a_c of region `r`; false when the depth is not positive.
-    fn measure(&mut self, r: usize, tool: Option<&ToolState>) -> bool {
+    fn measure(&mut self, object: &ElasticObject, r: usize, tool: Option<&ToolState>) -> bool {
+        let (positions, normals) = (object.positions(), object.normals());
+        let (areas, triangles) = (object.vertex_areas(), object.mesh().triangles());
         let region = &mut self.regions[r];
         let (first, len) = (region.first as usize, region.len as usize);
         let verts = &self.members[first..first + len];
@@ -662,12 +648,12 @@ impl ContactTracker {
         let mut centroid = Vec3::zeros();
         for &v in verts {
             let v = v as usize;
-            let a = self.areas[v].max(0.0);
+            let a = areas[v].max(0.0);
             let w = a * self.penetration[v];
             area += a;
             weight += w;
-            normal += self.normals[v].into_inner() * w;
-            centroid += self.positions[v].coords * w;
+            normal += normals[v].into_inner() * w;
+            centroid += positions[v].coords * w;
         }
         let Some(n_c) = UnitVec3::try_new(normal, 1e-300) else {
             return false;
@@ -679,7 +665,7 @@ impl ContactTracker {
         let mut depth = 0.0;
         let mut deepest = verts[0];
         for &v in verts {
-            let p = self.penetration[v as usize] * self.normals[v as usize].dot(&n_c);
+            let p = self.penetration[v as usize] * normals[v as usize].dot(&n_c);
             if p > depth {
                 depth = p;
                 deepest = v;
@@ -691,7 +677,7 @@ impl ContactTracker {
             Some(t) => t.probe.core_point(&t.world_t_tool, &centroid),
             None => centroid,
         };
-        let mut best = self.positions[deepest as usize];
+        let mut best = positions[deepest as usize];
         let mut best_tri = None;
         let mut best_d2 = Real::INFINITY;
         for &v in verts {
@@ -700,12 +686,12 @@ impl ContactTracker {
                 self.tri_offsets[v as usize + 1] as usize,
             );
             for &t in &self.tri_of[lo..hi] {
-                let [a, b, c] = self.triangles[t as usize];
+                let [a, b, c] = triangles[t as usize];
                 let q = closest_point_on_triangle(
                     &target,
-                    &self.positions[a as usize],
-                    &self.positions[b as usize],
-                    &self.positions[c as usize],
+                    &positions[a as usize],
+                    &positions[b as usize],
+                    &positions[c as usize],
                 );
                 let d2 = (q - target).norm_squared();
                 if d2 < best_d2 {
@@ -721,20 +707,15 @@ impl ContactTracker {
         let mut face_weights = [1.0, 0.0, 0.0];
         let n_c = best_tri
             .and_then(|t| {
-                let tri = self.triangles[t as usize];
+                let tri = triangles[t as usize];
                 let [a, b, c] = tri.map(|i| i as usize);
-                let w = barycentric(
-                    &best,
-                    &self.positions[a],
-                    &self.positions[b],
-                    &self.positions[c],
-                )?;
+                let w = barycentric(&best, &positions[a], &positions[b], &positions[c])?;
                 face_vertices = tri;
                 face_weights = w;
                 UnitVec3::try_new(
-                    self.normals[a].into_inner() * w[0]
-                        + self.normals[b].into_inner() * w[1]
-                        + self.normals[c].into_inner() * w[2],
+                    normals[a].into_inner() * w[0]
+                        + normals[b].into_inner() * w[1]
+                        + normals[c].into_inner() * w[2],
                     1e-12,
                 )
             })
@@ -778,6 +759,46 @@ fn barycentric(p: &Point3, a: &Point3, b: &Point3, c: &Point3) -> Option<[Real; 
 fn iso_is_finite(iso: &Iso3) -> bool {
     iso.translation.vector.iter().all(|x| x.is_finite())
         && iso.rotation.coords.iter().all(|x| x.is_finite())
+}
+
+/// The triangles incident to every vertex (CSR: `offsets` with `n + 1` entries, the triangle
+/// indices of vertex `v` ascending in `of[offsets[v]..offsets[v + 1]]`).
+fn triangle_incidence(n: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, Vec<u32>) {
+    let mut offsets = vec![0u32; n + 1];
+    for t in triangles {
+        for &v in t {
+            offsets[v as usize + 1] += 1;
+        }
+    }
+    for v in 0..n {
+        offsets[v + 1] += offsets[v];
+    }
+    let mut fill = offsets.clone();
+    let mut of = vec![0u32; offsets[n] as usize];
+    for (i, t) in triangles.iter().enumerate() {
+        for &v in t {
+            of[fill[v as usize] as usize] = i as u32;
+            fill[v as usize] += 1;
+        }
+    }
+    (offsets, of)
+}
+
+/// The mean length of the triangles' sides \[m\] (each edge of a closed mesh counted twice,
+/// summed in triangle order: the floor of the equivalent radius). Mathematically
+/// [`ElasticObject::mean_edge_length`]; kept in this summation order so that the radii, and
+/// every force calibrated from them, keep their bits.
+fn mean_side_length(positions: &[Point3], triangles: &[[u32; 3]]) -> Real {
+    if triangles.is_empty() {
+        return 0.0;
+    }
+    let mut sum = 0.0;
+    for t in triangles {
+        for k in 0..3 {
+            sum += (positions[t[k] as usize] - positions[t[(k + 1) % 3] as usize]).norm();
+        }
+    }
+    sum / (3 * triangles.len()) as Real
 }
 
 /// Closest point to `p` on the triangle `(a, b, c)` (Ericson §5.1.5; degenerate triangles give a

@@ -329,13 +329,7 @@ impl BeamSkeletonModel {
             return Err(ModelBuildError::BadParameter("max_tools"));
         }
         let builder = SkeletonBuilder::new(&object, anchors.len(), &params.skeleton)?;
-        let tracker = ContactTracker::new(
-            object.positions(),
-            object.mesh().triangles(),
-            object.normals(),
-            object.vertex_areas(),
-            params.max_contacts,
-        )?;
+        let tracker = ContactTracker::new(&object, params.max_contacts)?;
         let depth_range = match params.depth_range {
             Some(d) if d.is_finite() && d > 0.0 => d,
             Some(_) => return Err(ModelBuildError::BadParameter("depth_range")),
@@ -479,7 +473,7 @@ impl BeamSkeletonModel {
         }
         let tools = &tools[..usable];
         out.faults.non_finite_input = tools.iter().any(|t| !tool_is_finite(t));
-        let events = self.tracker.update(tools);
+        let events = self.tracker.update(&self.object, tools);
         out.faults.contacts_exceeded = events.dropped > 0;
 
         self.cumulative.iter_mut().for_each(|u| *u = Vec3::zeros());

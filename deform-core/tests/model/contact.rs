@@ -14,14 +14,7 @@ fn ring() -> ElasticObject {
 }
 
 fn tracker(o: &ElasticObject, max: usize) -> ContactTracker {
-    ContactTracker::new(
-        o.positions(),
-        o.mesh().triangles(),
-        o.normals(),
-        o.vertex_areas(),
-        max,
-    )
-    .unwrap()
+    ContactTracker::new(o, max).unwrap()
 }
 
 /// A sphere of radius 10 mm whose lowest point is `depth` below the ring's top at angle `phi`
@@ -72,7 +65,7 @@ fn pressing_the_top_of_the_ring_gives_one_region_at_the_top() {
     let o = ring();
     let mut t = tracker(&o, 4);
     let depth = 2e-3;
-    let ev = t.update(&[sphere_at(0.0, depth)]);
+    let ev = t.update(&o, &[sphere_at(0.0, depth)]);
     assert_eq!(ev.created, 1);
     let r = t.regions();
     assert_eq!(r.len(), 1);
@@ -93,19 +86,19 @@ fn pressing_the_top_of_the_ring_gives_one_region_at_the_top() {
 fn a_region_keeps_its_id_while_it_moves_and_is_released_when_the_tool_leaves() {
     let o = ring();
     let mut t = tracker(&o, 4);
-    let _ = t.update(&[sphere_at(0.0, 2e-3)]);
+    let _ = t.update(&o, &[sphere_at(0.0, 2e-3)]);
     let id = t.regions()[0].id;
     for i in 1..10 {
-        let ev = t.update(&[sphere_at(0.003 * i as f64, 2e-3 + 1e-4 * i as f64)]);
+        let ev = t.update(&o, &[sphere_at(0.003 * i as f64, 2e-3 + 1e-4 * i as f64)]);
         assert_eq!(ev.created, 0);
         assert_eq!(t.regions().len(), 1);
         assert_eq!(t.regions()[0].id, id);
         assert!(!t.regions()[0].created);
     }
-    let ev = t.update(&[sphere_at(0.0, -1e-3)]);
+    let ev = t.update(&o, &[sphere_at(0.0, -1e-3)]);
     assert_eq!(ev.released, 1);
     assert!(t.regions().is_empty());
-    let _ = t.update(&[sphere_at(0.0, 2e-3)]);
+    let _ = t.update(&o, &[sphere_at(0.0, 2e-3)]);
     assert_ne!(t.regions()[0].id, id, "a released id is never reused");
 }
 
@@ -114,26 +107,35 @@ fn regions_stay_in_formation_order_and_release_keeps_the_order_of_the_rest() {
     let o = ring();
     let mut t = tracker(&o, 4);
     let a = 0.9; // about 52 degrees from the top
-    let _ = t.update(&[sphere_at(a, 2e-3), sphere_at(-a, -1e-3)]);
-    let _ = t.update(&[
-        sphere_at(a, 2e-3),
-        sphere_at(-a, 2e-3),
-        sphere_at(0.0, -1e-3),
-    ]);
-    let _ = t.update(&[
-        sphere_at(a, 2e-3),
-        sphere_at(-a, 2e-3),
-        sphere_at(0.0, 2e-3),
-    ]);
+    let _ = t.update(&o, &[sphere_at(a, 2e-3), sphere_at(-a, -1e-3)]);
+    let _ = t.update(
+        &o,
+        &[
+            sphere_at(a, 2e-3),
+            sphere_at(-a, 2e-3),
+            sphere_at(0.0, -1e-3),
+        ],
+    );
+    let _ = t.update(
+        &o,
+        &[
+            sphere_at(a, 2e-3),
+            sphere_at(-a, 2e-3),
+            sphere_at(0.0, 2e-3),
+        ],
+    );
     let tools: Vec<u16> = t.regions().iter().map(|r| r.tool).collect();
     assert_eq!(tools, vec![0, 1, 2]);
     let ids: Vec<u32> = t.regions().iter().map(|r| r.id).collect();
     assert!(ids[0] < ids[1] && ids[1] < ids[2]);
-    let _ = t.update(&[
-        sphere_at(a, 2e-3),
-        sphere_at(-a, -1e-3),
-        sphere_at(0.0, 2e-3),
-    ]);
+    let _ = t.update(
+        &o,
+        &[
+            sphere_at(a, 2e-3),
+            sphere_at(-a, -1e-3),
+            sphere_at(0.0, 2e-3),
+        ],
+    );
     let after: Vec<u32> = t.regions().iter().map(|r| r.id).collect();
     assert_eq!(after, vec![ids[0], ids[2]]);
 }
@@ -142,7 +144,7 @@ fn regions_stay_in_formation_order_and_release_keeps_the_order_of_the_rest() {
 fn more_regions_than_capacity_are_dropped_and_counted() {
     let o = ring();
     let mut t = tracker(&o, 1);
-    let ev = t.update(&[sphere_at(0.9, 2e-3), sphere_at(-0.9, 2e-3)]);
+    let ev = t.update(&o, &[sphere_at(0.9, 2e-3), sphere_at(-0.9, 2e-3)]);
     assert_eq!(ev.created, 1);
     assert_eq!(ev.dropped, 1);
     assert_eq!(t.regions().len(), 1);
@@ -154,7 +156,20 @@ fn non_finite_tools_are_ignored() {
     let mut t = tracker(&o, 2);
     let mut bad = sphere_at(0.0, 2e-3);
     bad.world_t_tool.translation.vector.x = f64::NAN;
-    let _ = t.update(&[bad]);
+    let _ = t.update(&o, &[bad]);
+    assert!(t.regions().is_empty());
+}
+
+#[test]
+fn an_object_other_than_the_trackers_is_not_looked_at() {
+    let o = ring();
+    let mut t = tracker(&o, 2);
+    let _ = t.update(&o, &[sphere_at(0.0, 2e-3)]);
+    assert_eq!(t.regions().len(), 1);
+    let other = generators::holed_cylinder(&Default::default()).unwrap();
+    assert_ne!(other.vertex_count(), o.vertex_count());
+    let ev = t.update(&other, &[sphere_at(0.0, 2e-3)]);
+    assert_eq!(ev, Default::default());
     assert!(t.regions().is_empty());
 }
 
@@ -162,20 +177,12 @@ fn non_finite_tools_are_ignored() {
 fn bad_tracker_inputs_are_typed_errors() {
     use deform_core::contact::ContactTrackerBuildError as E;
     let o = ring();
-    let p = o.positions();
-    let tri = o.mesh().triangles();
+    assert_eq!(ContactTracker::new(&o, 0).unwrap_err(), E::BadCapacity);
     assert_eq!(
-        ContactTracker::new(p, tri, &o.normals()[1..], o.vertex_areas(), 2).unwrap_err(),
-        E::LengthMismatch
-    );
-    assert_eq!(
-        ContactTracker::new(p, tri, o.normals(), o.vertex_areas(), 0).unwrap_err(),
+        ContactTracker::new(&o, u16::MAX as usize + 1).unwrap_err(),
         E::BadCapacity
     );
-    assert_eq!(
-        ContactTracker::new(p, &[[0, 1, 1_000_000]], o.normals(), o.vertex_areas(), 2).unwrap_err(),
-        E::BadTriangle(0)
-    );
+    assert!(ContactTracker::new(&o, u16::MAX as usize).is_ok());
 }
 
 proptest! {
@@ -221,15 +228,15 @@ fn capsule_through_hole(radius: f64) -> ToolState {
 fn a_merge_keeps_the_older_id_and_a_split_gives_the_rest_a_new_id() {
     let o = ring();
     let mut t = tracker(&o, 4);
-    let _ = t.update(&[capsule_through_hole(0.004)]);
+    let _ = t.update(&o, &[capsule_through_hole(0.004)]);
     assert_eq!(t.regions().len(), 2, "one tool, two separate patches");
     let (old, young) = (t.regions()[0].id, t.regions()[1].id);
     assert!(t.regions().iter().all(|r| r.tool == 0));
-    let ev = t.update(&[capsule_through_hole(0.052)]);
+    let ev = t.update(&o, &[capsule_through_hole(0.052)]);
     assert_eq!(t.regions().len(), 1, "the patches joined");
     assert_eq!(t.regions()[0].id, old, "a merge keeps the older id");
     assert_eq!((ev.created, ev.released), (0, 1));
-    let ev = t.update(&[capsule_through_hole(0.004)]);
+    let ev = t.update(&o, &[capsule_through_hole(0.004)]);
     assert_eq!(t.regions().len(), 2);
     assert_eq!(ev.created, 1);
     let ids: Vec<u32> = t.regions().iter().map(|r| r.id).collect();
