@@ -54,7 +54,7 @@
 //! docs/model.md §3 (pipeline) and docs/runtime.md §2 (allocation-free, linearity).
 
 use crate::anchors::{AnchorParameters, AnchorSelectError, AnchorSet};
-use crate::contact::{ContactTracker, ContactTrackerBuildError, ToolState};
+use crate::contact::{ContactRegion, ContactTracker, ContactTrackerBuildError, ToolState};
 use crate::force::{
     ForceCalibrateError, ForceLaw, ForceLawKind, HertzCalibration, effective_modulus,
 };
@@ -138,7 +138,7 @@ pub enum ModelBuildError {
     /// A skeleton parameter is out of range. Fix: see the inner error.
     #[error("skeleton: {0}")]
     Skeleton(#[from] SkeletonBuildError),
-    /// The contact tracker rejected the mesh or the capacity. Fix: see the inner error.
+    /// The contact tracker rejected the capacity (`max_contacts`). Fix: see the inner error.
     #[error("contact: {0}")]
     Contact(#[from] ContactTrackerBuildError),
     /// The force law cannot be calibrated with these parameters. Fix: see the inner error.
@@ -453,17 +453,49 @@ impl BeamSkeletonModel {
 
     /// One haptic tick (module docs). Allocation-free, infallible, never writes a non-finite
     /// number into `out`.
+    ///
+    /// ```text
+    /// reset_output -> track -> for each region in formation order:
+    ///   form_or_rebuild -> depth -> force -> accumulate
+    /// -> contain_faults
+    /// ```
     pub fn step(&mut self, tools: &[ToolState], out: &mut TickOutput) {
+        if !self.reset_output(out) {
+            return;
+        }
+        let tools = self.track(tools, out);
+        for r in 0..self.tracker.regions().len() {
+            let region = self.tracker.regions()[r];
+            let rebuilt = self.form_or_rebuild(&region);
+            let depth = self.depth(r, &region, tools);
+            let (magnitude, force) = self.force(&region, depth);
+            self.accumulate(&region, depth, magnitude, force, rebuilt, out);
+        }
+        self.contain_faults(out);
+    }
+
+    /// Clears the faults, the regions and the tool forces and torques of `out`, and this
+    /// tick's anchor sums. False (nothing else written, `output_mismatch` set) when `out` is
+    /// sized for another model.
+    fn reset_output(&mut self, out: &mut TickOutput) -> bool {
         let n = self.anchors.len();
         out.faults = StepFaults::default();
         out.regions.clear();
         if out.anchor_displacements.len() != n || out.anchor_forces.len() != n {
             out.faults.output_mismatch = true;
             out.tool_forces.iter_mut().for_each(|f| *f = Vec3::zeros());
-            return;
+            return false;
         }
         out.tool_forces.iter_mut().for_each(|f| *f = Vec3::zeros());
         out.tool_torques.iter_mut().for_each(|t| *t = Vec3::zeros());
+        self.cumulative.iter_mut().for_each(|u| *u = Vec3::zeros());
+        self.forces.iter_mut().for_each(|u| *u = Vec3::zeros());
+        true
+    }
+
+    /// Detects and tracks the contact regions of the tools the model and `out` hold (the
+    /// excess is flagged and ignored); returns those tools.
+    fn track<'t>(&mut self, tools: &'t [ToolState], out: &mut TickOutput) -> &'t [ToolState] {
         let usable = tools
             .len()
             .min(self.params.max_tools)
@@ -475,121 +507,167 @@ impl BeamSkeletonModel {
         out.faults.non_finite_input = tools.iter().any(|t| !tool_is_finite(t));
         let events = self.tracker.update(&self.object, tools);
         out.faults.contacts_exceeded = events.dropped > 0;
+        tools
+    }
 
-        self.cumulative.iter_mut().for_each(|u| *u = Vec3::zeros());
-        self.forces.iter_mut().for_each(|u| *u = Vec3::zeros());
+    /// A new region (or a slot last used by another id) freezes its force law and clears its
+    /// skeleton; the skeleton is then (re)built at P with the anchors moved by the earlier
+    /// regions when the region is new or P or an anchor moved more than the rebuild tolerance
+    /// since the last build (a failed build is retried only then, not every tick). Returns
+    /// whether it was (re)built.
+    fn form_or_rebuild(&mut self, region: &ContactRegion) -> bool {
+        let formed = self.form(region);
+        let slot = &self.slots[region.slot as usize];
         let tol = self.params.rebuild_tolerance;
-        for r in 0..self.tracker.regions().len() {
-            let region = self.tracker.regions()[r];
-            let slot = &mut self.slots[region.slot as usize];
-            let mut rebuilt = false;
-            if region.created || slot.id != region.id {
-                slot.id = region.id;
-                let cal = HertzCalibration {
-                    effective_modulus: self.e_star,
-                    object_curvature: self
-                        .object
-                        .mean_curvature()
-                        .get(region.deepest_vertex as usize)
-                        .copied()
-                        .unwrap_or(0.0),
-                    probe_curvature: region.probe_curvature,
-                    depth_range: self.depth_range,
-                    contact_radius: region.radius,
-                    flat_radius: self.flat_radius,
-                };
-                slot.law = ForceLaw::calibrate(self.params.force_law, &cal)
-                    .unwrap_or(ForceLaw::Linear { k1: 0.0 });
-                slot.skeleton.clear();
-                rebuilt = true;
-            }
-            // A failed build is retried only when P or the anchors moved, not every tick.
-            let moved = (slot.built_point - region.point).norm() > tol
-                || slot
-                    .built_offsets
-                    .iter()
-                    .zip(self.cumulative.iter())
-                    .any(|(a, b)| (a - b).norm() > tol);
-            if rebuilt || moved {
-                for j in 0..n {
-                    self.anchor_pos[j] = self.rest_anchors[j] + self.cumulative[j];
-                    slot.built_offsets[j] = self.cumulative[j];
-                }
-                slot.built_point = region.point;
-                let input = SkeletonInput {
-                    point: region.point,
-                    normal: region.normal,
-                    direction: UnitVec3::new_unchecked(-region.normal.into_inner()),
-                    radius: region.radius,
-                };
-                // On failure the skeleton is left cleared (zero gains): checked just below.
-                let _ = self.builder.build(
-                    &self.object,
-                    &self.anchor_pos,
-                    &self.anchor_normals,
-                    &input,
-                    &mut slot.skeleton,
-                );
-                for b in slot.skeleton.beams() {
-                    match b.kind {
-                        BeamKind::Straight => self.beams_built.straight += 1,
-                        BeamKind::Circular => self.beams_built.circular += 1,
-                        BeamKind::None => {}
-                    }
-                }
-                rebuilt = true;
-            }
-            if !slot.skeleton.is_valid() {
-                out.faults.skeleton_failed = true;
-            }
-            let depth = match (&self.interp, tools.get(region.tool as usize)) {
-                (Some(interp), Some(tool)) if r > 0 => {
-                    // The surface at P moved by the regions formed before this one (§3.8).
-                    let shift = surface_shift(
-                        interp,
-                        self.object.support(),
-                        &region.face_vertices,
-                        &region.face_weights,
-                        &self.cumulative,
-                    );
-                    if shift == Vec3::zeros() {
-                        region.depth
-                    } else {
-                        let moved = region.point + shift;
-                        tool.probe
-                            .reach(&tool.world_t_tool, &moved, &(-region.normal.into_inner()))
-                    }
-                }
-                _ => region.depth,
-            };
-            let magnitude = slot.law.magnitude(depth);
-            let direction = if slot.skeleton.is_valid() {
-                slot.skeleton.direction()
-            } else {
-                -region.normal.into_inner()
-            };
-            let force = direction * magnitude;
-            for j in 0..n {
-                self.forces[j] += slot.skeleton.force_gains()[j] * magnitude;
-                self.cumulative[j] += slot.skeleton.anchor_displacement(j, magnitude, depth);
-            }
-            if let Some(f) = out.tool_forces.get_mut(region.tool as usize) {
-                *f -= force;
-            }
-            if out.regions.len() < out.regions.capacity() {
-                out.regions.push(RegionReport {
-                    id: region.id,
-                    tool: region.tool,
-                    point: region.point,
-                    normal: region.normal,
-                    depth,
-                    area: region.area,
-                    radius: region.radius,
-                    force,
-                    rebuilt,
-                });
+        let moved = (slot.built_point - region.point).norm() > tol
+            || slot
+                .built_offsets
+                .iter()
+                .zip(self.cumulative.iter())
+                .any(|(a, b)| (a - b).norm() > tol);
+        if formed || moved {
+            self.rebuild(region);
+        }
+        formed || moved
+    }
+
+    /// On creation: the region's Hertz-calibrated force law, frozen in its slot, and a cleared
+    /// skeleton. Returns whether the region was formed in this tick.
+    fn form(&mut self, region: &ContactRegion) -> bool {
+        let slot = &mut self.slots[region.slot as usize];
+        if !(region.created || slot.id != region.id) {
+            return false;
+        }
+        slot.id = region.id;
+        let cal = HertzCalibration {
+            effective_modulus: self.e_star,
+            object_curvature: self
+                .object
+                .mean_curvature()
+                .get(region.deepest_vertex as usize)
+                .copied()
+                .unwrap_or(0.0),
+            probe_curvature: region.probe_curvature,
+            depth_range: self.depth_range,
+            contact_radius: region.radius,
+            flat_radius: self.flat_radius,
+        };
+        slot.law = ForceLaw::calibrate(self.params.force_law, &cal)
+            .unwrap_or(ForceLaw::Linear { k1: 0.0 });
+        slot.skeleton.clear();
+        true
+    }
+
+    /// Builds the region's skeleton at P with f = -n_c against the anchors moved by the
+    /// regions before it, remembers where it was built and counts its beams. On failure the
+    /// skeleton is left cleared (zero gains; `accumulate` flags it).
+    fn rebuild(&mut self, region: &ContactRegion) {
+        let slot = &mut self.slots[region.slot as usize];
+        for j in 0..self.anchors.len() {
+            self.anchor_pos[j] = self.rest_anchors[j] + self.cumulative[j];
+            slot.built_offsets[j] = self.cumulative[j];
+        }
+        slot.built_point = region.point;
+        let input = SkeletonInput {
+            point: region.point,
+            normal: region.normal,
+            direction: UnitVec3::new_unchecked(-region.normal.into_inner()),
+            radius: region.radius,
+        };
+        let _ = self.builder.build(
+            &self.object,
+            &self.anchor_pos,
+            &self.anchor_normals,
+            &input,
+            &mut slot.skeleton,
+        );
+        for b in slot.skeleton.beams() {
+            match b.kind {
+                BeamKind::Straight => self.beams_built.straight += 1,
+                BeamKind::Circular => self.beams_built.circular += 1,
+                BeamKind::None => {}
             }
         }
+    }
+
+    /// The depth `d_k` of the `r`-th region: with the sequential geometry, the probe's reach
+    /// below P moved by the regions formed before it (§3.8); else the tracker's rest depth.
+    fn depth(&self, r: usize, region: &ContactRegion, tools: &[ToolState]) -> Real {
+        match (&self.interp, tools.get(region.tool as usize)) {
+            (Some(interp), Some(tool)) if r > 0 => {
+                let shift = surface_shift(
+                    interp,
+                    self.object.support(),
+                    &region.face_vertices,
+                    &region.face_weights,
+                    &self.cumulative,
+                );
+                if shift == Vec3::zeros() {
+                    region.depth
+                } else {
+                    let moved = region.point + shift;
+                    tool.probe
+                        .reach(&tool.world_t_tool, &moved, &(-region.normal.into_inner()))
+                }
+            }
+            _ => region.depth,
+        }
+    }
+
+    /// `|F_k| = law_k(d_k)` and the force on the object `F_k = |F_k| f_k` (f_k frozen with the
+    /// skeleton; `-n_c` without a valid skeleton).
+    fn force(&self, region: &ContactRegion, depth: Real) -> (Real, Vec3) {
+        let slot = &self.slots[region.slot as usize];
+        let magnitude = slot.law.magnitude(depth);
+        let direction = if slot.skeleton.is_valid() {
+            slot.skeleton.direction()
+        } else {
+            -region.normal.into_inner()
+        };
+        (magnitude, direction * magnitude)
+    }
+
+    /// Adds the region to this tick's sums: its anchor forces and displacements, the force on
+    /// its tool, its report in `out` (and `skeleton_failed` without a valid skeleton).
+    fn accumulate(
+        &mut self,
+        region: &ContactRegion,
+        depth: Real,
+        magnitude: Real,
+        force: Vec3,
+        rebuilt: bool,
+        out: &mut TickOutput,
+    ) {
+        let skeleton = &self.slots[region.slot as usize].skeleton;
+        if !skeleton.is_valid() {
+            out.faults.skeleton_failed = true;
+        }
+        for j in 0..self.anchors.len() {
+            self.forces[j] += skeleton.force_gains()[j] * magnitude;
+            self.cumulative[j] += skeleton.anchor_displacement(j, magnitude, depth);
+        }
+        if let Some(f) = out.tool_forces.get_mut(region.tool as usize) {
+            *f -= force;
+        }
+        if out.regions.len() < out.regions.capacity() {
+            out.regions.push(RegionReport {
+                id: region.id,
+                tool: region.tool,
+                point: region.point,
+                normal: region.normal,
+                depth,
+                area: region.area,
+                radius: region.radius,
+                force,
+                rebuilt,
+            });
+        }
+    }
+
+    /// Holds the last valid anchor state: a non-finite sum zeroes the tool forces, drops the
+    /// regions and flags `non_finite_output`; the anchor displacements and forces written are
+    /// the last finite ones.
+    fn contain_faults(&mut self, out: &mut TickOutput) {
         let finite = self
             .cumulative
             .iter()
