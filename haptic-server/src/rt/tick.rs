@@ -393,10 +393,38 @@ impl<D: HapticDevice, F: Physics, K: TickSink> Servo<D, F, K> {
     }
 
     /// One tick at deadline `deadline_ns`. Allocation-free, lock-free, log-free.
+    ///
+    /// ```text
+    /// clock_in -> read -> tools_in_world -> physics (finite reading only)
+    ///   -> limit_and_write -> publish -> count
+    /// ```
     pub fn tick<C: Clock>(&mut self, clock: &C, deadline_ns: u64, stopping: bool) -> TickReport {
         let t = clock.now_ns();
         let stats_arc = Arc::clone(&self.stats);
         let stats = &*stats_arc;
+        let (prev_start, t0) = self.clock_in(stats, t, deadline_ns);
+        let (pose, mut faults, mut healthy) = self.read(t);
+        self.tools_in_world(t, t0, prev_start, pose);
+        let mut world_force = Vec3::zeros();
+        if pose.is_some() {
+            let (force, bits, ok) = self.physics();
+            world_force = force;
+            faults |= bits;
+            healthy &= ok;
+        }
+        let (written, bits) = self.limit_and_write(stats, t, stopping || !healthy, world_force);
+        faults |= bits;
+        faults |= self.publish(clock, stats, faults, &written);
+        count(stats, t, faults);
+        TickReport {
+            force: written.force,
+            faults,
+        }
+    }
+
+    /// Records the tick's lateness and period; returns the previous tick's start and the
+    /// first tick's time (the scripted tools' clock origin).
+    fn clock_in(&mut self, stats: &ServoStats, t: u64, deadline_ns: u64) -> (Option<u64>, u64) {
         stats.lateness.record(t.saturating_sub(deadline_ns));
         let prev_start = self.last_start_ns;
         if let Some(t0) = prev_start {
@@ -406,17 +434,17 @@ impl<D: HapticDevice, F: Physics, K: TickSink> Servo<D, F, K> {
         }
         self.last_start_ns = Some(t);
         let t0 = *self.first_tick_ns.get_or_insert(t);
+        (prev_start, t0)
+    }
 
+    /// Reads the device through the limiter. Returns the tool pose (device frame; `None` when
+    /// not finite), the fault bits and whether the reading is healthy.
+    fn read(&mut self, t: u64) -> (Option<Iso3>, u32, bool) {
         let mut faults = 0u32;
         let mut healthy = true;
-
-        // 1. read
-        match self.limiter.read(t, &mut self.state) {
-            Ok(()) => {}
-            Err(f) => {
-                faults |= f.bit();
-                healthy = false;
-            }
+        if let Err(f) = self.limiter.read(t, &mut self.state) {
+            faults |= f.bit();
+            healthy = false;
         }
         let pose = self.state.device_t_tool;
         let finite = pose.translation.vector.iter().all(|x| x.is_finite())
@@ -425,8 +453,13 @@ impl<D: HapticDevice, F: Physics, K: TickSink> Servo<D, F, K> {
             faults |= DeviceFault::NonFiniteReading.bit();
             healthy = false;
         }
+        (finite.then_some(pose), faults, healthy)
+    }
 
-        // 2. tools in the world (the device's, then the scripted ones), 3. physics
+    /// Moves the scripted tools to their positions at `t - t0`, then (a finite reading only)
+    /// the device tool to `world_T_device * pose` with the device's (or the estimated)
+    /// velocity.
+    fn tools_in_world(&mut self, t: u64, t0: u64, prev_start: Option<u64>, pose: Option<Iso3>) {
         if let Some(s) = &self.config.scripted {
             let t_scene = t.saturating_sub(t0) as Real * 1e-9;
             let dt = prev_start.map_or(0.0, |p| t.saturating_sub(p) as Real * 1e-9);
@@ -439,45 +472,58 @@ impl<D: HapticDevice, F: Physics, K: TickSink> Servo<D, F, K> {
                 }
             }
         }
-        let dt_idx = self.device_tool;
-        let mut world_force = Vec3::zeros();
-        if finite {
-            let estimate = self.velocity.push(t, pose.translation.vector);
-            let v_dev = self
-                .limiter
-                .device()
-                .measured_velocity()
-                .unwrap_or(estimate);
-            self.state.velocity = v_dev;
-            let w = &self.config.world_t_device;
-            if self.identity_frame {
-                // exact: no `0 + x` rounding of -0.0 (a replay reproduces its recording's bits)
-                self.tools[dt_idx].world_t_tool = pose;
-                self.tools[dt_idx].velocity = v_dev;
-            } else {
-                self.tools[dt_idx].world_t_tool = w * pose;
-                self.tools[dt_idx].velocity = w.rotation * v_dev;
-            }
-            self.physics.step(&self.tools, &mut self.out);
-            let bits = physics_bits(&self.out.faults);
-            faults |= bits;
-            if bits & PHYSICS_FATAL != 0 {
-                healthy = false;
-            }
-            world_force = self
-                .out
-                .tool_forces
-                .get(dt_idx)
-                .copied()
-                .unwrap_or_else(Vec3::zeros);
-            if !world_force.iter().all(|x| x.is_finite()) {
-                world_force = Vec3::zeros();
-                healthy = false;
-            }
+        let Some(pose) = pose else {
+            return;
+        };
+        let estimate = self.velocity.push(t, pose.translation.vector);
+        let v_dev = self
+            .limiter
+            .device()
+            .measured_velocity()
+            .unwrap_or(estimate);
+        self.state.velocity = v_dev;
+        let w = &self.config.world_t_device;
+        let tool = &mut self.tools[self.device_tool];
+        if self.identity_frame {
+            // exact: no `0 + x` rounding of -0.0 (a replay reproduces its recording's bits)
+            tool.world_t_tool = pose;
+            tool.velocity = v_dev;
+        } else {
+            tool.world_t_tool = w * pose;
+            tool.velocity = w.rotation * v_dev;
         }
+    }
 
-        // 4. limit, 5. write (once)
-        if stopping || !healthy {
+    /// Steps the physics. Returns the device tool's world force (zero when not finite), the
+    /// physics' fault bits and whether the step is healthy (no fatal fault, a finite force).
+    fn physics(&mut self) -> (Vec3, u32, bool) {
+        self.physics.step(&self.tools, &mut self.out);
+        let bits = physics_bits(&self.out.faults);
+        let mut healthy = bits & PHYSICS_FATAL == 0;
+        let mut world_force = self
+            .out
+            .tool_forces
+            .get(self.device_tool)
+            .copied()
+            .unwrap_or_else(Vec3::zeros);
+        if !world_force.iter().all(|x| x.is_finite()) {
+            world_force = Vec3::zeros();
+            healthy = false;
+        }
+        (world_force, bits, healthy)
+    }
+
+    /// Ramps the force out (`ramp_out`: stopping or unhealthy) or back in, rotates the world
+    /// force and the device tool's torque into the device frame and writes them once through
+    /// the limiter. Returns what was written and the fault bits of the write.
+    fn limit_and_write(
+        &mut self,
+        stats: &ServoStats,
+        t: u64,
+        ramp_out: bool,
+        world_force: Vec3,
+    ) -> (ForceCommand, u32) {
+        if ramp_out {
             self.limiter.ramp_out();
         } else {
             self.limiter.resume();
@@ -485,7 +531,7 @@ impl<D: HapticDevice, F: Physics, K: TickSink> Servo<D, F, K> {
         let mut world_torque = self
             .out
             .tool_torques
-            .get(dt_idx)
+            .get(self.device_tool)
             .copied()
             .unwrap_or_else(Vec3::zeros);
         if !world_torque.iter().all(|x| x.is_finite()) {
@@ -496,6 +542,7 @@ impl<D: HapticDevice, F: Physics, K: TickSink> Servo<D, F, K> {
             force: device_r_world * world_force,
             torque: device_r_world * world_torque,
         };
+        let mut faults = 0u32;
         let written = match self.limiter.write(t, &cmd) {
             Ok(r) => {
                 if r.rejected {
@@ -509,31 +556,31 @@ impl<D: HapticDevice, F: Physics, K: TickSink> Servo<D, F, K> {
             }
         };
         stats.record_force(written.force.norm());
+        (written, faults)
+    }
 
-        // 6. publish
-        self.fill_frames(faults, &written);
+    /// Fills the anchor and device frames (with `faults`), stamps and scrubs them and hands
+    /// them to the sink. Returns `SERVO_PUBLISH_FAILED` (counted) when the sink refused them.
+    fn publish<C: Clock>(
+        &mut self,
+        clock: &C,
+        stats: &ServoStats,
+        faults: u32,
+        written: &ForceCommand,
+    ) -> u32 {
+        self.fill_frames(faults, written);
         let now = clock.now_ns();
         self.anchors.header.publish_time_ns = now;
         self.device.header.publish_time_ns = now;
         let _ = self.anchors.scrub();
         let _ = self.device.scrub();
+        let mut bits = 0u32;
         if !self.sink.publish(&self.anchors, &self.device) {
-            faults |= SERVO_PUBLISH_FAILED;
+            bits = SERVO_PUBLISH_FAILED;
             let _ = stats.publish_failures.fetch_add(1, Ordering::Relaxed);
         }
         self.sequence += 1;
-
-        // 7. count
-        if faults != 0 {
-            let _ = stats.fault_ticks.fetch_add(1, Ordering::Relaxed);
-            let _ = stats.fault_bits.fetch_or(faults, Ordering::Relaxed);
-        }
-        stats.last_tick_ns.store(t, Ordering::Relaxed);
-        let _ = stats.ticks.fetch_add(1, Ordering::Relaxed);
-        TickReport {
-            force: written.force,
-            faults,
-        }
+        bits
     }
 
     fn fill_frames(&mut self, faults: u32, written: &ForceCommand) {
@@ -582,4 +629,14 @@ impl<D: HapticDevice, F: Physics, K: TickSink> Servo<D, F, K> {
             *dst = [p.x, p.y, p.z];
         }
     }
+}
+
+/// Counts the tick: its fault bits (if any), its time, one more tick.
+fn count(stats: &ServoStats, t: u64, faults: u32) {
+    if faults != 0 {
+        let _ = stats.fault_ticks.fetch_add(1, Ordering::Relaxed);
+        let _ = stats.fault_bits.fetch_or(faults, Ordering::Relaxed);
+    }
+    stats.last_tick_ns.store(t, Ordering::Relaxed);
+    let _ = stats.ticks.fetch_add(1, Ordering::Relaxed);
 }
