@@ -104,6 +104,25 @@ pub enum Command {
     Example: deform export-forces session.bskrec -o forces.csv --plot forces.png"
     )]
     ExportForces(ExportForcesArgs),
+    /// What accuracy costs in time: every model configuration against a converged
+    /// finite-element reference of the same object (felt force, global deformation, cost).
+    #[command(
+        long_about = "For each scene's object, at the point the scene's device presses (and with a 30-degree \
+    oblique load), compare the beam-skeleton model in every configuration (anchors 4-64, straight vs \
+    circular beams, exact vs thin curved beams, tangential load, anchor rule, rebuild tolerance, \
+    interpolation k, falloff and contact distance, contact law) with the finite-element reference \
+    (crates/fem, Richardson over --levels mesh levels): the felt force of the probe sphere at 0.2, 0.5, 1, \
+    2 mm and at the depth of the PHANTOM's 8.5 N (ratio model/FEM); the anchor displacement per newton \
+    (magnitude ratio, direction cosine) and the whole-surface field (area-weighted relative L2, max) at \
+    the 1 mm force; the cost (servo tick median, skeleton build, worker frame, FEM assembly, \
+    factorisation, solve and re-solve).\n\n\
+    Without FILE: the four shipped objects and scenes/study/thick-ring.toml. --json prints one object \
+    with every row; --out DIR also writes DIR/accuracy.json, a log-log plot of error against time per \
+    object and DIR/tables.md (scripts/accuracy.sh turns them into docs/accuracy.md). Progress goes to \
+    stderr. --quick: coarse FEM levels and a couple of configurations.\n\n\
+    Example: deform accuracy scenes/ring.toml --quick --json"
+    )]
+    Accuracy(AccuracyArgs),
 }
 
 /// The namespace of a running scene: `<prefix>/<scene>/<topic>`.
@@ -251,6 +270,34 @@ pub struct ExportForcesArgs {
     /// Also draw |F| per anchor against time into this PNG.
     #[arg(long, value_name = "PNG")]
     pub plot: Option<std::path::PathBuf>,
+}
+
+/// `deform accuracy`.
+#[derive(Debug, clap::Args)]
+pub struct AccuracyArgs {
+    /// Scene files (default: the four shipped objects and scenes/study/thick-ring.toml).
+    pub files: Vec<std::path::PathBuf>,
+    /// FEM mesh levels to solve (default 4; 2 with --quick).
+    #[arg(long, value_name = "N")]
+    pub levels: Option<usize>,
+    /// First FEM level.
+    #[arg(long, value_name = "L", default_value_t = 0)]
+    pub first_level: usize,
+    /// Coarse FEM levels, a couple of configurations, short timings.
+    #[arg(long)]
+    pub quick: bool,
+    /// Ticks of the timed ramp (default 2000; 200 with --quick).
+    #[arg(long, value_name = "N")]
+    pub ticks: Option<usize>,
+    /// Surface vertices compared with the FEM (default 400; 60 with --quick).
+    #[arg(long, value_name = "N")]
+    pub surface_samples: Option<usize>,
+    /// Print one JSON object with every row.
+    #[arg(long)]
+    pub json: bool,
+    /// Also write accuracy.json, the plots and tables.md into this folder.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<std::path::PathBuf>,
 }
 
 /// `deform scene ...`.

@@ -1,6 +1,7 @@
 //! One file per subcommand.
 use crate::cli::{Cli, Command};
 
+mod accuracy;
 mod beam;
 mod echo;
 mod export_forces;
@@ -28,6 +29,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Record(args) => record::run(&args),
         Command::Replay(args) => replay::run(&args),
         Command::ExportForces(args) => export_forces::run(&args),
+        Command::Accuracy(args) => accuracy::run(&args),
     }
 }
 
