@@ -22,5 +22,7 @@ pub mod mesh;
 pub mod model;
 pub mod physics;
 pub mod pipeline;
+pub mod precomputed;
 pub mod scene;
 pub mod skeleton;
+pub mod tiers;

@@ -66,3 +66,46 @@ fn ten_thousand_steps_of_press_hold_release_allocate_nothing() {
     assert_eq!(faults, 0);
     assert_eq!(allocations, 0, "step allocated {allocations} times");
 }
+
+/// The precomputed tier's step allocates nothing either (synthetic tables: their values do not
+/// change the work per tick).
+#[test]
+fn precomputed_tier_steps_allocate_nothing() {
+    use deform_core::anchors::{AnchorParameters, AnchorSet};
+    use deform_core::physics::Physics;
+    use deform_core::precomputed::{PrecomputedModel, PrecomputedParameters, ResponseTables};
+    let ring = generators::ring(&Default::default()).unwrap();
+    let anchors = AnchorSet::select(&ring, &AnchorParameters::default()).unwrap();
+    let nv = ring.vertex_count();
+    let tables = ResponseTables {
+        vertices: nv,
+        anchors: anchors.len(),
+        normal_compliance: vec![1.0e-3; nv],
+        anchor_response: vec![
+            [1.0e-4, 0.0, 0.0, 0.0, 1.0e-4, 0.0, 0.0, 0.0, 1.0e-4];
+            nv * anchors.len()
+        ],
+    };
+    let params = PrecomputedParameters {
+        youngs_modulus: 3.0e6,
+        poisson_ratio: 0.47,
+        max_contacts: 2,
+        max_tools: 2,
+    };
+    let mut model = PrecomputedModel::new(ring, anchors, tables, params).unwrap();
+    let mut out = TickOutput::for_physics(&model, 2);
+    let far = ToolState {
+        world_t_tool: Iso3::translation(0.0, 0.0, 1.0),
+        ..tool_at(0)
+    };
+    let mut max_force: f64 = 0.0;
+    counting_alloc::arm();
+    for i in 0..10_000 {
+        model.step(&[tool_at(i), far], &mut out);
+        max_force = max_force.max(out.tool_forces[0].norm());
+    }
+    counting_alloc::disarm();
+    let allocations = counting_alloc::allocations();
+    assert!(max_force > 0.1, "the probe never pressed: {max_force} N");
+    assert_eq!(allocations, 0, "step allocated {allocations} times");
+}

@@ -21,9 +21,10 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use deform_core::model::BeamSkeletonModel;
 use deform_core::pipeline::ServoPipeline;
-use deform_core::scene::{DrivenBy, DriverKind, Scene, SceneBuildError};
+use deform_core::scene::{DrivenBy, DriverKind, Scene};
+use deform_core::tiers::SceneModel;
+use fem::precompute::SceneModelError;
 
 use crate::device::{Script, SimulatedParameters};
 use crate::math::{Iso3, Point3, Real};
@@ -205,21 +206,56 @@ impl ServerConfig {
 }
 
 impl ServerConfig {
-    /// The scene's physics: its object, its model and exactly the force effects it calls for.
-    /// The one way a scene becomes the servo's physics (the server, its tests and benches).
+    /// The scene's physics: its object, its model tier (`[model] kind`) and exactly the force
+    /// effects it calls for. The one way a scene becomes the servo's physics (the server, its
+    /// tests and benches). The `precomputed` tier's response tables are read from the cache
+    /// (`fem::precompute::default_cache_dir`) or computed, with a progress line on stderr.
     ///
     /// # Errors
     ///
-    /// [`SceneBuildError`] when the object or the model cannot be built.
-    pub fn physics(&self) -> Result<ServoPipeline, SceneBuildError> {
+    /// [`SceneModelError`] when the object, the model or the precomputation fails.
+    pub fn physics(&self) -> Result<ServoPipeline<SceneModel>, SceneModelError> {
+        let tables = fem::precompute::scene_tables(
+            &self.scene,
+            &self.base_dir,
+            &fem::precompute::default_cache_dir(),
+            &mut progress_line("precomputing the response tables", "solves"),
+        )?;
+        if let Some((_, report)) = &tables {
+            tracing::info!(
+                dofs = report.dofs,
+                solves = report.solves,
+                build_s = report.build_s,
+                solves_s = report.solves_s,
+                table_bytes = report.table_bytes,
+                cached = report.cached,
+                "precomputed tier ready"
+            );
+        }
         let object = self.scene.build_object(&self.base_dir)?;
-        let params = self.scene.model_parameters(&object);
-        let model = BeamSkeletonModel::new(object, &params)?;
+        let model = self.scene.build_model(object, tables.map(|(t, _)| t))?;
         Ok(ServoPipeline::new(
             model,
             &self.scene.effects,
             self.scene.effect_coefficients(),
         ))
+    }
+}
+
+/// A progress callback that prints `what: done/total unit` on stderr at most every 0.5 s, and
+/// only when stderr is a terminal.
+fn progress_line(what: &'static str, unit: &'static str) -> impl FnMut(usize, usize) {
+    use std::io::IsTerminal;
+    let tty = std::io::stderr().is_terminal();
+    let mut last = std::time::Instant::now();
+    move |done, total| {
+        if tty && (done == total || last.elapsed().as_secs_f64() > 0.5) {
+            last = std::time::Instant::now();
+            eprint!("\r{what}: {done}/{total} {unit}");
+            if done == total {
+                eprintln!();
+            }
+        }
     }
 }
 

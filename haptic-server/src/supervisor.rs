@@ -22,25 +22,29 @@
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
+use std::thread::ScopedJoinHandle;
 use std::time::{Duration, Instant};
 
 use iceoryx2::node::{Node, NodeBuilder, NodeWaitFailure};
+use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::{LogLevel, ipc, set_log_level_from_env_or};
 use iceoryx2::service::port_factory::PortFactory;
-use shm_protocol::service::{self, ServiceCreateError};
+use iceoryx2_bb_lock_free::spsc::queue::Consumer;
+use shm_protocol::service::{self, FixedService, ServiceCreateError, SliceService};
 use shm_protocol::{
-    Header, SceneHeader, SceneSnapshot, ServiceNameError, ServiceNames, TelemetryFrame, WirePayload,
+    AnchorFrame, DeviceFrame, Header, MeshHeader, SceneHeader, SceneSnapshot, ServiceNameError,
+    ServiceNames, TelemetryFrame, WirePayload,
 };
 
 use crate::config::{DeviceChoice, ServerConfig};
 use crate::device::{HapticDevice, SimulatedDevice};
-use crate::ipc::{HandoffSink, IpcSink, frame_queue, run_publisher};
+use crate::ipc::{FramePair, HANDOFF_CAPACITY, HandoffSink, IpcSink, frame_queue, run_publisher};
 use crate::rt::setup::{self, RtGranted};
 use crate::rt::stats::ServoStats;
 use crate::rt::{LoopControl, LoopEnd, MonotonicClock, Servo, run_loop};
-use deform_core::model::BeamSkeletonModel;
 use deform_core::physics::Physics;
+use deform_core::tiers::SceneModel;
 use wire_bridge::snapshot::SnapshotRecord;
 
 /// Why `run` failed. Bad-input variants map to exit code 2 ([`RunError::is_bad_input`]).
@@ -214,21 +218,21 @@ struct ReplayEnd {
 }
 
 /// The scene snapshot of `model` served with `config` (what the `scene` topic carries).
-pub fn snapshot_of(
-    model: &BeamSkeletonModel,
-    config: &ServerConfig,
-    stages: &[&str],
-) -> SceneSnapshot {
+pub fn snapshot_of(model: &SceneModel, config: &ServerConfig, stages: &[&str]) -> SceneSnapshot {
     let scene = &config.scene;
-    let m = model.parameters();
+    let force_law = match model.skeleton_model() {
+        Some(m) => format!("{:?}", m.parameters().force_law),
+        None => "HertzInSeriesWithGlobalCompliance".to_owned(),
+    };
     let parameters = vec![
         ("object".to_owned(), scene.object.kind().to_owned()),
+        ("model_tier".into(), model.kind().to_owned()),
         (
             "youngs_modulus_pa".into(),
-            m.skeleton.youngs_modulus.to_string(),
+            scene.material.youngs_pa.to_string(),
         ),
-        ("poisson_ratio".into(), m.skeleton.poisson_ratio.to_string()),
-        ("force_law".into(), format!("{:?}", m.force_law)),
+        ("poisson_ratio".into(), scene.material.poisson.to_string()),
+        ("force_law".into(), force_law),
         ("probe".into(), format!("{:?}", config.servo.probe)),
         ("stages".into(), stages.join(",")),
     ];
@@ -296,8 +300,12 @@ fn run_device<D: HapticDevice + 'static>(
     serve(config, device, physics, snapshot, replay)
 }
 
-/// Serves `physics` with `device`: creates the services, publishes the snapshot, runs the
-/// servo and publisher threads, supervises, and summarises.
+/// Serves `physics` with `device` (module docs):
+///
+/// ```text
+/// create_services -> publish_scene -> [await_worker] -> spawn_publisher, spawn_servo
+///   -> supervise -> stop -> summarise
+/// ```
 fn serve<D: HapticDevice + 'static, F: Physics + 'static>(
     config: &ServerConfig,
     device: D,
@@ -318,168 +326,39 @@ fn serve<D: HapticDevice + 'static, F: Physics + 'static>(
         scene_hash = format_args!("{scene_hash:#018x}"),
         "model built"
     );
-
-    // The supervisor's node: creates every service; its wait() catches SIGINT/SIGTERM.
-    let node: Node<ipc::Service> = NodeBuilder::new()
-        .name(&"haptic_server".try_into().map_err(ipc_err)?)
-        .create::<ipc::Service>()
-        .map_err(ipc_err)?;
-    let _ = node.wait(Duration::ZERO);
-    let anchors_svc = service::create::<_, shm_protocol::AnchorFrame>(&node, &names)?;
-    let device_svc = service::create::<_, shm_protocol::DeviceFrame>(&node, &names)?;
-    let telemetry_svc = service::create::<_, TelemetryFrame>(&node, &names)?;
-    let scene_svc = service::create_scene(&node, &names)?;
-    let mesh_svc = service::create_mesh(&node, &names)?;
-    let telemetry_pub = telemetry_svc
-        .publisher_builder()
-        .create()
-        .map_err(ipc_err)?;
-    let scene_pub = scene_svc
-        .publisher_builder()
-        .initial_max_slice_len(blob.len().max(1))
-        .create()
-        .map_err(ipc_err)?;
-    {
-        let mut s = scene_pub.loan_slice_uninit(blob.len()).map_err(ipc_err)?;
-        let mut header = Header::for_payload::<SceneHeader>(scene_hash);
-        header.publish_time_ns = wire_bridge::clock::monotonic_ns();
-        *s.user_header_mut() = SceneHeader {
-            header,
-            blob_len: blob.len() as u64,
-        };
-        let _ = s.write_from_slice(&blob).send().map_err(ipc_err)?;
-    }
+    let services = create_services(&names, blob.len())?;
+    publish_scene(&services.scene_pub, &blob, scene_hash)?;
     tracing::info!(prefix = %names.prefix(), scene = %names.scene(), "services created");
 
-    // The servo thread and the publisher thread, scoped so both borrow the hand-off queue.
     let stats = Arc::new(ServoStats::default());
     let control = LoopControl::new(0);
     if let Some(limit) = config.await_worker_s {
-        // Startup only: let a worker load the scene (its mesh publisher appears once it has).
-        let started = Instant::now();
-        let limit = Duration::from_secs_f64(limit);
-        loop {
-            let _ = scene_pub.update_connections();
-            if mesh_svc.dynamic_config().number_of_publishers() > 0 {
-                tracing::info!(
-                    waited_ms = started.elapsed().as_millis() as u64,
-                    "mesh worker ready"
-                );
-                break;
-            }
-            if started.elapsed() >= limit {
-                tracing::warn!(
-                    "no mesh worker published within {:.1} s; starting without it",
-                    limit.as_secs_f64()
-                );
-                break;
-            }
-            match node.wait(Duration::from_millis(10)) {
-                Ok(()) => {}
-                Err(_) => {
-                    tracing::info!("termination requested while waiting for the worker");
-                    control.request_stop();
-                    break;
-                }
-            }
-        }
+        await_worker(&services, limit, &control);
     }
     let publisher_stop = AtomicBool::new(false);
     let queue = frame_queue();
-    let mut servo_config = config.servo.clone();
-    servo_config.scene_hash = scene_hash;
-    let rt_request = config.rt;
-
-    let outcome = std::thread::scope(
-        |scope| -> Result<(Option<LoopEnd>, RtGranted, Vec<String>), RunError> {
+    // The servo thread and the publisher thread, scoped so both borrow the hand-off queue.
+    let (end, refusals) = std::thread::scope(
+        |scope| -> Result<(Option<LoopEnd>, Vec<String>), RunError> {
             let sink = HandoffSink::new(&queue)
                 .ok_or_else(|| RunError::Ipc("hand-off producer taken".into()))?;
-            let mut consumer = queue
+            let consumer = queue
                 .acquire_consumer()
                 .ok_or_else(|| RunError::Ipc("hand-off consumer taken".into()))?;
-
-            // Publisher thread: its own node and ports (ipc ports are !Send).
-            let (pub_tx, pub_rx) = mpsc::channel::<Result<(), String>>();
-            let pub_names = names.clone();
-            let publisher_stop = &publisher_stop;
-            let publisher = std::thread::Builder::new()
-                .name("publisher".into())
-                .spawn_scoped(scope, move || -> (u64, u64) {
-                    let prepared = (|| -> Result<_, String> {
-                        let node = NodeBuilder::new()
-                            .name(
-                                &"haptic_server_publisher"
-                                    .try_into()
-                                    .map_err(|e| format!("{e:?}"))?,
-                            )
-                            .create::<ipc::Service>()
-                            .map_err(|e| format!("publisher node: {e:?}"))?;
-                        let sink = IpcSink::open(&node, &pub_names).map_err(|e| e.to_string())?;
-                        Ok((node, sink))
-                    })();
-                    match prepared {
-                        Ok((node, mut sink)) => {
-                            let _ = pub_tx.send(Ok(()));
-                            let counts = run_publisher(&mut consumer, &mut sink, publisher_stop);
-                            drop(sink);
-                            drop(node);
-                            counts
-                        }
-                        Err(e) => {
-                            let _ = pub_tx.send(Err(e));
-                            (0, 0)
-                        }
-                    }
-                })
-                .map_err(|e| RunError::ServoStart(e.to_string()))?;
-            match pub_rx.recv() {
-                Ok(Ok(())) => {}
-                Ok(Err(e)) => {
-                    let _ = publisher.join();
-                    return Err(RunError::ServoStart(e));
-                }
-                Err(_) => return Err(RunError::ServoPanicked),
-            }
-
-            // Servo thread.
-            let (ready_tx, ready_rx) = mpsc::channel::<Ready>();
-            let thread_stats = Arc::clone(&stats);
-            let control = &control;
-            let handle = std::thread::Builder::new()
-                .name("servo".into())
-                .spawn_scoped(scope, move || -> Option<LoopEnd> {
-                    let granted = setup::apply(&rt_request);
-                    let prepared = Servo::new(servo_config, device, physics, sink, thread_stats)
-                        .map_err(|e| e.to_string())
-                        .and_then(|mut servo| {
-                            servo.start().map(|()| servo).map_err(|e| e.to_string())
-                        });
-                    let mut servo = match prepared {
-                        Ok(s) => s,
-                        Err(e) => {
-                            let _ = ready_tx.send(Err(e));
-                            if granted.locked {
-                                crate::rt::sys::unlock_memory();
-                            }
-                            return None;
-                        }
-                    };
-                    let _ = ready_tx.send(Ok(granted));
-                    drop(ready_tx);
-                    let mut clock = MonotonicClock;
-                    let end = run_loop(&mut servo, &mut clock, control);
-                    let _device = servo.stop();
-                    if granted.locked {
-                        crate::rt::sys::unlock_memory();
-                    }
-                    Some(end)
-                })
-                .map_err(|e| RunError::ServoStart(e.to_string()))?;
-
-            let granted = match ready_rx.recv() {
+            let publisher = spawn_publisher(scope, consumer, names.clone(), &publisher_stop)?;
+            let (servo, ready) = spawn_servo(
+                scope,
+                config,
+                scene_hash,
+                (device, physics),
+                sink,
+                &stats,
+                &control,
+            )?;
+            let granted = match ready.recv() {
                 Ok(Ok(g)) => g,
                 Ok(Err(e)) => {
-                    let _ = handle.join();
+                    let _ = servo.join();
                     publisher_stop.store(true, Ordering::Release);
                     let _ = publisher.join();
                     return Err(RunError::ServoStart(e));
@@ -489,89 +368,327 @@ fn serve<D: HapticDevice + 'static, F: Physics + 'static>(
                     return Err(RunError::ServoPanicked);
                 }
             };
-            let refusals = granted.refusals(&rt_request);
+            let refusals = granted.refusals(&config.rt);
             for r in &refusals {
                 tracing::warn!("{r}");
             }
             tracing::info!(rate_hz = rate, "servo loop running");
-
-            // Supervise at the telemetry rate.
-            let started = Instant::now();
-            let period = Duration::from_secs_f64(config.telemetry_period_s.clamp(0.01, 1.0));
             let mut seq = 0u64;
-            let mut last_log = Instant::now();
-            let mut replay_reported = false;
-            loop {
-                match node.wait(period) {
-                    Ok(()) => {}
-                    Err(NodeWaitFailure::Interrupt) | Err(NodeWaitFailure::TerminationRequest) => {
-                        tracing::info!("termination requested; ramping force to zero");
-                        control.request_stop();
-                    }
-                }
-                if let Some(d) = config.duration_s
-                    && started.elapsed().as_secs_f64() >= d
-                {
-                    control.request_stop();
-                }
-                if let Some(r) = &replay
-                    && !replay_reported
-                    && r.ended.load(Ordering::Relaxed)
-                {
-                    replay_reported = true;
-                    let played = r.played.load(Ordering::Relaxed);
-                    if config.duration_s.is_some() {
-                        tracing::info!(
-                            played,
-                            samples = r.samples,
-                            "replay: the recording has ended; holding its last pose until --duration-s ends"
-                        );
-                    } else {
-                        tracing::info!(
-                            played,
-                            samples = r.samples,
-                            "replay: the recording has ended; stopping (no --duration-s)"
-                        );
-                        control.request_stop();
-                    }
-                }
-                let _ = scene_pub.update_connections();
+            let mut telemetry = || {
                 publish_telemetry(
-                    &telemetry_pub,
+                    &services.telemetry_pub,
                     &stats,
                     rate,
                     granted.bits(),
                     scene_hash,
                     &mut seq,
                 );
-                if last_log.elapsed() >= Duration::from_secs(1) {
-                    last_log = Instant::now();
-                    log_stats(&stats);
+            };
+            supervise(
+                config,
+                &services,
+                replay.as_ref(),
+                &control,
+                &stats,
+                &servo,
+                &mut telemetry,
+            );
+            let end = stop(servo, publisher, &publisher_stop)?;
+            telemetry();
+            Ok((end, refusals))
+        },
+    )?;
+    drop(services);
+    summarise(&stats, rate, end, refusals)
+}
+
+/// The supervisor's iceoryx2 resources, in drop order (the node last).
+struct Services {
+    _anchors: FixedService<ipc::Service, AnchorFrame>,
+    _device: FixedService<ipc::Service, DeviceFrame>,
+    mesh: SliceService<ipc::Service, f32, MeshHeader>,
+    scene_pub: Publisher<ipc::Service, [u8], SceneHeader>,
+    telemetry_pub: Publisher<ipc::Service, TelemetryFrame, ()>,
+    _scene: SliceService<ipc::Service, u8, SceneHeader>,
+    _telemetry: FixedService<ipc::Service, TelemetryFrame>,
+    node: Node<ipc::Service>,
+}
+
+/// The supervisor's node (its first `wait` installs the SIGINT/SIGTERM handler), every
+/// service, and the telemetry and scene publishers (the scene's sized for `blob_len` bytes).
+fn create_services(names: &ServiceNames, blob_len: usize) -> Result<Services, RunError> {
+    let node: Node<ipc::Service> = NodeBuilder::new()
+        .name(&"haptic_server".try_into().map_err(ipc_err)?)
+        .create::<ipc::Service>()
+        .map_err(ipc_err)?;
+    let _ = node.wait(Duration::ZERO);
+    let anchors = service::create::<_, AnchorFrame>(&node, names)?;
+    let device = service::create::<_, DeviceFrame>(&node, names)?;
+    let telemetry = service::create::<_, TelemetryFrame>(&node, names)?;
+    let scene = service::create_scene(&node, names)?;
+    let mesh = service::create_mesh(&node, names)?;
+    let telemetry_pub = telemetry.publisher_builder().create().map_err(ipc_err)?;
+    let scene_pub = scene
+        .publisher_builder()
+        .initial_max_slice_len(blob_len.max(1))
+        .create()
+        .map_err(ipc_err)?;
+    Ok(Services {
+        _anchors: anchors,
+        _device: device,
+        mesh,
+        scene_pub,
+        telemetry_pub,
+        _scene: scene,
+        _telemetry: telemetry,
+        node,
+    })
+}
+
+/// Publishes the encoded scene snapshot once (late joiners get it from the history).
+fn publish_scene(
+    scene_pub: &Publisher<ipc::Service, [u8], SceneHeader>,
+    blob: &[u8],
+    scene_hash: u64,
+) -> Result<(), RunError> {
+    let mut s = scene_pub.loan_slice_uninit(blob.len()).map_err(ipc_err)?;
+    let mut header = Header::for_payload::<SceneHeader>(scene_hash);
+    header.publish_time_ns = wire_bridge::clock::monotonic_ns();
+    *s.user_header_mut() = SceneHeader {
+        header,
+        blob_len: blob.len() as u64,
+    };
+    let _ = s.write_from_slice(blob).send().map_err(ipc_err)?;
+    Ok(())
+}
+
+/// Startup only: waits up to `limit_s` for a mesh worker to load the scene (its mesh
+/// publisher appears once it has); a termination request stops the run.
+fn await_worker(services: &Services, limit_s: f64, control: &LoopControl) {
+    let started = Instant::now();
+    let limit = Duration::from_secs_f64(limit_s);
+    loop {
+        let _ = services.scene_pub.update_connections();
+        if services.mesh.dynamic_config().number_of_publishers() > 0 {
+            tracing::info!(
+                waited_ms = started.elapsed().as_millis() as u64,
+                "mesh worker ready"
+            );
+            break;
+        }
+        if started.elapsed() >= limit {
+            tracing::warn!(
+                "no mesh worker published within {:.1} s; starting without it",
+                limit.as_secs_f64()
+            );
+            break;
+        }
+        match services.node.wait(Duration::from_millis(10)) {
+            Ok(()) => {}
+            Err(_) => {
+                tracing::info!("termination requested while waiting for the worker");
+                control.request_stop();
+                break;
+            }
+        }
+    }
+}
+
+/// The publisher thread: its own node and ports (ipc ports are !Send), then
+/// [`run_publisher`] until `stop`. Returns once the thread reported its ports ready.
+fn spawn_publisher<'scope>(
+    scope: &'scope std::thread::Scope<'scope, '_>,
+    mut consumer: Consumer<'scope, FramePair, HANDOFF_CAPACITY>,
+    names: ServiceNames,
+    stop: &'scope AtomicBool,
+) -> Result<ScopedJoinHandle<'scope, (u64, u64)>, RunError> {
+    let (pub_tx, pub_rx) = mpsc::channel::<Result<(), String>>();
+    let publisher = std::thread::Builder::new()
+        .name("publisher".into())
+        .spawn_scoped(scope, move || -> (u64, u64) {
+            let prepared = (|| -> Result<_, String> {
+                let node = NodeBuilder::new()
+                    .name(
+                        &"haptic_server_publisher"
+                            .try_into()
+                            .map_err(|e| format!("{e:?}"))?,
+                    )
+                    .create::<ipc::Service>()
+                    .map_err(|e| format!("publisher node: {e:?}"))?;
+                let sink = IpcSink::open(&node, &names).map_err(|e| e.to_string())?;
+                Ok((node, sink))
+            })();
+            match prepared {
+                Ok((node, mut sink)) => {
+                    let _ = pub_tx.send(Ok(()));
+                    let counts = run_publisher(&mut consumer, &mut sink, stop);
+                    drop(sink);
+                    drop(node);
+                    counts
                 }
-                if handle.is_finished() || control.stop_requested() {
-                    break;
+                Err(e) => {
+                    let _ = pub_tx.send(Err(e));
+                    (0, 0)
                 }
             }
-            let end = handle.join().map_err(|_| RunError::ServoPanicked)?;
-            publisher_stop.store(true, Ordering::Release);
-            let (sent, failed) = publisher.join().map_err(|_| RunError::ServoPanicked)?;
-            tracing::info!(sent, failed, "publisher drained");
-            publish_telemetry(
-                &telemetry_pub,
-                &stats,
-                rate,
-                granted.bits(),
-                scene_hash,
-                &mut seq,
-            );
-            Ok((end, granted, refusals))
-        },
-    );
-    let (end, _granted, refusals) = outcome?;
+        })
+        .map_err(|e| RunError::ServoStart(e.to_string()))?;
+    match pub_rx.recv() {
+        Ok(Ok(())) => Ok(publisher),
+        Ok(Err(e)) => {
+            let _ = publisher.join();
+            Err(RunError::ServoStart(e))
+        }
+        Err(_) => Err(RunError::ServoPanicked),
+    }
+}
+
+/// The servo thread: RT setup (`config.rt`), `Servo::new` (frames stamped with
+/// `scene_hash`), `start`, then [`run_loop`] until `control` stops it and the device is
+/// released. Returns its handle and the channel on which it reports ready (or why not).
+fn spawn_servo<'scope, D: HapticDevice + 'static, F: Physics + 'static>(
+    scope: &'scope std::thread::Scope<'scope, '_>,
+    config: &ServerConfig,
+    scene_hash: u64,
+    (device, physics): (D, F),
+    sink: HandoffSink<'scope>,
+    stats: &Arc<ServoStats>,
+    control: &'scope LoopControl,
+) -> Result<
+    (
+        ScopedJoinHandle<'scope, Option<LoopEnd>>,
+        mpsc::Receiver<Ready>,
+    ),
+    RunError,
+> {
+    let mut servo_config = config.servo.clone();
+    servo_config.scene_hash = scene_hash;
+    let rt_request = config.rt;
+    let (ready_tx, ready_rx) = mpsc::channel::<Ready>();
+    let thread_stats = Arc::clone(stats);
+    let handle = std::thread::Builder::new()
+        .name("servo".into())
+        .spawn_scoped(scope, move || -> Option<LoopEnd> {
+            let granted = setup::apply(&rt_request);
+            let prepared = Servo::new(servo_config, device, physics, sink, thread_stats)
+                .map_err(|e| e.to_string())
+                .and_then(|mut servo| servo.start().map(|()| servo).map_err(|e| e.to_string()));
+            let mut servo = match prepared {
+                Ok(s) => s,
+                Err(e) => {
+                    let _ = ready_tx.send(Err(e));
+                    if granted.locked {
+                        crate::rt::sys::unlock_memory();
+                    }
+                    return None;
+                }
+            };
+            let _ = ready_tx.send(Ok(granted));
+            drop(ready_tx);
+            let mut clock = MonotonicClock;
+            let end = run_loop(&mut servo, &mut clock, control);
+            let _device = servo.stop();
+            if granted.locked {
+                crate::rt::sys::unlock_memory();
+            }
+            Some(end)
+        })
+        .map_err(|e| RunError::ServoStart(e.to_string()))?;
+    Ok((handle, ready_rx))
+}
+
+/// Supervises at the telemetry rate until the servo ends or a stop is requested (signal,
+/// `--duration-s`, the end of a replay without `--duration-s`): telemetry every period, the
+/// statistics logged every second, the scene publisher's connections kept for late joiners.
+fn supervise(
+    config: &ServerConfig,
+    services: &Services,
+    replay: Option<&ReplayEnd>,
+    control: &LoopControl,
+    stats: &ServoStats,
+    servo: &ScopedJoinHandle<'_, Option<LoopEnd>>,
+    telemetry: &mut impl FnMut(),
+) {
+    let started = Instant::now();
+    let period = Duration::from_secs_f64(config.telemetry_period_s.clamp(0.01, 1.0));
+    let mut last_log = Instant::now();
+    let mut replay_reported = false;
+    loop {
+        match services.node.wait(period) {
+            Ok(()) => {}
+            Err(NodeWaitFailure::Interrupt) | Err(NodeWaitFailure::TerminationRequest) => {
+                tracing::info!("termination requested; ramping force to zero");
+                control.request_stop();
+            }
+        }
+        if let Some(d) = config.duration_s
+            && started.elapsed().as_secs_f64() >= d
+        {
+            control.request_stop();
+        }
+        if let Some(r) = replay
+            && !replay_reported
+            && r.ended.load(Ordering::Relaxed)
+        {
+            replay_reported = true;
+            report_replay_end(r, config.duration_s.is_some(), control);
+        }
+        let _ = services.scene_pub.update_connections();
+        telemetry();
+        if last_log.elapsed() >= Duration::from_secs(1) {
+            last_log = Instant::now();
+            log_stats(stats);
+        }
+        if servo.is_finished() || control.stop_requested() {
+            break;
+        }
+    }
+}
+
+/// The recording has ended: hold its last pose until `--duration-s` ends, or stop.
+fn report_replay_end(r: &ReplayEnd, has_duration: bool, control: &LoopControl) {
+    let played = r.played.load(Ordering::Relaxed);
+    if has_duration {
+        tracing::info!(
+            played,
+            samples = r.samples,
+            "replay: the recording has ended; holding its last pose until --duration-s ends"
+        );
+    } else {
+        tracing::info!(
+            played,
+            samples = r.samples,
+            "replay: the recording has ended; stopping (no --duration-s)"
+        );
+        control.request_stop();
+    }
+}
+
+/// Joins the servo thread (it has ramped the force to zero and released the device), then
+/// stops and joins the publisher once it has drained the queue. Returns the loop's end
+/// (`None`: the servo thread ended before its loop).
+fn stop(
+    servo: ScopedJoinHandle<'_, Option<LoopEnd>>,
+    publisher: ScopedJoinHandle<'_, (u64, u64)>,
+    publisher_stop: &AtomicBool,
+) -> Result<Option<LoopEnd>, RunError> {
+    let end = servo.join().map_err(|_| RunError::ServoPanicked)?;
+    publisher_stop.store(true, Ordering::Release);
+    let (sent, failed) = publisher.join().map_err(|_| RunError::ServoPanicked)?;
+    tracing::info!(sent, failed, "publisher drained");
+    Ok(end)
+}
+
+/// The end-of-run summary from the statistics and the loop's end.
+fn summarise(
+    stats: &ServoStats,
+    rate: f64,
+    end: Option<LoopEnd>,
+    refusals: Vec<String>,
+) -> Result<RunSummary, RunError> {
     let end = end.ok_or_else(|| RunError::ServoStart("servo thread ended early".into()))?;
-    drop((anchors_svc, device_svc, mesh_svc));
     let duration = stats.achieved_duration_s();
-    Ok(summary(&stats, rate, &end, refusals, duration))
+    Ok(summary(stats, rate, &end, refusals, duration))
 }
 
 fn log_stats(stats: &ServoStats) {

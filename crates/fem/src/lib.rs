@@ -72,6 +72,7 @@ pub mod geometry;
 pub mod grid;
 pub mod mesh;
 pub mod model;
+pub mod precompute;
 pub mod solver;
 pub mod study;
 

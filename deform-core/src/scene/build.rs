@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use super::types::*;
-use crate::anchors::{AnchorParameters, DirectionSet};
+use crate::anchors::{AnchorParameters, AnchorSelectError, AnchorSet, DirectionSet};
 use crate::contact::{Probe, ToolState};
 use crate::force::ForceLawKind;
 use crate::interp::{
@@ -19,7 +19,11 @@ use crate::mesh::{ElasticObject, ObjectBuildError, SurfaceKind};
 use crate::model::{AnchorChoice, BeamSkeletonModel, ModelBuildError, ModelParameters};
 use crate::physics::{Physics, TickOutput};
 use crate::pipeline::{EffectCoefficients, ServoPipeline};
+use crate::precomputed::{
+    PrecomputedBuildError, PrecomputedModel, PrecomputedParameters, ResponseTables,
+};
 use crate::skeleton::{AnchorRule, SkeletonParameters};
+use crate::tiers::SceneModel;
 
 /// Why a valid scene could not be turned into a running model.
 #[derive(Debug, thiserror::Error)]
@@ -39,6 +43,19 @@ pub enum SceneBuildError {
     /// The interpolation weights could not be built. Fix: see the message.
     #[error("interpolation: {0}")]
     Interp(#[from] InterpBuildError),
+    /// The anchors could not be selected. Fix: see the message.
+    #[error("anchors: {0}")]
+    Anchors(#[from] AnchorSelectError),
+    /// The precomputed tier could not be built from its tables. Fix: see the message.
+    #[error("precomputed tier: {0}")]
+    Precomputed(#[from] PrecomputedBuildError),
+    /// The scene asks for the precomputed tier but no response tables were given. Fix: build it
+    /// where the finite-element precomputation runs (`haptic-server`, `deform`: they compute
+    /// and cache the tables), or pass the tables (`HeadlessRun::with_tables`).
+    #[error(
+        "[model] kind = \"precomputed\" needs the response tables of the finite-element precomputation; run it through haptic-server or deform, which compute and cache them"
+    )]
+    NeedsTables,
 }
 
 impl Scene {
@@ -207,6 +224,56 @@ impl Scene {
         }
     }
 
+    /// The anchors of `object` that the scene asks for (`[anchors]`).
+    ///
+    /// # Errors
+    /// [`SceneBuildError::Anchors`] when they cannot be selected.
+    pub fn anchor_set(&self, object: &ElasticObject) -> Result<AnchorSet, SceneBuildError> {
+        Ok(match self.model_parameters(object).anchors {
+            AnchorChoice::Select(p) => AnchorSet::select(object, &p)?,
+            AnchorChoice::Explicit(v) => AnchorSet::from_vertices(object, &v)?,
+        })
+    }
+
+    /// The precomputed tier's parameters (material and capacities of the scene).
+    pub fn precomputed_parameters(&self) -> PrecomputedParameters {
+        PrecomputedParameters {
+            youngs_modulus: self.material.youngs_pa,
+            poisson_ratio: self.material.poisson,
+            max_contacts: self.contact_capacity(),
+            max_tools: self.tools.len(),
+        }
+    }
+
+    /// The scene's model tier for `object`. The `precomputed` tier needs the `tables` of its
+    /// finite-element precomputation (computed for `self.anchor_set(&object)`); the `paper`
+    /// tier ignores them.
+    ///
+    /// # Errors
+    /// [`SceneBuildError`] when the model cannot be built, or `NeedsTables`.
+    pub fn build_model(
+        &self,
+        object: ElasticObject,
+        tables: Option<ResponseTables>,
+    ) -> Result<SceneModel, SceneBuildError> {
+        Ok(match self.model.kind {
+            ModelKind::Paper => {
+                let params = self.model_parameters(&object);
+                SceneModel::Paper(BeamSkeletonModel::new(object, &params)?)
+            }
+            ModelKind::Precomputed => {
+                let tables = tables.ok_or(SceneBuildError::NeedsTables)?;
+                let anchors = self.anchor_set(&object)?;
+                SceneModel::Precomputed(PrecomputedModel::new(
+                    object,
+                    anchors,
+                    tables,
+                    self.precomputed_parameters(),
+                )?)
+            }
+        })
+    }
+
     /// The interpolator's parameters: the `log_falloff` effect picks the falloff once, here.
     pub fn interp_parameters(&self) -> InterpParameters {
         InterpParameters {
@@ -279,7 +346,7 @@ fn nearest_vertex(object: &ElasticObject, p: &Point3) -> u32 {
 /// haptic server runs the same model on its servo thread with a real or simulated device.
 pub struct HeadlessRun {
     scene: Scene,
-    pipeline: ServoPipeline,
+    pipeline: ServoPipeline<SceneModel>,
     interp: SurfaceInterpolator,
     out: TickOutput,
     tools: Vec<ToolState>,
@@ -294,9 +361,20 @@ impl HeadlessRun {
     /// # Errors
     /// [`SceneBuildError`] when any of them cannot be built.
     pub fn new(scene: &Scene, base_dir: &Path) -> Result<Self, SceneBuildError> {
+        Self::with_tables(scene, base_dir, None)
+    }
+
+    /// [`HeadlessRun::new`] with the response tables a `precomputed` scene needs.
+    ///
+    /// # Errors
+    /// [`SceneBuildError`] when the object, the model or the interpolator cannot be built.
+    pub fn with_tables(
+        scene: &Scene,
+        base_dir: &Path,
+        tables: Option<ResponseTables>,
+    ) -> Result<Self, SceneBuildError> {
         let object = scene.build_object(base_dir)?;
-        let params = scene.model_parameters(&object);
-        let model = BeamSkeletonModel::new(object, &params)?;
+        let model = scene.build_model(object, tables)?;
         let interp =
             SurfaceInterpolator::new(model.object(), model.anchors(), &scene.interp_parameters())?;
         let tools = scene
@@ -354,13 +432,13 @@ impl HeadlessRun {
         &self.out
     }
 
-    /// The model.
-    pub fn model(&self) -> &BeamSkeletonModel {
+    /// The model tier.
+    pub fn model(&self) -> &SceneModel {
         self.pipeline.model()
     }
 
     /// The servo pipeline (its stages and their invocation counts).
-    pub fn pipeline(&self) -> &ServoPipeline {
+    pub fn pipeline(&self) -> &ServoPipeline<SceneModel> {
         &self.pipeline
     }
 

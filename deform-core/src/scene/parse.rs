@@ -686,6 +686,12 @@ fn validate(s: &Scene) -> Check {
         "must be in [0, 1]",
     )?;
     non_negative(k.clone().key("rebuild_tolerance_m"), md.rebuild_tolerance_m)?;
+    if md.precompute_level > 4 {
+        return contradiction(
+            k.clone().key("precompute_level"),
+            "precompute_level must be in 0 ..= 4 (finite-element mesh level: higher is finer and slower)",
+        );
+    }
     check(
         k.clone().key("beam_width_fraction"),
         md.beam_width_fraction,

@@ -517,6 +517,14 @@ pub enum AnchorMotion {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ModelSpec {
+    /// The model tier (default `paper`): `paper` is the beam-skeleton model as the paper
+    /// prints it; `precomputed` the object's linear elastic response from the project's
+    /// finite-element model, precomputed once per scene and cached.
+    #[serde(default)]
+    pub kind: ModelKind,
+    /// Finite-element level of the `precomputed` tier's precomputation, 0 ..= 4 (default 1).
+    #[serde(default = "d_precompute_level")]
+    pub precompute_level: u32,
     /// Anchor-motion rule (default `depth_share`).
     #[serde(default)]
     pub anchor_motion: AnchorMotion,
@@ -538,6 +546,21 @@ pub struct ModelSpec {
     /// Coulomb friction coefficient, >= 0, used by the `friction` effect (default 0.3).
     #[serde(default = "d_friction")]
     pub friction_coefficient: f64,
+}
+
+fn d_precompute_level() -> u32 {
+    1
+}
+
+/// The model tiers a scene can pick (`[model] kind`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ModelKind {
+    /// The beam-skeleton model as the paper prints it (local contact law, beams to anchors).
+    #[default]
+    Paper,
+    /// The precomputed linear-elastic surface response (`deform_core::precomputed`).
+    Precomputed,
 }
 
 fn d_gamma() -> f64 {
@@ -562,6 +585,8 @@ fn d_friction() -> f64 {
 impl Default for ModelSpec {
     fn default() -> Self {
         Self {
+            kind: ModelKind::default(),
+            precompute_level: d_precompute_level(),
             anchor_motion: AnchorMotion::DepthShare,
             depth_share_gamma: d_gamma(),
             rebuild_tolerance_m: d_rebuild(),

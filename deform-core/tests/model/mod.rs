@@ -8,3 +8,4 @@ mod skeleton;
 // The spec names this file tests/model/model.rs (the model API's tests).
 #[allow(clippy::module_inception)]
 mod model;
+mod precomputed;

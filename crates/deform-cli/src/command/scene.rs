@@ -43,7 +43,22 @@ pub fn run(cmd: &SceneCommand) -> Result<()> {
 fn load(file: &Path) -> Result<(Scene, HeadlessRun)> {
     let scene = Scene::load(file).map_err(|e| InputError(e.to_string()))?;
     let dir = file.parent().unwrap_or(Path::new("."));
-    let run = HeadlessRun::new(&scene, dir)
+    // The precomputed tier's tables: from the cache, or computed once (progress on stderr).
+    let tables = fem::precompute::scene_tables(
+        &scene,
+        dir,
+        &fem::precompute::default_cache_dir(),
+        &mut |done, total| {
+            if done == total || done % 10 == 0 {
+                eprint!("\rprecomputing the response tables: {done}/{total} solves");
+                if done == total {
+                    eprintln!();
+                }
+            }
+        },
+    )
+    .map_err(|e| InputError(format!("{}: {e}", file.display())))?;
+    let run = HeadlessRun::with_tables(&scene, dir, tables.map(|(t, _)| t))
         .map_err(|e| InputError(format!("{}: {e}", file.display())))?;
     Ok((scene, run))
 }
@@ -57,7 +72,7 @@ fn check(file: &Path, json: bool) -> Result<()> {
         object.mesh().triangles().len(),
     );
     let anchors = model.anchors();
-    let params = model.parameters();
+    let max_contacts = deform_core::physics::Physics::max_regions(model);
     let interp = scene.interp_parameters();
     let k = interp.anchors_per_vertex.min(anchors.len());
     let fx = &scene.effects;
@@ -67,37 +82,47 @@ fn check(file: &Path, json: bool) -> Result<()> {
             "contact detection ({} tool{}, up to {} region{})",
             scene.tools.len(),
             if scene.tools.len() == 1 { "" } else { "s" },
-            params.max_contacts,
-            if params.max_contacts == 1 { "" } else { "s" }
+            max_contacts,
+            if max_contacts == 1 { "" } else { "s" }
         ),
-        format!(
-            "contact force ({:?} law, Hertz-calibrated)",
-            fx.contact_force
-        )
-        .to_lowercase(),
-        format!(
-            "skeleton per region: {}{}",
-            match (fx.straight_beams, fx.circular_beams) {
-                (true, true) => "straight + circular beams",
-                (true, false) => "straight beams only",
-                (false, true) =>
-                    "circular beams only (anchors whose chord lies inside get no beam)",
-                (false, false) => "none",
-            },
-            if fx.tangential_load {
-                ", radial + tangential load"
-            } else {
-                ", radial load only"
-            }
-        ),
-        format!(
-            "anchor motion: {}",
-            match scene.model.anchor_motion {
-                AnchorMotion::ReleasedEnd => "released end (elastic)",
-                AnchorMotion::DepthShare => "depth share",
-            }
-        ),
+        format!("model tier: {}", model.kind()),
     ];
+    if model.skeleton_model().is_some() {
+        servo.extend([
+            format!(
+                "contact force ({:?} law, Hertz-calibrated)",
+                fx.contact_force
+            )
+            .to_lowercase(),
+            format!(
+                "skeleton per region: {}{}",
+                match (fx.straight_beams, fx.circular_beams) {
+                    (true, true) => "straight + circular beams",
+                    (true, false) => "straight beams only",
+                    (false, true) =>
+                        "circular beams only (anchors whose chord lies inside get no beam)",
+                    (false, false) => "none",
+                },
+                if fx.tangential_load {
+                    ", radial + tangential load"
+                } else {
+                    ", radial load only"
+                }
+            ),
+            format!(
+                "anchor motion: {}",
+                match scene.model.anchor_motion {
+                    AnchorMotion::ReleasedEnd => "released end (elastic)",
+                    AnchorMotion::DepthShare => "depth share",
+                }
+            ),
+        ]);
+    } else {
+        servo.extend([
+            "contact force: Hertz in series with the precomputed global compliance".to_string(),
+            "anchor motion: precomputed linear elastic response".to_string(),
+        ]);
+    }
     servo.extend(
         run.pipeline()
             .stage_names()
@@ -126,8 +151,7 @@ fn check(file: &Path, json: bool) -> Result<()> {
     let mesh_b = v * (3 * 8) + t * (3 * 4);
     let object_b = v * (3 * 8 + 8 + 8 + 2) + 2 * 3 * t * 4;
     let interp_b = v * k * (4 + 8) + v * 8 * 3;
-    let model_b =
-        params.max_contacts * anchors.len() * (2 * 3 * 8 + 9 * 8) + anchors.len() * 3 * 8 * 3;
+    let model_b = max_contacts * anchors.len() * (2 * 3 * 8 + 9 * 8) + anchors.len() * 3 * 8 * 3;
     let total = mesh_b + object_b + interp_b + model_b;
     if json {
         let out = serde_json::json!({
@@ -139,7 +163,7 @@ fn check(file: &Path, json: bool) -> Result<()> {
             "effects": fx.enabled(),
             "servo_stages": servo,
             "worker_stages": worker,
-            "capacities": { "tools": scene.tools.len(), "contacts": params.max_contacts,
+            "capacities": { "tools": scene.tools.len(), "contacts": max_contacts,
                             "anchors": anchors.len(), "anchors_per_vertex": k },
             "rates_hz": { "servo": scene.rates.servo_hz, "graphics": scene.rates.graphics_hz },
             "memory_bytes": { "mesh": mesh_b, "object": object_b, "interpolation": interp_b,
@@ -183,7 +207,7 @@ fn check(file: &Path, json: bool) -> Result<()> {
     println!(
         "capacities  tools {}, contact regions {}, anchors {}, anchors per vertex {k}",
         scene.tools.len(),
-        params.max_contacts,
+        max_contacts,
         anchors.len()
     );
     println!(

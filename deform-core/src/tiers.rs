@@ -1,0 +1,101 @@
+//! The model tiers a scene picks with `[model] kind`, behind the one [`Physics`] trait.
+//!
+//! | tier | force the hand feels | shape the eye sees | needs |
+//! |---|---|---|---|
+//! | `paper` ([`BeamSkeletonModel`]) | the local Hertz-calibrated contact law at the probe's depth | beams from P to the anchors, anchor motion by the depth-share or released-end rule | the skeleton build per region |
+//! | `precomputed` ([`PrecomputedModel`]) | local Hertz contact in series with the object's global compliance at P | the anchors' linear elastic response to the contact force | tables from the finite-element model, computed once per scene and cached |
+//!
+//! [`SceneModel`] is the tier a scene built; `ServoPipeline<SceneModel>` adds the scene's force
+//! effects to either.
+use crate::anchors::AnchorSet;
+use crate::contact::ToolState;
+use crate::mesh::ElasticObject;
+use crate::model::{BeamSkeletonModel, BeamsBuilt};
+use crate::physics::{Physics, TickOutput};
+use crate::precomputed::PrecomputedModel;
+
+/// The model tier of a scene (module docs).
+#[derive(Debug, Clone)]
+#[allow(clippy::large_enum_variant)] // built once per scene; boxing buys nothing
+pub enum SceneModel {
+    /// The paper's beam-skeleton model.
+    Paper(BeamSkeletonModel),
+    /// The precomputed linear-elastic response.
+    Precomputed(PrecomputedModel),
+}
+
+impl SceneModel {
+    /// The tier's name, as the scene file spells it.
+    #[must_use]
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::Paper(_) => "paper",
+            Self::Precomputed(_) => "precomputed",
+        }
+    }
+
+    /// The elastic object.
+    #[must_use]
+    pub fn object(&self) -> &ElasticObject {
+        match self {
+            Self::Paper(m) => m.object(),
+            Self::Precomputed(m) => m.object(),
+        }
+    }
+
+    /// The anchors.
+    #[must_use]
+    pub fn anchors(&self) -> &AnchorSet {
+        match self {
+            Self::Paper(m) => m.anchors(),
+            Self::Precomputed(m) => m.anchors(),
+        }
+    }
+
+    /// The beam-skeleton model, for the `paper` tier.
+    #[must_use]
+    pub fn skeleton_model(&self) -> Option<&BeamSkeletonModel> {
+        match self {
+            Self::Paper(m) => Some(m),
+            Self::Precomputed(_) => None,
+        }
+    }
+
+    /// Beams built so far by kind (none in a tier without beams).
+    #[must_use]
+    pub fn beams_built(&self) -> BeamsBuilt {
+        self.skeleton_model()
+            .map(BeamSkeletonModel::beams_built)
+            .unwrap_or_default()
+    }
+}
+
+impl Physics for SceneModel {
+    fn anchor_count(&self) -> usize {
+        match self {
+            Self::Paper(m) => m.anchor_count(),
+            Self::Precomputed(m) => m.anchor_count(),
+        }
+    }
+
+    fn max_regions(&self) -> usize {
+        match self {
+            Self::Paper(m) => Physics::max_regions(m),
+            Self::Precomputed(m) => m.max_regions(),
+        }
+    }
+
+    fn max_tools(&self) -> usize {
+        match self {
+            Self::Paper(m) => Physics::max_tools(m),
+            Self::Precomputed(m) => m.max_tools(),
+        }
+    }
+
+    fn step(&mut self, tools: &[ToolState], out: &mut TickOutput) {
+        match self {
+            Self::Paper(m) => m.step(tools, out),
+            Self::Precomputed(m) => m.step(tools, out),
+        }
+    }
+}
