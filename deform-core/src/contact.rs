@@ -97,6 +97,18 @@ pub struct ToolState {
 }
 
 impl ToolState {
+    /// Whether the pose is finite and the probe valid (a tool that is not is ignored).
+    #[must_use]
+    pub fn is_valid(&self) -> bool {
+        self.world_t_tool
+            .translation
+            .vector
+            .iter()
+            .chain(self.world_t_tool.rotation.coords.iter())
+            .all(|x| x.is_finite())
+            && self.probe.is_valid()
+    }
+
     /// Moves the tool (translation only, orientation unchanged) to `position` \[m\] after `dt`
     /// \[s\], with the finite-difference velocity (zero when `dt <= 0`). Allocation-free: the
     /// scripted fingers of a scene move this way on the servo thread and in headless runs.

@@ -455,15 +455,15 @@ impl BeamSkeletonModel {
     /// number into `out`.
     ///
     /// ```text
-    /// reset_output -> track -> for each region in formation order:
+    /// begin (TickOutput::begin) -> track -> for each region in formation order:
     ///   form_or_rebuild -> depth -> force -> accumulate
     /// -> contain_faults
     /// ```
     pub fn step(&mut self, tools: &[ToolState], out: &mut TickOutput) {
-        if !self.reset_output(out) {
+        let Some(tools) = out.begin(tools, self.anchors.len(), self.params.max_tools) else {
             return;
-        }
-        let tools = self.track(tools, out);
+        };
+        self.track(tools, out);
         for r in 0..self.tracker.regions().len() {
             let region = self.tracker.regions()[r];
             let rebuilt = self.form_or_rebuild(&region);
@@ -474,40 +474,12 @@ impl BeamSkeletonModel {
         self.contain_faults(out);
     }
 
-    /// Clears the faults, the regions and the tool forces and torques of `out`, and this
-    /// tick's anchor sums. False (nothing else written, `output_mismatch` set) when `out` is
-    /// sized for another model.
-    fn reset_output(&mut self, out: &mut TickOutput) -> bool {
-        let n = self.anchors.len();
-        out.faults = StepFaults::default();
-        out.regions.clear();
-        if out.anchor_displacements.len() != n || out.anchor_forces.len() != n {
-            out.faults.output_mismatch = true;
-            out.tool_forces.iter_mut().for_each(|f| *f = Vec3::zeros());
-            return false;
-        }
-        out.tool_forces.iter_mut().for_each(|f| *f = Vec3::zeros());
-        out.tool_torques.iter_mut().for_each(|t| *t = Vec3::zeros());
+    /// Clears this tick's anchor sums, then detects and tracks the contact regions of `tools`.
+    fn track(&mut self, tools: &[ToolState], out: &mut TickOutput) {
         self.cumulative.iter_mut().for_each(|u| *u = Vec3::zeros());
         self.forces.iter_mut().for_each(|u| *u = Vec3::zeros());
-        true
-    }
-
-    /// Detects and tracks the contact regions of the tools the model and `out` hold (the
-    /// excess is flagged and ignored); returns those tools.
-    fn track<'t>(&mut self, tools: &'t [ToolState], out: &mut TickOutput) -> &'t [ToolState] {
-        let usable = tools
-            .len()
-            .min(self.params.max_tools)
-            .min(out.tool_forces.len());
-        if usable < tools.len() {
-            out.faults.tools_exceeded = true;
-        }
-        let tools = &tools[..usable];
-        out.faults.non_finite_input = tools.iter().any(|t| !tool_is_finite(t));
         let events = self.tracker.update(&self.object, tools);
         out.faults.contacts_exceeded = events.dropped > 0;
-        tools
     }
 
     /// A new region (or a slot last used by another id) freezes its force law and clears its
@@ -724,14 +696,4 @@ fn surface_shift(
         }
     }
     shift
-}
-
-fn tool_is_finite(t: &ToolState) -> bool {
-    t.world_t_tool
-        .translation
-        .vector
-        .iter()
-        .chain(t.world_t_tool.rotation.coords.iter())
-        .all(|x| x.is_finite())
-        && t.probe.is_valid()
 }

@@ -68,6 +68,34 @@ impl TickOutput {
         }
     }
 
+    /// Starts a tick of a physics with `anchors` anchors that accepts at most `max_tools` tools:
+    /// clears the faults and the regions, zeroes the tool forces and torques, and returns the
+    /// tools both the physics and this output hold (the excess flagged `tools_exceeded`, a
+    /// non-finite or invalid one flagged `non_finite_input`). `None` (with `output_mismatch`,
+    /// nothing else written) when the anchor arrays hold another count. Allocation-free.
+    pub fn begin<'t>(
+        &mut self,
+        tools: &'t [ToolState],
+        anchors: usize,
+        max_tools: usize,
+    ) -> Option<&'t [ToolState]> {
+        self.faults = StepFaults::default();
+        self.regions.clear();
+        self.tool_forces.iter_mut().for_each(|f| *f = Vec3::zeros());
+        self.tool_torques
+            .iter_mut()
+            .for_each(|t| *t = Vec3::zeros());
+        if self.anchor_displacements.len() != anchors || self.anchor_forces.len() != anchors {
+            self.faults.output_mismatch = true;
+            return None;
+        }
+        let usable = tools.len().min(max_tools).min(self.tool_forces.len());
+        self.faults.tools_exceeded = usable < tools.len();
+        let tools = &tools[..usable];
+        self.faults.non_finite_input = tools.iter().any(|t| !t.is_valid());
+        Some(tools)
+    }
+
     /// Buffers sized for `physics` and `tools` tools.
     #[must_use]
     pub fn for_physics<P: Physics + ?Sized>(physics: &P, tools: usize) -> Self {

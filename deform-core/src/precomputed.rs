@@ -53,7 +53,7 @@ use crate::contact::{ContactTracker, ContactTrackerBuildError, ToolState};
 use crate::force::effective_modulus;
 use crate::math::{Mat3, Real, Vec3};
 use crate::mesh::ElasticObject;
-use crate::model::{RegionReport, StepFaults};
+use crate::model::RegionReport;
 use crate::physics::{Physics, TickOutput};
 
 /// Newton steps of the series solve (module docs).
@@ -254,36 +254,15 @@ impl Physics for PrecomputedModel {
     }
 
     fn step(&mut self, tools: &[ToolState], out: &mut TickOutput) {
-        let na = self.anchors.len();
-        out.faults = StepFaults::default();
-        out.regions.clear();
-        out.tool_forces.iter_mut().for_each(|f| *f = Vec3::zeros());
-        out.tool_torques.iter_mut().for_each(|t| *t = Vec3::zeros());
-        if out.anchor_displacements.len() != na || out.anchor_forces.len() != na {
-            out.faults.output_mismatch = true;
+        let Some(tools) = out.begin(tools, self.anchors.len(), self.params.max_tools) else {
             return;
-        }
+        };
         out.anchor_displacements
             .iter_mut()
             .for_each(|u| *u = Vec3::zeros());
         out.anchor_forces
             .iter_mut()
             .for_each(|f| *f = Vec3::zeros());
-        let usable = tools
-            .len()
-            .min(self.params.max_tools)
-            .min(out.tool_forces.len());
-        out.faults.tools_exceeded = usable < tools.len();
-        let tools = &tools[..usable];
-        out.faults.non_finite_input = tools.iter().any(|t| {
-            !(t.world_t_tool
-                .translation
-                .vector
-                .iter()
-                .all(|x| x.is_finite())
-                && t.world_t_tool.rotation.coords.iter().all(|x| x.is_finite())
-                && t.probe.is_valid())
-        });
         let events = self.tracker.update(&self.object, tools);
         out.faults.contacts_exceeded = events.dropped > 0;
         let curvature = self.object.mean_curvature();
