@@ -59,10 +59,10 @@ impl TickOutput {
     #[must_use]
     pub fn new(tools: usize, anchors: usize, regions: usize) -> Self {
         Self {
-            tool_forces: vec![Vec3::zeros(); tools],
-            tool_torques: vec![Vec3::zeros(); tools],
-            anchor_displacements: vec![Vec3::zeros(); anchors],
-            anchor_forces: vec![Vec3::zeros(); anchors],
+            tool_forces: vec![Vec3::zeros(); tools], // rt-ok: sized once in new
+            tool_torques: vec![Vec3::zeros(); tools], // rt-ok: sized once in new
+            anchor_displacements: vec![Vec3::zeros(); anchors], // rt-ok: sized once in new
+            anchor_forces: vec![Vec3::zeros(); anchors], // rt-ok: sized once in new
             regions: Vec::with_capacity(regions),
             faults: StepFaults::default(),
         }

@@ -153,26 +153,28 @@ impl<M: Physics> ServoPipeline<M> {
     /// Assembles the pipeline for `effects` around `model`. Only the enabled force effects get
     /// a stage.
     pub fn new(model: M, effects: &EffectSpec, k: EffectCoefficients) -> Self {
-        let mut stages: Vec<Box<dyn ForceEffect>> = Vec::new();
+        let mut stages: Vec<Box<dyn ForceEffect>> = Vec::new(); // rt-ok: assembled once in new
         if effects.contact_damping {
-            stages.push(Box::new(ContactDamping {
+            let damping = ContactDamping {
                 coefficient: k.damping,
-            }));
+            };
+            stages.push(Box::new(damping)); // rt-ok: assembled once in new
         }
         if effects.friction {
-            stages.push(Box::new(Friction {
+            let friction = Friction {
                 coefficient: k.friction,
-            }));
+            };
+            stages.push(Box::new(friction)); // rt-ok: assembled once in new
         }
         if effects.torque {
-            stages.push(Box::new(Torque));
+            stages.push(Box::new(Torque)); // rt-ok: assembled once in new
         }
         let n = stages.len();
         Self {
             model,
             effects: stages,
             model_calls: 0,
-            effect_calls: vec![0; n],
+            effect_calls: vec![0; n], // rt-ok: assembled once in new
         }
     }
 

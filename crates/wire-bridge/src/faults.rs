@@ -114,7 +114,7 @@ pub fn names(bits: u32) -> impl Iterator<Item = std::borrow::Cow<'static, str>> 
         NAMES
             .iter()
             .find(|(b, _)| *b == bit)
-            .map_or_else(|| format!("bit_{i}").into(), |(_, n)| (*n).into())
+            .map_or_else(|| format!("bit_{i}").into(), |(_, n)| (*n).into()) // rt-ok: readers only, never the servo thread
     })
 }
 

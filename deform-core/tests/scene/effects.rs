@@ -38,7 +38,12 @@ fn straight_beams_off_builds_no_straight_beam() {
     assert!(b_off.circular > 0, "the circular beams remain: {b_off:?}");
     // the anchors without a beam carry no force
     let region = off.output().regions[0];
-    let sk = off.model().skeleton_model().unwrap().skeleton_of(region.id).unwrap();
+    let sk = off
+        .model()
+        .skeleton_model()
+        .unwrap()
+        .skeleton_of(region.id)
+        .unwrap();
     for (beam, g) in sk.beams().iter().zip(sk.force_gains()) {
         if beam.kind == BeamKind::None {
             assert_eq!(*g, Vec3::zeros());
@@ -65,7 +70,12 @@ fn tangential_load_off_leaves_circular_beams_radial_only() {
     let tangential_part = |scene: &Scene| -> Real {
         let r = run(scene, 600);
         let region = r.output().regions[0];
-        let sk = r.model().skeleton_model().unwrap().skeleton_of(region.id).unwrap();
+        let sk = r
+            .model()
+            .skeleton_model()
+            .unwrap()
+            .skeleton_of(region.id)
+            .unwrap();
         let mut worst: Real = 0.0;
         let mut circular = 0;
         for b in sk.beams().iter().filter(|b| b.kind == BeamKind::Circular) {
@@ -99,7 +109,11 @@ fn contact_force_picks_the_law_that_is_built() {
         scene.effects.contact_force = kind;
         let r = run(&scene, 600);
         let id = r.output().regions[0].id;
-        r.model().skeleton_model().unwrap().force_law_of(id).unwrap()
+        r.model()
+            .skeleton_model()
+            .unwrap()
+            .force_law_of(id)
+            .unwrap()
     };
     assert!(matches!(
         law(ContactForceLaw::Linear),
@@ -133,5 +147,13 @@ fn log_falloff_off_interpolates_with_the_linear_ratio() {
     assert_eq!(scene.interp_parameters().falloff, Falloff::Linear);
     // and the model's own interpolator (its sequential-geometry step) follows the scene
     let r = HeadlessRun::new(&scene, &workspace().join("scenes")).unwrap();
-    assert_eq!(r.model().skeleton_model().unwrap().parameters().interp.falloff, Falloff::Linear);
+    assert_eq!(
+        r.model()
+            .skeleton_model()
+            .unwrap()
+            .parameters()
+            .interp
+            .falloff,
+        Falloff::Linear
+    );
 }
