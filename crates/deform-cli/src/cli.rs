@@ -298,6 +298,10 @@ pub struct AccuracyArgs {
     /// Also write accuracy.json, the plots and tables.md into this folder.
     #[arg(long, value_name = "DIR")]
     pub out: Option<std::path::PathBuf>,
+    /// Do not compute: read the report of an earlier `--json` or `--out` run and print or
+    /// write it again (re-rendering the tables and plots).
+    #[arg(long, value_name = "JSON", conflicts_with_all = ["files", "quick", "levels"])]
+    pub from: Option<std::path::PathBuf>,
 }
 
 /// `deform scene ...`.

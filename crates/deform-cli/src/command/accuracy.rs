@@ -24,6 +24,17 @@ pub const DEFAULT_SCENES: [&str; 5] = [
 
 /// Runs the study and prints (JSON or a table), writing the report files with `--out`.
 pub fn run(args: &AccuracyArgs) -> Result<()> {
+    if let Some(from) = &args.from {
+        let text = std::fs::read_to_string(from)
+            .map_err(|e| InputError(format!("{}: {e}", from.display())))?;
+        let report: study::Report = serde_json::from_str(&text).map_err(|e| {
+            InputError(format!(
+                "{}: not a report of `deform accuracy --json`: {e}",
+                from.display()
+            ))
+        })?;
+        return output(args, &report);
+    }
     let quick = args.quick;
     let levels = args.levels.unwrap_or(if quick { 2 } else { 4 });
     if levels == 0 || levels > 12 {
@@ -83,7 +94,7 @@ pub fn run(args: &AccuracyArgs) -> Result<()> {
         )
     };
     let mut report = study::Report {
-        schema: "deform-accuracy/1",
+        schema: "deform-accuracy/1".into(),
         quick,
         fem_levels: (args.first_level..args.first_level + levels).collect(),
         depths_m: study::DEPTHS.to_vec(),
@@ -93,9 +104,10 @@ pub fn run(args: &AccuracyArgs) -> Result<()> {
         anchor_share: study::ANCHOR_SHARE,
         patch_radius_m: study::PATCH_RADIUS,
         precision: study::Precision {
-            real: "f64",
+            real: "f64".into(),
             f32_exposed: false,
-            note: "deform_core::math::Real is f64 and not a build feature; f32 vs f64 is not measured",
+            note: "deform_core::math::Real is f64 and not a build feature; f32 vs f64 is not measured"
+                .into(),
         },
         beam_check: study::beam_check()?,
         objects: Vec::new(),
@@ -107,13 +119,18 @@ pub fn run(args: &AccuracyArgs) -> Result<()> {
         report.objects.push(obj);
         report.rows.extend(rows);
     }
+    output(args, &report)
+}
+
+fn output(args: &AccuracyArgs, report: &study::Report) -> Result<()> {
     if let Some(dir) = &args.out {
-        write_out(dir, &report)?;
+        std::fs::create_dir_all(dir).map_err(|e| InputError(format!("{}: {e}", dir.display())))?;
+        write_out(dir, report)?;
     }
     if args.json {
-        println!("{}", serde_json::to_string(&report)?);
+        println!("{}", serde_json::to_string(report)?);
     } else {
-        print!("{}", report::table(&report));
+        print!("{}", report::table(report));
     }
     Ok(())
 }

@@ -173,10 +173,12 @@ fn object_summary(report: &Report, o: &ObjectReport) -> Option<String> {
         .felt
         .iter()
         .find(|p| (p.depth_m - 1e-3).abs() < 1e-12)?;
+    let fit = 45.0 / 77.0 * (o.depth_range_m / 1e-3).sqrt();
     Some(format!(
-        "- **{}**: at 1 mm the model's felt force is {} N, the elastic solid's {} N: **{}x {}**. \
-         Per newton its compared anchors move {}x the solid's (median; cosines {} to {}), and the \
-         surface field is off by {} (relative L2).",
+        "- **{}**: at 1 mm the model's felt force is {} N, the elastic solid's {} N: **{}x {}** \
+         (of which the Hertz fit's own overshoot at d = 1 mm, with its working range D = {:.1} mm, \
+         is about (45/77) sqrt(D/d) = {}x). Per newton its compared anchors move {}x the solid's \
+         (median; cosines {} to {}), and the surface field is off by {} (relative L2).",
         o.name,
         g(f1.model_n),
         g(f1.fem_n),
@@ -190,6 +192,8 @@ fn object_summary(report: &Report, o: &ObjectReport) -> Option<String> {
         } else {
             "too soft"
         },
+        o.depth_range_m * 1e3,
+        g(fit),
         g(base.global.ratio_median),
         g(base.global.cos_min),
         g(base.global.cos_max),
@@ -315,7 +319,7 @@ pub fn markdown(report: &Report, prefix: &str) -> String {
                     .map(|x| g(x.rel_err))
                     .collect::<Vec<_>>()
                     .join(", "),
-                e.sphere.first().map_or("-", |x| x.method),
+                e.sphere.first().map_or("-", |x| &x.method),
                 e.unit_rel_err.map(g).join(", ")
             );
         }

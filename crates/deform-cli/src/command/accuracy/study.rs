@@ -35,7 +35,10 @@ use deform_core::model::{AnchorChoice, BeamSkeletonModel, ModelParameters};
 use deform_core::physics::TickOutput;
 use deform_core::scene::{MotionSpec, Scene, ToolShape};
 use deform_core::skeleton::AnchorRule;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
+
+/// A string of the report: borrowed when computed, owned when read back from JSON.
+pub type Text = std::borrow::Cow<'static, str>;
 
 use super::super::InputError;
 
@@ -75,10 +78,10 @@ pub struct Options {
 // the report
 
 /// Everything the study measured: every row and the reference behind it.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Report {
     /// Format tag.
-    pub schema: &'static str,
+    pub schema: Text,
     /// `--quick`.
     pub quick: bool,
     /// The FEM levels solved.
@@ -106,18 +109,18 @@ pub struct Report {
 }
 
 /// The precision knob that does not exist.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Precision {
     /// `deform_core::math::Real`.
-    pub real: &'static str,
+    pub real: Text,
     /// Whether f32 can be chosen.
     pub f32_exposed: bool,
     /// Why not.
-    pub note: &'static str,
+    pub note: Text,
 }
 
 /// Exact vs thin curved beam, quarter circle, radial tip load (docs/model.md §4.3).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct BeamCheck {
     /// Width over mid radius.
     pub h_over_r: f64,
@@ -134,14 +137,14 @@ pub struct BeamCheck {
 }
 
 /// One object.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ObjectReport {
     /// Scene name.
     pub name: String,
     /// Scene file.
     pub file: String,
     /// Generator kind.
-    pub kind: &'static str,
+    pub kind: Text,
     /// Whether it has a hole.
     pub has_hole: bool,
     /// Model mesh vertices.
@@ -152,6 +155,10 @@ pub struct ObjectReport {
     pub probe_radius_m: f64,
     /// How the probe was chosen.
     pub probe_note: String,
+    /// The baseline force law's working depth range D of the Hertz fit \[m\] (docs/model.md
+    /// §3.3): well below D the cubic's linear term overshoots Hertz by about
+    /// (45/77) sqrt(D/d).
+    pub depth_range_m: f64,
     /// The point the scene presses (exact surface) \[m\].
     pub press_point: [f64; 3],
     /// Outward normal there.
@@ -163,10 +170,10 @@ pub struct ObjectReport {
 }
 
 /// One load case.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct CaseInfo {
     /// `normal` or `oblique`.
-    pub case: &'static str,
+    pub case: Text,
     /// Angle from the inward normal \[deg\].
     pub angle_deg: f64,
     /// Unit direction the probe travels.
@@ -178,7 +185,7 @@ pub struct CaseInfo {
 }
 
 /// The FEM reference of one object.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct FemReport {
     /// Per level, coarse to fine.
     pub levels: Vec<FemLevel>,
@@ -187,7 +194,7 @@ pub struct FemReport {
 }
 
 /// One FEM level.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct FemLevel {
     /// Level.
     pub level: usize,
@@ -212,24 +219,26 @@ pub struct FemLevel {
 }
 
 /// One load case on one level.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct FemCaseLevel {
     /// `normal` or `oblique`.
-    pub case: &'static str,
+    pub case: Text,
     /// Sphere contacts.
     pub sphere: Vec<SphereSolve>,
     /// A unit force's solve (load vector + substitution) \[s\], mean of the three.
     pub force_solve_s: f64,
     /// One more substitution with the kept factor \[s\].
     pub force_resolve_s: f64,
-    /// Relative error of the felt force at the global depth against the estimate.
+    /// Relative error of the felt force at the global depth against the estimate, at least the
+    /// estimate's own error bar (the finest level is no better known than that).
     pub felt_err: f64,
-    /// Relative L2 error of the surface field (baseline force) against the estimate.
+    /// Relative L2 error of the surface field (baseline force) against the estimate, at least
+    /// the largest error bar of the unit loads.
     pub surface_err: f64,
 }
 
 /// One sphere contact solve.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SphereSolve {
     /// Depth \[m\].
     pub depth_m: f64,
@@ -246,10 +255,10 @@ pub struct SphereSolve {
 }
 
 /// The estimate of one load case.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct FemCaseEstimate {
     /// `normal` or `oblique`.
-    pub case: &'static str,
+    pub case: Text,
     /// Sphere forces.
     pub sphere: Vec<SphereEstimate>,
     /// Unit-force responses: error bar per component load.
@@ -257,13 +266,13 @@ pub struct FemCaseEstimate {
     /// Orders used per component load.
     pub unit_order: [Option<f64>; 3],
     /// `richardson` or `finest` per component load.
-    pub unit_method: [&'static str; 3],
+    pub unit_method: [Text; 3],
     /// Displacement of P per newton under the unit loads e_x, e_y, e_z \[m/N\].
     pub unit_load_point_u: [[f64; 3]; 3],
 }
 
 /// A sphere force estimate.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SphereEstimate {
     /// Depth \[m\].
     pub depth_m: f64,
@@ -276,20 +285,20 @@ pub struct SphereEstimate {
     /// Order, when extrapolated.
     pub order: Option<f64>,
     /// `richardson` or `finest`.
-    pub method: &'static str,
+    pub method: Text,
 }
 
 /// One object x load case x model configuration.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Row {
     /// Scene name.
     pub object: String,
     /// `normal` or `oblique`.
-    pub case: &'static str,
+    pub case: Text,
     /// Configuration name (`baseline` = the scene as shipped).
     pub config: String,
     /// The sweep it belongs to.
-    pub sweep: &'static str,
+    pub sweep: Text,
     /// Every knob's value.
     pub knobs: Knobs,
     /// Felt force against depth.
@@ -310,7 +319,7 @@ pub struct Row {
 }
 
 /// The knobs of a configuration.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Knobs {
     /// Anchors asked for by a sweep (`None`: the scene's rule).
     pub anchors_requested: Option<usize>,
@@ -321,27 +330,27 @@ pub struct Knobs {
     /// Circular beams.
     pub circular_beams: bool,
     /// `exact` or `thin`.
-    pub curved_model: &'static str,
+    pub curved_model: Text,
     /// Circular beams carry the tangential component.
     pub tangential_load: bool,
     /// `depth_share` or `released_end`.
-    pub anchor_rule: &'static str,
+    pub anchor_rule: Text,
     /// \[m\].
     pub rebuild_tolerance_m: f64,
     /// Anchors per vertex.
     pub interp_k: usize,
     /// `log` or `linear`.
-    pub falloff: &'static str,
+    pub falloff: Text,
     /// `geodesic` or `euclidean`.
-    pub contact_distance: &'static str,
+    pub contact_distance: Text,
     /// `duffing` or `linear`.
-    pub force_law: &'static str,
+    pub force_law: Text,
     /// Always `f64`.
-    pub precision: &'static str,
+    pub precision: Text,
 }
 
 /// The felt force at one depth.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct FeltPoint {
     /// Probe depth \[m\].
     pub depth_m: f64,
@@ -358,7 +367,7 @@ pub struct FeltPoint {
 }
 
 /// At the device's peak force.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct MaxForce {
     /// \[N\].
     pub force_n: f64,
@@ -371,7 +380,7 @@ pub struct MaxForce {
 }
 
 /// Global deformation against the FEM.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Global {
     /// Probe depth \[m\].
     pub depth_m: f64,
@@ -404,7 +413,7 @@ pub struct Global {
 }
 
 /// One anchor.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct AnchorCompare {
     /// Anchor index.
     pub index: usize,
@@ -423,7 +432,7 @@ pub struct AnchorCompare {
 }
 
 /// Costs of one configuration.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Times {
     /// Median servo tick of the ramp \[s\].
     pub tick_median_s: f64,
@@ -441,6 +450,9 @@ pub struct Times {
     pub frames: usize,
     /// Model and interpolator construction (anchors, geodesics, weights) \[s\].
     pub precompute_s: f64,
+    /// What that precomputation keeps: the interpolation weights (k per vertex) and the
+    /// per-region skeleton gains, an estimate as `deform scene check` makes it \[bytes\].
+    pub precompute_bytes: u64,
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -597,29 +609,29 @@ fn knobs(c: &Config, anchors: usize) -> Knobs {
         straight_beams: p.skeleton.straight_beams,
         circular_beams: p.skeleton.circular_beams,
         curved_model: match p.skeleton.curved_model {
-            CurvedModel::Exact => "exact",
-            CurvedModel::Thin => "thin",
+            CurvedModel::Exact => "exact".into(),
+            CurvedModel::Thin => "thin".into(),
         },
         tangential_load: p.skeleton.tangential_load,
         anchor_rule: match p.skeleton.anchor_rule {
-            AnchorRule::DepthShare { .. } => "depth_share",
-            AnchorRule::ReleasedEnd => "released_end",
+            AnchorRule::DepthShare { .. } => "depth_share".into(),
+            AnchorRule::ReleasedEnd => "released_end".into(),
         },
         rebuild_tolerance_m: p.rebuild_tolerance,
         interp_k: p.interp.anchors_per_vertex,
         falloff: match p.interp.falloff {
-            Falloff::Logarithmic => "log",
-            Falloff::Linear => "linear",
+            Falloff::Logarithmic => "log".into(),
+            Falloff::Linear => "linear".into(),
         },
         contact_distance: match p.interp.contact_distance {
-            ContactDistance::Geodesic => "geodesic",
-            ContactDistance::Euclidean => "euclidean",
+            ContactDistance::Geodesic => "geodesic".into(),
+            ContactDistance::Euclidean => "euclidean".into(),
         },
         force_law: match p.force_law {
-            ForceLawKind::Duffing => "duffing",
-            ForceLawKind::Linear => "linear",
+            ForceLawKind::Duffing => "duffing".into(),
+            ForceLawKind::Linear => "linear".into(),
         },
-        precision: "f64",
+        precision: "f64".into(),
     }
 }
 
@@ -795,6 +807,7 @@ fn probe_radius(scene: &Scene) -> (f64, String) {
 // the model side
 
 struct ModelRun {
+    depth_range: f64,
     felt: Vec<(f64, f64, Vec3)>, // depth, model depth, felt force
     max_depth: Option<f64>,
     force_on_object: Vec3,
@@ -903,6 +916,7 @@ fn run_model(
     let after = model.beams_built();
     let anchors = model.anchors().as_slice();
     Ok(ModelRun {
+        depth_range: model.depth_range(),
         felt,
         max_depth,
         force_on_object,
@@ -920,6 +934,13 @@ fn run_model(
             frame_median_s: median(&mut frames),
             frames: opts.frames.max(1),
             precompute_s,
+            precompute_bytes: {
+                let v = object.vertex_count() as u64;
+                let n = anchors.len() as u64;
+                let k = (cfg.params.interp.anchors_per_vertex as u64).min(n);
+                let c = cfg.params.max_contacts as u64;
+                v * k * (4 + 8) + v * 8 * 3 + c * n * (2 * 3 * 8 + 9 * 8) + n * 3 * 8 * 3
+            },
         },
         beams: [
             after.straight - built.straight,
@@ -1189,7 +1210,7 @@ pub fn study_object(
             c.unit_q.push(uq);
             let _ = case;
             lcases.push(FemCaseLevel {
-                case: case.name,
+                case: case.name.into(),
                 sphere: sph,
                 force_solve_s: solve_s,
                 force_resolve_s: resolve_s,
@@ -1230,7 +1251,7 @@ pub fn study_object(
                 magnitude_n: v3(f).norm(),
                 rel_err: err,
                 order,
-                method,
+                method: method.into(),
             });
         }
         let mut unit_rel_err = [f64::NAN; 3];
@@ -1255,11 +1276,11 @@ pub fn study_object(
             unit_load_point_u[i] = extrap(cc, pp, lp);
         }
         estimate.push(FemCaseEstimate {
-            case: case.name,
+            case: case.name.into(),
             sphere: sph,
             unit_rel_err,
             unit_order,
-            unit_method,
+            unit_method: unit_method.map(Text::from),
             unit_load_point_u,
         });
     }
@@ -1273,7 +1294,9 @@ pub fn study_object(
         for (li, level) in levels.iter_mut().enumerate() {
             if let Some(gi) = gi {
                 let e = v3(c.est_sphere[gi]);
-                level.cases[ci].felt_err = (v3(c.sphere[li][gi]) - e).norm() / e.norm();
+                let bar = estimate[ci].sphere[gi].rel_err;
+                let raw = (v3(c.sphere[li][gi]) - e).norm() / e.norm();
+                level.cases[ci].felt_err = if bar.is_finite() { raw.max(bar) } else { raw };
             }
             let (mut num, mut den) = (0.0, 0.0);
             for &v in &samples {
@@ -1284,7 +1307,13 @@ pub fn study_object(
                 num += w * (lv - est).norm_squared();
                 den += w * est.norm_squared();
             }
-            level.cases[ci].surface_err = (num / den).sqrt();
+            let bar = estimate[ci]
+                .unit_rel_err
+                .iter()
+                .copied()
+                .filter(|x| x.is_finite())
+                .fold(0.0, f64::max);
+            level.cases[ci].surface_err = (num / den).sqrt().max(bar);
         }
     }
     // the rows
@@ -1338,9 +1367,9 @@ pub fn study_object(
             });
             rows.push(Row {
                 object: scene.name.clone(),
-                case: case.name,
+                case: case.name.into(),
                 config: cfg.name.clone(),
-                sweep: cfg.sweep,
+                sweep: cfg.sweep.into(),
                 knobs: knobs(cfg, run.anchor_rest.len()),
                 felt,
                 max_force,
@@ -1355,19 +1384,20 @@ pub fn study_object(
     let report = ObjectReport {
         name: scene.name.clone(),
         file: file.display().to_string(),
-        kind: scene.object.kind(),
+        kind: scene.object.kind().into(),
         has_hole: object.has_hole(),
         vertices: object.vertex_count(),
         triangles: object.mesh().triangles().len(),
         probe_radius_m: radius,
         probe_note,
+        depth_range_m: runs[0][0].depth_range,
         press_point: arr(&p0),
         normal: arr(&n),
         cases: cases
             .iter()
             .zip(&cf)
             .map(|(case, c)| CaseInfo {
-                case: case.name,
+                case: case.name.into(),
                 angle_deg: case.angle_deg,
                 direction: arr(&case.direction()),
                 model_point: c.force_point,
