@@ -91,8 +91,11 @@ pub struct Sizing {
     pub h_max: f64,
     /// Cell size at the focus at level 0 \[m\].
     pub h_focus: f64,
-    /// Size growth per metre away from the focus.
+    /// Size growth per metre away from the focus (beyond the plateau).
     pub rate: f64,
+    /// Distance from the focus within which cells keep the focus size \[m\] (the same on
+    /// every level: it is a region, e.g. a contact zone, not a cell size).
+    pub plateau: f64,
 }
 
 impl Sizing {
@@ -103,6 +106,7 @@ impl Sizing {
             h_max: self.h_max / f,
             h_focus: self.h_focus / f,
             rate: self.rate,
+            plateau: self.plateau,
         }
     }
 }
@@ -413,8 +417,10 @@ impl Geometry {
         Ok(())
     }
 
-    /// The default sizes for this geometry (level 0): about 4 cells across the thinnest
-    /// dimension, focus cells half that, growing at `rate` away from the focus.
+    /// The default sizes for this geometry (level 0): quadratic cells of 0.75 of the tube or
+    /// wall thickness (ring, cylinder), four wall thicknesses along the shell's wall (at
+    /// least two cells through it), 0.75 of the ellipsoid's shortest semi-axis; focus cells
+    /// half that, growing at `rate` away from the focus.
     pub fn default_sizing(&self) -> Sizing {
         let thin = match *self {
             Geometry::Ring { tube, .. } => 2.0 * tube,
@@ -426,14 +432,37 @@ impl Geometry {
             }
         };
         let h_max = match *self {
-            Geometry::Ring { .. } | Geometry::Cylinder { .. } => 0.5 * thin,
-            Geometry::Shell { .. } => 1.0 * thin,
-            _ => 0.5 * thin,
+            Geometry::Ring { .. } | Geometry::Cylinder { .. } => 0.75 * thin,
+            Geometry::Shell { .. } => 2.0 * thin,
+            Geometry::Ellipsoid { .. } => 0.75 * thin,
+            Geometry::Block { .. } => 0.5 * thin,
         };
         Sizing {
             h_max,
-            h_focus: 0.3 * h_max,
+            h_focus: 0.5 * h_max,
             rate: 0.35,
+            plateau: 0.0,
+        }
+    }
+
+    /// The default sizes refined for `load` (level 0): cells of twice the load's length scale
+    /// (so 0.6 of it at level 3) over a plateau of 1.2 times it around the load point, where
+    /// the length scale is
+    /// the patch radius of a force or a punch and the Hertz radius `(R depth)^½` of a sphere.
+    pub fn sizing_for(&self, load: &crate::model::Load) -> Sizing {
+        let base = self.default_sizing();
+        let ell = match *load {
+            crate::model::Load::Force { patch_radius, .. }
+            | crate::model::Load::Indent { patch_radius, .. } => patch_radius,
+            crate::model::Load::Sphere { radius, depth, .. } => (radius * depth.max(0.0)).sqrt(),
+        };
+        if !(ell > 0.0) {
+            return base;
+        }
+        Sizing {
+            h_focus: (2.0 * ell).min(base.h_focus),
+            plateau: 1.2 * ell,
+            ..base
         }
     }
 
@@ -537,6 +566,7 @@ impl Geometry {
             h_max: s.h_max,
             h_focus: if fq.is_some() { s.h_focus } else { s.h_max },
             rate: s.rate,
+            plateau: s.plateau,
             focus: fq.map(|q| q[k]),
             scale,
         };

@@ -58,8 +58,9 @@ impl Axis {
     }
 }
 
-/// Spacing of a graded axis: cell size `h(q) = min(h_max, h_focus + rate * scale * |q - focus|)`
-/// in metres, where `scale` converts parameter units to metres.
+/// Spacing of a graded axis: cell size
+/// `h(q) = min(h_max, h_focus + rate * max(0, scale * |q - focus| - plateau))` in metres, where
+/// `scale` converts parameter units to metres.
 #[derive(Debug, Clone, Copy)]
 pub struct Grading {
     /// Largest cell size \[m\].
@@ -68,6 +69,8 @@ pub struct Grading {
     pub h_focus: f64,
     /// Growth of the cell size with the distance from the focus (dimensionless).
     pub rate: f64,
+    /// Distance from the focus within which cells keep the focus size \[m\].
+    pub plateau: f64,
     /// Focus in parameter units, `None` = uniform.
     pub focus: Option<f64>,
     /// Metres per parameter unit.
@@ -94,7 +97,7 @@ pub fn graded_axis(
                     d %= p;
                     d = d.min(p - d);
                 }
-                (g.h_focus + g.rate * g.scale * d).min(g.h_max)
+                (g.h_focus + g.rate * (g.scale * d - g.plateau).max(0.0)).min(g.h_max)
             }
         }
     };

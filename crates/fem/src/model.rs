@@ -21,6 +21,12 @@ use crate::geometry::{Geometry, Sizing, SurfacePoint};
 use crate::mesh::{Mesh, add, cross, dot, norm, scale, sub, unit};
 use crate::solver::{FIXED, Factor, assemble};
 
+/// A boundary face takes part in a load only if its outward normal has at least this cosine
+/// with the direction the load comes from (the load point's normal for a patch or a punch, the
+/// direction to the sphere's centre for a contact): faces of an opposite wall or at right
+/// angles (symmetry planes of the test blocks) are never loaded.
+pub const FACING_COS: f64 = 0.1;
+
 /// Default radius of a load patch \[m\].
 pub const DEFAULT_PATCH_RADIUS: f64 = 0.004;
 
@@ -279,16 +285,47 @@ impl Model {
         focus: Option<[f64; 3]>,
     ) -> Result<Self, FemError> {
         let geometry = Geometry::from_scene(&scene.object)?;
+        let focus = focus.map(|f| geometry.snap(f).map_or(f, |s| s.x));
+        Self::scene_model(scene, geometry, &geometry.default_sizing(), level, focus)
+    }
+
+    /// The scene's object at `level`, graded towards the load point with cell sizes scaled
+    /// to the load ([`Geometry::sizing_for`]), clamped at the bottom as in [`Model::graded`].
+    ///
+    /// # Errors
+    /// As [`Model::graded`].
+    pub fn for_load(
+        scene: &deform_core::scene::Scene,
+        level: usize,
+        load: &Load,
+    ) -> Result<Self, FemError> {
+        let geometry = Geometry::from_scene(&scene.object)?;
+        let focus = geometry.snap(load.at()).map_or(load.at(), |s| s.x);
+        Self::scene_model(
+            scene,
+            geometry,
+            &geometry.sizing_for(load),
+            level,
+            Some(focus),
+        )
+    }
+
+    fn scene_model(
+        scene: &deform_core::scene::Scene,
+        geometry: Geometry,
+        sizing: &Sizing,
+        level: usize,
+        focus: Option<[f64; 3]>,
+    ) -> Result<Self, FemError> {
         let material = Material {
             youngs_pa: scene.material.youngs_pa,
             poisson: scene.material.poisson,
         };
         let h = scene.support.bottom_height_m;
         let z0 = geometry.lowest_z();
-        let focus = focus.map(|f| geometry.snap(f).map_or(f, |s| s.x));
         Self::from_geometry(
             geometry,
-            &geometry.default_sizing(),
+            sizing,
             level,
             focus,
             material,
@@ -539,6 +576,7 @@ impl Model {
         force: [f64; 3],
         patch_radius: f64,
     ) -> Result<Vec<f64>, FemError> {
+        let n_at = self.snap(at).map_or([0.0; 3], |s| s.normal);
         let near = self.mesh.faces_near(at, patch_radius);
         let mut sel = vec![false; self.mesh.faces.len()];
         for &f in &near {
@@ -547,10 +585,18 @@ impl Model {
         let sub = |f: usize| {
             ((2.0 * self.mesh.face_size(f) / (0.25 * patch_radius)).ceil() as usize).clamp(1, 64)
         };
-        let inside = |x: [f64; 3]| norm(sub_(x, at)) <= patch_radius;
+        // the patch: the surface within the radius on the side the load point's normal faces
+        // (not an opposite wall, not a face at right angles such as a symmetry plane)
+        let inside = |x: [f64; 3], n: [f64; 3]| {
+            norm(sub_(x, at)) <= patch_radius && dot(n, n_at) > FACING_COS
+        };
         // area first (unit traction along x), then the scaled traction
-        let (_, area) = self.mesh.integrate_traction(&|f| sel[f], &sub, &|x, _| {
-            if inside(x) { [1.0, 0.0, 0.0] } else { [0.0; 3] }
+        let (_, area) = self.mesh.integrate_traction(&|f| sel[f], &sub, &|x, n| {
+            if inside(x, n) {
+                [1.0, 0.0, 0.0]
+            } else {
+                [0.0; 3]
+            }
         });
         let a = area[0];
         if !(a > 0.0) {
@@ -559,10 +605,30 @@ impl Model {
             });
         }
         let t = scale(force, 1.0 / a);
-        let (f, _) = self.mesh.integrate_traction(&|f| sel[f], &sub, &|x, _| {
-            if inside(x) { t } else { [0.0; 3] }
+        let (f, _) = self.mesh.integrate_traction(&|f| sel[f], &sub, &|x, n| {
+            if inside(x, n) { t } else { [0.0; 3] }
         });
         Ok(f)
+    }
+
+    /// Nodes of the boundary faces within `radius` of `around` whose outward normal (at the
+    /// face centre) has a cosine above [`FACING_COS`] with `towards(x)`.
+    fn facing_nodes(
+        &self,
+        around: [f64; 3],
+        radius: f64,
+        towards: &dyn Fn([f64; 3]) -> [f64; 3],
+    ) -> Vec<bool> {
+        let mut on = vec![false; self.mesh.nodes.len()];
+        for f in self.mesh.faces_near(around, radius) {
+            let (x, ts, tt) = self.mesh.face_point(f, [1.0 / 3.0, 1.0 / 3.0]);
+            if dot(unit(cross(ts, tt)), unit(towards(x))) > FACING_COS {
+                for &n in &self.mesh.faces[f].nodes {
+                    on[n] = true;
+                }
+            }
+        }
+        on
     }
 
     /// Solves one load with the kept factorisation.
@@ -594,13 +660,15 @@ impl Model {
                 patch_radius,
                 ..
             } => {
+                let facing = self.facing_nodes(at, 2.0 * patch_radius, &|_| n);
                 let mut cand: Vec<usize> = self
                     .mesh
                     .boundary_nodes
                     .iter()
                     .copied()
                     .filter(|&i| {
-                        !self.is_fully_constrained(i)
+                        facing[i]
+                            && !self.is_fully_constrained(i)
                             && norm(sub_(self.mesh.nodes[i], at)) <= patch_radius
                     })
                     .collect();
@@ -610,7 +678,7 @@ impl Model {
                         .mesh
                         .boundary_nodes
                         .iter()
-                        .filter(|&&i| !self.is_fully_constrained(i))
+                        .filter(|&&i| facing[i] && !self.is_fully_constrained(i))
                         .min_by(|&&a, &&b| {
                             norm(sub_(self.mesh.nodes[a], at))
                                 .total_cmp(&norm(sub_(self.mesh.nodes[b], at)))
@@ -760,10 +828,11 @@ impl Model {
         let mut margin = 1.5 * depth;
         let mut iterations = 0;
         for _round in 0..6 {
+            let facing = self.facing_nodes(centre, radius + margin, &|x| sub_(centre, x));
             let cand: Vec<usize> = free_boundary
                 .iter()
                 .copied()
-                .filter(|&i| gap0(self.mesh.nodes[i]) < margin)
+                .filter(|&i| facing[i] && gap0(self.mesh.nodes[i]) < margin)
                 .collect();
             if cand.is_empty() {
                 return Err(FemError::Contact {
@@ -787,7 +856,7 @@ impl Model {
             // every other free boundary node must stay outside the sphere
             let in_cand: std::collections::HashSet<usize> = cand.iter().copied().collect();
             let violated = free_boundary.iter().any(|&i| {
-                !in_cand.contains(&i) && {
+                facing[i] && !in_cand.contains(&i) && {
                     let x = add(self.mesh.nodes[i], u[i]);
                     norm(sub_(x, centre)) - radius < -1e-6 * depth
                 }

@@ -12,7 +12,6 @@
 //! `|f* - f_3| / |f*|`.
 
 use std::sync::Arc;
-use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
@@ -50,7 +49,7 @@ pub struct StudyOptions {
     pub first_level: usize,
     /// Query points (snapped to the surface).
     pub queries: Vec<[f64; 3]>,
-    /// Uniform grids instead of grids graded towards the load point.
+    /// Uniform grids instead of grids graded towards the load point ([`Model::for_load`]).
     pub uniform: bool,
     /// Called at each stage.
     pub progress: Option<ProgressFn>,
@@ -149,9 +148,11 @@ pub fn run_level(
     queries: &[[f64; 3]],
     uniform: bool,
 ) -> Result<LevelResult, FemError> {
-    let t = Instant::now();
-    let model = Model::graded(scene, level, if uniform { None } else { Some(load.at()) })?;
-    let _ = t;
+    let model = if uniform {
+        Model::new(scene, level)?
+    } else {
+        Model::for_load(scene, level, load)?
+    };
     let sol = model.solve(load)?;
     let mut query = Vec::with_capacity(queries.len());
     for &q in queries {

@@ -33,6 +33,7 @@ fn lame_cylinder_converges_at_the_expected_order() {
         h_max: 0.5,
         h_focus: 0.5,
         rate: 0.0,
+        plateau: 0.0,
     };
     let mut hs = Vec::new();
     let mut errs = Vec::new();
@@ -117,6 +118,7 @@ fn cantilever_tip_deflection_matches_timoshenko_beam_theory() {
         h_max: 0.05,
         h_focus: 0.05,
         rate: 0.0,
+        plateau: 0.0,
     };
     let mut tips = Vec::new();
     let mut hs = Vec::new();

@@ -23,6 +23,7 @@ fn a_linear_field_is_reproduced_exactly_on_a_distorted_curved_mesh() {
         h_max: 0.25,
         h_focus: 0.1,
         rate: 0.5,
+        plateau: 0.0,
     };
     let mat = Material {
         youngs_pa: 1e6,
@@ -75,6 +76,7 @@ fn support_reactions_balance_the_applied_force() {
         h_max: 0.02,
         h_focus: 0.01,
         rate: 0.5,
+        plateau: 0.0,
     };
     let mat = Material {
         youngs_pa: 3e6,
