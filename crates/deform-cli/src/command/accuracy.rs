@@ -106,8 +106,9 @@ pub fn run(args: &AccuracyArgs) -> Result<()> {
         precision: study::Precision {
             real: "f64".into(),
             f32_exposed: false,
-            note: "deform_core::math::Real is f64 and not a build feature; f32 vs f64 is not measured"
-                .into(),
+            note:
+                "deform_core::math::Real is f64 and not a build feature; f32 vs f64 is not measured"
+                    .into(),
         },
         beam_check: study::beam_check()?,
         objects: Vec::new(),

@@ -729,7 +729,7 @@ fn press_point(
             .into());
         }
     };
-    if !(dir.norm() > 0.0) {
+    if dir.norm().partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
         return Err(InputError(format!(
             "scene `{}`: the device motion has no direction",
             scene.name
@@ -1095,13 +1095,12 @@ pub fn study_object(
         let base = &runs[ci][0];
         let mut depths: Vec<f64> = DEPTHS.to_vec();
         for r in &runs[ci] {
-            if let Some(d) = r.max_depth {
-                if !depths
+            if let Some(d) = r.max_depth
+                && !depths
                     .iter()
                     .any(|x| (x - d).abs() <= 1e-12 * d.max(1e-9) + 1e-15)
-                {
-                    depths.push(d);
-                }
+            {
+                depths.push(d);
             }
         }
         let sphere_points = depths
