@@ -114,13 +114,38 @@ pub fn run(args: &AccuracyArgs) -> Result<()> {
         objects: Vec::new(),
         rows: Vec::new(),
     };
+    // An object that fails (other than by bad input) is reported and skipped; the others are
+    // still studied, their files written, and the exit code is 1.
+    let mut failed = Vec::new();
     for (f, scene) in files.iter().zip(&scenes) {
-        let (obj, rows) = study::study_object(f, scene, &opts, &say)?;
-        say(&format!("{}: done ({} rows)", scene.name, rows.len()));
-        report.objects.push(obj);
-        report.rows.extend(rows);
+        match study::study_object(f, scene, &opts, &say) {
+            Ok((obj, rows)) => {
+                say(&format!("{}: done ({} rows)", scene.name, rows.len()));
+                report.objects.push(obj);
+                report.rows.extend(rows);
+                if let Some(dir) = &args.out {
+                    // keep what is done so far
+                    write_out(dir, &report)?;
+                }
+            }
+            Err(e) if e.chain().any(|c| c.downcast_ref::<InputError>().is_some()) => {
+                return Err(e);
+            }
+            Err(e) => {
+                say(&format!("{}: failed: {e:#}", scene.name));
+                failed.push(scene.name.clone());
+            }
+        }
     }
-    output(args, &report)
+    output(args, &report)?;
+    if failed.is_empty() {
+        Ok(())
+    } else {
+        Err(anyhow::anyhow!(
+            "the study failed for {} (the other objects are reported)",
+            failed.join(", ")
+        ))
+    }
 }
 
 fn output(args: &AccuracyArgs, report: &study::Report) -> Result<()> {

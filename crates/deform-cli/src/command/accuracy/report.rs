@@ -488,8 +488,19 @@ fn panel(
         )?
         .label("FEM levels")
         .legend(move |(x, y)| TriangleMarker::new((x + 9, y), 6, red.filled()));
+    // name the front's points, skipping a label that would overprint the previous one
+    let (dx, dy) = ((x1 / x0).log10() / 12.0, (y1 / y0).log10() / 30.0);
+    let mut placed: Vec<(f64, f64)> = Vec::new();
     for &i in &front {
         let p = &pts[i];
+        let at = (p.x.log10(), p.y.log10());
+        if placed
+            .iter()
+            .any(|q| (q.0 - at.0).abs() < dx && (q.1 - at.1).abs() < dy)
+        {
+            continue;
+        }
+        placed.push(at);
         chart.draw_series(std::iter::once(Text::new(
             p.label.clone(),
             (p.x, p.y),

@@ -1168,19 +1168,35 @@ pub fn study_object(
             let mut sph = Vec::new();
             let mut forces = Vec::new();
             for &(_, at, depth) in &c.sphere_points {
-                let sol = fm
-                    .solve(&fem::Load::Sphere { at, radius, depth })
-                    .map_err(fem_error)
-                    .with_context(|| format!("{}: FEM sphere at depth {depth} m", scene.name))?;
-                forces.push(sol.reaction_n);
-                sph.push(SphereSolve {
-                    depth_m: depth,
-                    at,
-                    force_n: sol.reaction_n,
-                    contact_radius_m: sol.contact.as_ref().map(|k| k.radius_m),
-                    solve_s: sol.solve_s,
-                    resolve_s: sol.resolve_s,
-                });
+                // A contact that does not settle loses one point, not the study.
+                match fm.solve(&fem::Load::Sphere { at, radius, depth }) {
+                    Ok(sol) => {
+                        forces.push(sol.reaction_n);
+                        sph.push(SphereSolve {
+                            depth_m: depth,
+                            at,
+                            force_n: sol.reaction_n,
+                            contact_radius_m: sol.contact.as_ref().map(|k| k.radius_m),
+                            solve_s: sol.solve_s,
+                            resolve_s: sol.resolve_s,
+                        });
+                    }
+                    Err(e) => {
+                        say(&format!(
+                            "{}: FEM level {level}: sphere at depth {depth} m failed ({e}); that point is left out",
+                            scene.name
+                        ));
+                        forces.push([f64::NAN; 3]);
+                        sph.push(SphereSolve {
+                            depth_m: depth,
+                            at,
+                            force_n: [f64::NAN; 3],
+                            contact_radius_m: None,
+                            solve_s: f64::NAN,
+                            resolve_s: f64::NAN,
+                        });
+                    }
+                }
             }
             let mut up = [[0.0; 3]; 3];
             let mut uq: [Vec<[f64; 3]>; 3] = [Vec::new(), Vec::new(), Vec::new()];
