@@ -123,6 +123,70 @@ pub enum Command {
     Example: deform accuracy scenes/ring.toml --quick --json"
     )]
     Accuracy(AccuracyArgs),
+    /// The finite-element reference of a scene's object under one load: per mesh level and
+    /// the extrapolated estimate.
+    #[command(
+        allow_negative_numbers = true,
+        long_about = "Solve the scene's own object (its [object], [material] and [support]: every boundary \
+    node within bottom_height_m of the lowest point clamped) with the finite-element reference (crates/fem: \
+    quadratic tetrahedra on meshes that follow the curved surfaces, sparse Cholesky) on --levels mesh levels \
+    graded towards the load point, each dividing every size by 1.5, and extrapolate (Richardson with the \
+    observed order, or the finest level with the last difference as error bar; docs/fem.md).\n\n\
+    The load acts at --at (snapped to the surface; n is the outward normal there): --force FX,FY,FZ spreads \
+    the total force as a uniform traction over the surface within --patch-radius; --indent D pushes that \
+    patch as a rigid flat frictionless punch by D along -n; --sphere-radius R --depth D presses a rigid \
+    frictionless sphere (centre at at + (R - D) n) by D. SI units, the scene's frame.\n\n\
+    Output per level: dofs, elements, assembly/factorisation/solve times, the time of one more solve with \
+    the factorisation kept (resolve_s), peak memory, load_point_u (displacement of the load point), \
+    reaction_n (the force the load applies to the object) and the displacement at each --query point \
+    (snapped to the surface). --json prints one object {\"levels\": [...], \"estimate\": {...}}. Progress \
+    goes to stderr when it is a terminal. Objects of kind = \"mesh\" are refused (no tetrahedral mesher).\n\n\
+    Example: deform fem scenes/ring.toml --at 0,0,0.14 --sphere-radius 0.01 --depth 0.001 --levels 3 --json"
+    )]
+    Fem(FemArgs),
+}
+
+/// `deform fem`.
+#[derive(Debug, clap::Args)]
+pub struct FemArgs {
+    /// Scene file (TOML).
+    pub file: std::path::PathBuf,
+    /// Load point X,Y,Z [m] (snapped to the surface).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        required = true,
+        value_name = "X,Y,Z",
+        allow_hyphen_values = true
+    )]
+    pub at: Vec<f64>,
+    /// Total force FX,FY,FZ [N], as a uniform traction over the patch.
+    #[arg(long, value_delimiter = ',', value_name = "FX,FY,FZ", allow_hyphen_values = true, conflicts_with_all = ["indent", "sphere_radius", "depth"])]
+    pub force: Option<Vec<f64>>,
+    /// Flat punch depth [m] along the inward normal.
+    #[arg(long, value_name = "D", conflicts_with_all = ["sphere_radius", "depth"])]
+    pub indent: Option<f64>,
+    /// Rigid sphere radius [m] (with --depth).
+    #[arg(long, value_name = "R", requires = "depth")]
+    pub sphere_radius: Option<f64>,
+    /// Sphere depth [m] along the inward normal (with --sphere-radius).
+    #[arg(long, value_name = "D", requires = "sphere_radius")]
+    pub depth: Option<f64>,
+    /// Patch radius [m] of --force and --indent.
+    #[arg(long, value_name = "R", default_value_t = 0.004)]
+    pub patch_radius: f64,
+    /// Number of mesh levels.
+    #[arg(long, value_name = "N", default_value_t = 3)]
+    pub levels: usize,
+    /// First mesh level.
+    #[arg(long, value_name = "L", default_value_t = 0)]
+    pub first_level: usize,
+    /// Query point X,Y,Z [m] (snapped to the surface); repeatable.
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
+    pub query: Vec<String>,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// The namespace of a running scene: `<prefix>/<scene>/<topic>`.

@@ -5,6 +5,7 @@ mod accuracy;
 mod beam;
 mod echo;
 mod export_forces;
+mod fem;
 mod record;
 mod replay;
 mod scene;
@@ -30,6 +31,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Replay(args) => replay::run(&args),
         Command::ExportForces(args) => export_forces::run(&args),
         Command::Accuracy(args) => accuracy::run(&args),
+        Command::Fem(args) => fem::run(&args),
     }
 }
 
