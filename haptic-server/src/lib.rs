@@ -7,7 +7,8 @@
 //!   estimator, the [`ForceLimiter`](device::ForceLimiter), the simulated driver, the
 //!   OpenHaptics driver (feature `openhaptics`) and the driver conformance suite;
 //! - [`rt`]: clock, statistics, real-time setup, the tick ([`rt::Servo`]) and its loop;
-//! - [`skeleton`]: the physics stage the tick calls (the beam-skeleton model);
+//! - the physics the tick calls is `deform_core::physics::Physics`: the scene's model tier and
+//!   force effects, built by [`config::ServerConfig::physics`];
 //! - [`ipc`]: the servo thread's publishers;
 //! - [`supervisor`]: the non-real-time side - services, scene snapshot, telemetry at 10 Hz,
 //!   signals, the run summary;
