@@ -2,26 +2,13 @@
 //! removes the work it stands for - shown by what is built (beams by kind, force laws, the
 //! interpolator's falloff, capacities) and by what runs (the force stages' counters; see
 //! `pipeline.rs` beside this file for contact_damping, friction and torque).
-use super::workspace;
+use super::{run_ticks as run, shipped as load, workspace};
 use deform_core::force::ForceLaw;
 use deform_core::interp::Falloff;
 use deform_core::math::{Real, Vec3};
 use deform_core::physics::Physics;
 use deform_core::scene::{ContactForceLaw, HeadlessRun, Scene};
 use deform_core::skeleton::BeamKind;
-
-fn load(name: &str) -> Scene {
-    Scene::load(workspace().join("scenes").join(format!("{name}.toml"))).unwrap()
-}
-
-/// `ticks` ticks of 2 ms (the ring's probe is in contact from 0.83 s to 2.2 s).
-fn run(scene: &Scene, ticks: usize) -> HeadlessRun {
-    let mut r = HeadlessRun::new(scene, &workspace().join("scenes")).unwrap();
-    for i in 1..=ticks {
-        r.step_to(i as f64 * 2e-3);
-    }
-    r
-}
 
 #[test]
 fn straight_beams_off_builds_no_straight_beam() {

@@ -8,6 +8,20 @@ pub(crate) fn workspace() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
+/// The shipped scene `scenes/<name>.toml`.
+pub(crate) fn shipped(name: &str) -> Scene {
+    Scene::load(workspace().join("scenes").join(format!("{name}.toml"))).unwrap()
+}
+
+/// `scene` played headless for `ticks` ticks of 2 ms.
+pub(crate) fn run_ticks(scene: &Scene, ticks: usize) -> deform_core::scene::HeadlessRun {
+    let mut r = deform_core::scene::HeadlessRun::new(scene, &workspace().join("scenes")).unwrap();
+    for i in 1..=ticks {
+        r.step_to(i as f64 * 2e-3);
+    }
+    r
+}
+
 fn toml_files(dir: &Path) -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
         .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))

@@ -1,18 +1,5 @@
 //! The effect pipeline contains exactly the effects a scene calls for: stage counters.
-use super::workspace;
-use deform_core::scene::{HeadlessRun, Scene};
-
-fn load(name: &str) -> Scene {
-    Scene::load(workspace().join("scenes").join(format!("{name}.toml"))).unwrap()
-}
-
-fn run(scene: &Scene, ticks: usize) -> HeadlessRun {
-    let mut r = HeadlessRun::new(scene, &workspace().join("scenes")).unwrap();
-    for i in 1..=ticks {
-        r.step_to(i as f64 * 2e-3);
-    }
-    r
-}
+use super::{run_ticks as run, shipped as load};
 
 #[test]
 fn convex_base_model_runs_no_circular_beam_and_no_optional_stage() {
