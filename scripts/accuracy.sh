@@ -31,13 +31,14 @@ if [ "$render" = 1 ]; then
 else
     cmd="$deform accuracy $* --levels $levels --out $out"
     echo "accuracy: $cmd" >&2
+    # the commit the binary was built from (recorded before the long run: HEAD may move)
+    commit=$(git rev-parse HEAD)
+    if ! git diff --quiet HEAD -- crates/deform-cli crates/fem deform-core; then
+        commit="$commit (built with uncommitted changes in crates/deform-cli, crates/fem or deform-core)"
+    fi
     start=$(date +%s)
     "$deform" accuracy "$@" --levels "$levels" --out "$out" > "$out/table.txt"
     elapsed="$(( $(date +%s) - start )) s"
-    commit=$(git rev-parse HEAD)
-    if ! git diff --quiet HEAD -- crates/deform-cli crates/fem deform-core; then
-        commit="$commit (with uncommitted changes in the study's crates)"
-    fi
     machine=$(uname -a)
     date=$(date -u +%Y-%m-%dT%H:%M:%SZ)
     echo "$cmd" > "$out/command.txt"

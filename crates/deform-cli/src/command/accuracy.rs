@@ -163,7 +163,7 @@ fn output(args: &AccuracyArgs, report: &study::Report) -> Result<()> {
 
 fn write_out(dir: &Path, report: &study::Report) -> Result<()> {
     let json = dir.join("accuracy.json");
-    std::fs::write(&json, serde_json::to_string_pretty(report)?)
+    std::fs::write(&json, serde_json::to_string(report)?)
         .with_context(|| format!("writing {}", json.display()))?;
     eprintln!("deform: wrote {}", json.display());
     for path in report::plots(dir, report)? {

@@ -174,11 +174,26 @@ fn object_summary(report: &Report, o: &ObjectReport) -> Option<String> {
         .iter()
         .find(|p| (p.depth_m - 1e-3).abs() < 1e-12)?;
     let fit = 45.0 / 77.0 * (o.depth_range_m / 1e-3).sqrt();
+    let compared: Vec<_> = base.global.anchors.iter().filter(|a| a.compared).collect();
+    let still = compared
+        .iter()
+        .filter(|a| a.model_u_per_n.iter().all(|x| *x == 0.0))
+        .count();
+    let still = if still > 0 {
+        format!(
+            " {still} of the {} compared anchors lie within the skeleton's exclusion radius of P \
+             (docs/model.md §3.4 item 7), get no beam and do not move at all in the model, while \
+             the solid moves them most.",
+            compared.len()
+        )
+    } else {
+        String::new()
+    };
     Some(format!(
         "- **{}**: at 1 mm the model's felt force is {} N, the elastic solid's {} N: **{}x {}** \
          (of which the Hertz fit's own overshoot at d = 1 mm, with its working range D = {:.1} mm, \
          is about (45/77) sqrt(D/d) = {}x). Per newton its compared anchors move {}x the solid's \
-         (median; cosines {} to {}), and the surface field is off by {} (relative L2).",
+         (median; cosines {} to {}), and the surface field is off by {} (relative L2).{}",
         o.name,
         g(f1.model_n),
         g(f1.fem_n),
@@ -197,7 +212,8 @@ fn object_summary(report: &Report, o: &ObjectReport) -> Option<String> {
         g(base.global.ratio_median),
         g(base.global.cos_min),
         g(base.global.cos_max),
-        g(base.global.surface_rel_l2)
+        g(base.global.surface_rel_l2),
+        still
     ))
 }
 

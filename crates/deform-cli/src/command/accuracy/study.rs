@@ -74,6 +74,25 @@ pub struct Options {
     pub frames: usize,
 }
 
+
+/// JSON has no NaN: serde_json writes it as `null`; these read `null` back as NaN.
+mod nan {
+    use serde::{Deserialize, Deserializer};
+
+    fn n(x: Option<f64>) -> f64 {
+        x.unwrap_or(f64::NAN)
+    }
+    pub fn f64<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(n(Option::<f64>::deserialize(d)?))
+    }
+    pub fn v3<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 3], D::Error> {
+        Ok(<[Option<f64>; 3]>::deserialize(d)?.map(n))
+    }
+    pub fn m3<'de, D: Deserializer<'de>>(d: D) -> Result<[[f64; 3]; 3], D::Error> {
+        Ok(<[[Option<f64>; 3]; 3]>::deserialize(d)?.map(|r| r.map(n)))
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // the report
 
@@ -89,14 +108,19 @@ pub struct Report {
     /// Probe depths of the felt force \[m\].
     pub depths_m: Vec<f64>,
     /// The device's peak force \[N\].
+    #[serde(deserialize_with = "nan::f64")]
     pub phantom_max_n: f64,
     /// Oblique case angle \[deg\].
+    #[serde(deserialize_with = "nan::f64")]
     pub oblique_deg: f64,
     /// Depth of the global comparison \[m\].
+    #[serde(deserialize_with = "nan::f64")]
     pub global_depth_m: f64,
     /// Share of the largest FEM anchor motion below which an anchor is not compared.
+    #[serde(deserialize_with = "nan::f64")]
     pub anchor_share: f64,
     /// FEM force patch radius \[m\].
+    #[serde(deserialize_with = "nan::f64")]
     pub patch_radius_m: f64,
     /// Floating-point precision of the model (not a knob).
     pub precision: Precision,
@@ -123,16 +147,22 @@ pub struct Precision {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct BeamCheck {
     /// Width over mid radius.
+    #[serde(deserialize_with = "nan::f64")]
     pub h_over_r: f64,
     /// Span \[rad\].
+    #[serde(deserialize_with = "nan::f64")]
     pub span_rad: f64,
     /// Radial tip displacement, exact \[m\] (1 N, 1 m thickness).
+    #[serde(deserialize_with = "nan::f64")]
     pub exact_u_m: f64,
     /// The same, thin.
+    #[serde(deserialize_with = "nan::f64")]
     pub thin_u_m: f64,
     /// exact/thin - 1.
+    #[serde(deserialize_with = "nan::f64")]
     pub exact_over_thin_minus_1: f64,
     /// The kernel's promise (3/20)(h/R)^2.
+    #[serde(deserialize_with = "nan::f64")]
     pub promised: f64,
 }
 
@@ -152,16 +182,20 @@ pub struct ObjectReport {
     /// Model mesh triangles.
     pub triangles: usize,
     /// Probe sphere radius \[m\].
+    #[serde(deserialize_with = "nan::f64")]
     pub probe_radius_m: f64,
     /// How the probe was chosen.
     pub probe_note: String,
     /// The baseline force law's working depth range D of the Hertz fit \[m\] (docs/model.md
     /// §3.3): well below D the cubic's linear term overshoots Hertz by about
     /// (45/77) sqrt(D/d).
+    #[serde(deserialize_with = "nan::f64")]
     pub depth_range_m: f64,
     /// The point the scene presses (exact surface) \[m\].
+    #[serde(deserialize_with = "nan::v3")]
     pub press_point: [f64; 3],
     /// Outward normal there.
+    #[serde(deserialize_with = "nan::v3")]
     pub normal: [f64; 3],
     /// The load cases.
     pub cases: Vec<CaseInfo>,
@@ -175,10 +209,13 @@ pub struct CaseInfo {
     /// `normal` or `oblique`.
     pub case: Text,
     /// Angle from the inward normal \[deg\].
+    #[serde(deserialize_with = "nan::f64")]
     pub angle_deg: f64,
     /// Unit direction the probe travels.
+    #[serde(deserialize_with = "nan::v3")]
     pub direction: [f64; 3],
     /// The model's contact point P at the global depth (the FEM force point) \[m\].
+    #[serde(deserialize_with = "nan::v3")]
     pub model_point: [f64; 3],
     /// FEM queries (anchors of every configuration and the surface samples).
     pub queries: usize,
@@ -205,10 +242,13 @@ pub struct FemLevel {
     /// Nodes.
     pub nodes: usize,
     /// Meshing \[s\].
+    #[serde(deserialize_with = "nan::f64")]
     pub mesh_s: f64,
     /// Assembly \[s\].
+    #[serde(deserialize_with = "nan::f64")]
     pub assemble_s: f64,
     /// Factorisation \[s\].
+    #[serde(deserialize_with = "nan::f64")]
     pub factor_s: f64,
     /// Peak memory estimate \[bytes\].
     pub peak_bytes: u64,
@@ -226,14 +266,18 @@ pub struct FemCaseLevel {
     /// Sphere contacts.
     pub sphere: Vec<SphereSolve>,
     /// A unit force's solve (load vector + substitution) \[s\], mean of the three.
+    #[serde(deserialize_with = "nan::f64")]
     pub force_solve_s: f64,
     /// One more substitution with the kept factor \[s\].
+    #[serde(deserialize_with = "nan::f64")]
     pub force_resolve_s: f64,
     /// Relative error of the felt force at the global depth against the estimate, at least the
     /// estimate's own error bar (the finest level is no better known than that).
+    #[serde(deserialize_with = "nan::f64")]
     pub felt_err: f64,
     /// Relative L2 error of the surface field (baseline force) against the estimate, at least
     /// the largest error bar of the unit loads.
+    #[serde(deserialize_with = "nan::f64")]
     pub surface_err: f64,
 }
 
@@ -241,16 +285,21 @@ pub struct FemCaseLevel {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SphereSolve {
     /// Depth \[m\].
+    #[serde(deserialize_with = "nan::f64")]
     pub depth_m: f64,
     /// Contact point \[m\].
+    #[serde(deserialize_with = "nan::v3")]
     pub at: [f64; 3],
     /// Force on the object \[N\].
+    #[serde(deserialize_with = "nan::v3")]
     pub force_n: [f64; 3],
     /// Converged contact radius \[m\].
     pub contact_radius_m: Option<f64>,
     /// The contact solve \[s\].
+    #[serde(deserialize_with = "nan::f64")]
     pub solve_s: f64,
     /// One more substitution \[s\].
+    #[serde(deserialize_with = "nan::f64")]
     pub resolve_s: f64,
 }
 
@@ -262,12 +311,14 @@ pub struct FemCaseEstimate {
     /// Sphere forces.
     pub sphere: Vec<SphereEstimate>,
     /// Unit-force responses: error bar per component load.
+    #[serde(deserialize_with = "nan::v3")]
     pub unit_rel_err: [f64; 3],
     /// Orders used per component load.
     pub unit_order: [Option<f64>; 3],
     /// `richardson` or `finest` per component load.
     pub unit_method: [Text; 3],
     /// Displacement of P per newton under the unit loads e_x, e_y, e_z \[m/N\].
+    #[serde(deserialize_with = "nan::m3")]
     pub unit_load_point_u: [[f64; 3]; 3],
 }
 
@@ -275,12 +326,16 @@ pub struct FemCaseEstimate {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SphereEstimate {
     /// Depth \[m\].
+    #[serde(deserialize_with = "nan::f64")]
     pub depth_m: f64,
     /// Force on the object \[N\].
+    #[serde(deserialize_with = "nan::v3")]
     pub force_n: [f64; 3],
     /// |force| \[N\].
+    #[serde(deserialize_with = "nan::f64")]
     pub magnitude_n: f64,
     /// Error bar.
+    #[serde(deserialize_with = "nan::f64")]
     pub rel_err: f64,
     /// Order, when extrapolated.
     pub order: Option<f64>,
@@ -336,6 +391,7 @@ pub struct Knobs {
     /// `depth_share` or `released_end`.
     pub anchor_rule: Text,
     /// \[m\].
+    #[serde(deserialize_with = "nan::f64")]
     pub rebuild_tolerance_m: f64,
     /// Anchors per vertex.
     pub interp_k: usize,
@@ -353,16 +409,22 @@ pub struct Knobs {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct FeltPoint {
     /// Probe depth \[m\].
+    #[serde(deserialize_with = "nan::f64")]
     pub depth_m: f64,
     /// The model's own depth measure \[m\].
+    #[serde(deserialize_with = "nan::f64")]
     pub model_depth_m: f64,
     /// The model's felt force \[N\].
+    #[serde(deserialize_with = "nan::f64")]
     pub model_n: f64,
     /// The FEM's contact force \[N\].
+    #[serde(deserialize_with = "nan::f64")]
     pub fem_n: f64,
     /// model/FEM.
+    #[serde(deserialize_with = "nan::f64")]
     pub ratio: f64,
     /// Cosine between the two force directions.
+    #[serde(deserialize_with = "nan::f64")]
     pub cos: f64,
 }
 
@@ -370,6 +432,7 @@ pub struct FeltPoint {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct MaxForce {
     /// \[N\].
+    #[serde(deserialize_with = "nan::f64")]
     pub force_n: f64,
     /// Depth where the model reaches it \[m\] (`None`: not before half the probe radius).
     pub model_depth_m: Option<f64>,
@@ -383,30 +446,41 @@ pub struct MaxForce {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Global {
     /// Probe depth \[m\].
+    #[serde(deserialize_with = "nan::f64")]
     pub depth_m: f64,
     /// The force on the object \[N\].
+    #[serde(deserialize_with = "nan::v3")]
     pub force_n: [f64; 3],
     /// |F| \[N\].
+    #[serde(deserialize_with = "nan::f64")]
     pub force_magnitude_n: f64,
     /// Every anchor.
     pub anchors: Vec<AnchorCompare>,
     /// Anchors compared (the FEM moves them by >= ANCHOR_SHARE of its largest).
     pub compared: usize,
     /// Median |U_model|/|U_FEM| over the compared anchors.
+    #[serde(deserialize_with = "nan::f64")]
     pub ratio_median: f64,
     /// Smallest ratio.
+    #[serde(deserialize_with = "nan::f64")]
     pub ratio_min: f64,
     /// Largest ratio.
+    #[serde(deserialize_with = "nan::f64")]
     pub ratio_max: f64,
     /// Smallest direction cosine.
+    #[serde(deserialize_with = "nan::f64")]
     pub cos_min: f64,
     /// Mean direction cosine.
+    #[serde(deserialize_with = "nan::f64")]
     pub cos_mean: f64,
     /// Largest direction cosine.
+    #[serde(deserialize_with = "nan::f64")]
     pub cos_max: f64,
     /// Area-weighted relative L2 error of the surface field.
+    #[serde(deserialize_with = "nan::f64")]
     pub surface_rel_l2: f64,
     /// Largest vertex error over the largest FEM vertex displacement.
+    #[serde(deserialize_with = "nan::f64")]
     pub surface_max_rel: f64,
     /// Vertices compared.
     pub surface_samples: usize,
@@ -418,14 +492,19 @@ pub struct AnchorCompare {
     /// Anchor index.
     pub index: usize,
     /// Rest position \[m\].
+    #[serde(deserialize_with = "nan::v3")]
     pub rest: [f64; 3],
     /// Model displacement per newton \[m/N\].
+    #[serde(deserialize_with = "nan::v3")]
     pub model_u_per_n: [f64; 3],
     /// FEM displacement per newton \[m/N\].
+    #[serde(deserialize_with = "nan::v3")]
     pub fem_u_per_n: [f64; 3],
     /// |model|/|FEM|.
+    #[serde(deserialize_with = "nan::f64")]
     pub ratio: f64,
     /// Direction cosine.
+    #[serde(deserialize_with = "nan::f64")]
     pub cos: f64,
     /// Whether it is compared.
     pub compared: bool,
@@ -435,20 +514,25 @@ pub struct AnchorCompare {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Times {
     /// Median servo tick of the ramp \[s\].
+    #[serde(deserialize_with = "nan::f64")]
     pub tick_median_s: f64,
     /// 99th percentile \[s\].
+    #[serde(deserialize_with = "nan::f64")]
     pub tick_p99_s: f64,
     /// Ticks timed.
     pub ticks: usize,
     /// Median of a tick that forms the region and builds its skeleton \[s\].
+    #[serde(deserialize_with = "nan::f64")]
     pub build_median_s: f64,
     /// Builds timed.
     pub builds: usize,
     /// Median worker frame (interpolation of every vertex) \[s\].
+    #[serde(deserialize_with = "nan::f64")]
     pub frame_median_s: f64,
     /// Frames timed.
     pub frames: usize,
     /// Model and interpolator construction (anchors, geodesics, weights) \[s\].
+    #[serde(deserialize_with = "nan::f64")]
     pub precompute_s: f64,
     /// What that precomputation keeps: the interpolation weights (k per vertex) and the
     /// per-region skeleton gains, an estimate as `deform scene check` makes it \[bytes\].
