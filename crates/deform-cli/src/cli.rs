@@ -347,7 +347,8 @@ pub struct AccuracyArgs {
     /// First FEM level.
     #[arg(long, value_name = "L", default_value_t = 0)]
     pub first_level: usize,
-    /// Coarse FEM levels, a couple of configurations, short timings.
+    /// Coarse FEM levels (the default grading, not refined for the contact), a couple of
+    /// configurations, short timings.
     #[arg(long)]
     pub quick: bool,
     /// Ticks of the timed ramp (default 2000; 200 with --quick).

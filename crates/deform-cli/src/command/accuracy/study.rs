@@ -16,7 +16,9 @@
 //!               FEM mesh, assembly + factorisation, a new load's solve and one more re-solve
 //! ```
 //!
-//! The FEM estimate of each quantity is a Richardson extrapolation over the last three levels,
+//! The FEM solves every load of a level on one factorisation, its mesh graded towards the press
+//! point for the smallest sphere contact (`fem::Model::for_load`). The FEM estimate of each
+//! quantity is a Richardson extrapolation over the last three levels,
 //! the same rule as `fem::converge` (`fem::study` module docs): the order from the load's scalar
 //! (|F| for a sphere, |u(P)| for a unit force), accepted in `fem::study::ORDER_BAND`, else the
 //! finest level with the last difference as its error bar.
@@ -1227,6 +1229,11 @@ pub fn study_object(
         });
     }
     // the FEM levels
+    let smallest_depth = cf
+        .iter()
+        .flat_map(|c| c.sphere_points.iter().map(|s| s.2))
+        .filter(|d| *d > 0.0)
+        .fold(DEPTHS[0], f64::min);
     let mut levels = Vec::new();
     let level_ids: Vec<usize> = (opts.first_level..opts.first_level + opts.levels).collect();
     for (li, &level) in level_ids.iter().enumerate() {
@@ -1236,7 +1243,24 @@ pub fn study_object(
             li + 1,
             level_ids.len()
         ));
-        let fm = fem::Model::graded(scene, level, Some(arr(&p0))).map_err(fem_error)?;
+        // One factorisation per level serves every load: the mesh is graded towards the press
+        // point with the cell size of the smallest sphere contact (fem::Geometry::sizing_for:
+        // cells of twice its Hertz radius over a plateau around it), coarsening outwards.
+        // (--quick: the default grading, much coarser at the contact.)
+        let fm = if opts.quick {
+            fem::Model::graded(scene, level, Some(arr(&p0)))
+        } else {
+            fem::Model::for_load(
+                scene,
+                level,
+                &fem::Load::Sphere {
+                    at: arr(&p0),
+                    radius,
+                    depth: smallest_depth,
+                },
+            )
+        }
+        .map_err(fem_error)?;
         let st = *fm.stats();
         say(&format!(
             "{}: FEM level {level}: {} dofs, {} elements, factorised in {:.2} s; solving {} loads",
