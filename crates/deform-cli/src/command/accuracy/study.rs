@@ -76,7 +76,6 @@ pub struct Options {
     pub frames: usize,
 }
 
-
 /// JSON has no NaN: serde_json writes it as `null`; these read `null` back as NaN.
 mod nan {
     use serde::{Deserialize, Deserializer};
