@@ -49,7 +49,8 @@ fn load(file: &Path) -> Result<(Scene, HeadlessRun)> {
         dir,
         &fem::precompute::default_cache_dir(),
         &mut |done, total| {
-            if done == total || done % 10 == 0 {
+            use std::io::IsTerminal;
+            if std::io::stderr().is_terminal() && (done == total || done % 10 == 0) {
                 eprint!("\rprecomputing the response tables: {done}/{total} solves");
                 if done == total {
                     eprintln!();
