@@ -1,7 +1,8 @@
 //! The force limiter: the only path to [`HapticDevice::write`].
 //!
 //! ```text
-//! per write, with gain g in [0, 1] and dt = t - t_prev:
+//! per write, with gain g in [0, 1] and dt = min(t - t_prev, T) (T = the servo's tick period,
+//! set by the servo: every limit is per tick, never the wall-clock gap of a stall):
 //!   non-finite command          -> rejected: treated as a fault (ramp to zero), counted
 //!   F <- F * min(1, F_max / |F|)      magnitude clamp, direction kept   (F_max = min(limit, info.max_force))
 //!   T <- T * min(1, T_max / |T|)      torque likewise (0 on 3-output devices)
@@ -10,6 +11,8 @@
 //!   g <- g - dt / ramp_out  while faulted or stopping      (ramp out over ramp_out_s, holding the
 //!                                                          direction of the last good force)
 //!   written = g * F
+//! ramp-out steps by T every write (it ends within ceil(ramp_out / T) writes whatever the clock
+//! does); a write at the same time as the previous one (dt = 0) changes nothing but the ramp-out.
 //! ```
 //!
 //! Units: \[N\], \[N·m\], \[s\]. The written force is always finite and never above `F_max`.
@@ -76,6 +79,8 @@ pub struct ForceLimiter<D: HapticDevice> {
     gain: Real,
     mode: Mode,
     last_t_ns: Option<u64>,
+    /// The tick period \[s\]: the largest dt any limit uses (infinity until the servo sets it).
+    max_dt_s: Real,
     last_good: ForceCommand,
     last_written: ForceCommand,
     rejected: u64,
@@ -104,11 +109,29 @@ impl<D: HapticDevice> ForceLimiter<D> {
             gain: 0.0,
             mode: Mode::Disabled,
             last_t_ns: None,
+            max_dt_s: Real::INFINITY,
             last_good: ForceCommand::zero(),
             last_written: ForceCommand::zero(),
             rejected: 0,
             clamped: 0,
         }
+    }
+
+    /// Measures every limit against the tick period `period_ns` instead of the time between
+    /// writes (the servo calls this with its period): a write after a stall changes the force
+    /// by at most `slew * period` and the gain by at most `period / ramp`, and a ramp-out ends
+    /// within `ceil(ramp_out_s / period)` writes. `0` restores wall-clock steps.
+    pub fn set_tick_period_ns(&mut self, period_ns: u64) {
+        self.max_dt_s = if period_ns == 0 {
+            Real::INFINITY
+        } else {
+            period_ns as Real * 1e-9
+        };
+    }
+
+    /// The largest step any limit uses \[s\] (the tick period; infinity when unset).
+    pub fn max_step_s(&self) -> Real {
+        self.max_dt_s
     }
 
     /// The device (read-only: writes go through [`ForceLimiter::write`]).
@@ -216,9 +239,17 @@ impl<D: HapticDevice> ForceLimiter<D> {
         t_ns: u64,
         command: &ForceCommand,
     ) -> Result<LimiterReport, DeviceFault> {
+        // No history (the first write after enable): nothing to slew from; the gain is 0.
+        let first = self.last_t_ns.is_none();
         let dt = match self.last_t_ns {
-            Some(t0) if t_ns > t0 => (t_ns - t0) as Real * 1e-9,
+            Some(t0) if t_ns > t0 => ((t_ns - t0) as Real * 1e-9).min(self.max_dt_s),
             _ => 0.0,
+        };
+        // Ramp-out steps by a full period whatever the clock did (bounded in writes).
+        let dt_out = if self.max_dt_s.is_finite() {
+            self.max_dt_s
+        } else {
+            dt
         };
         self.last_t_ns = Some(t_ns);
         let finite = command
@@ -241,7 +272,9 @@ impl<D: HapticDevice> ForceLimiter<D> {
                 f = slew(
                     self.last_good.force,
                     f,
-                    self.params.slew_n_per_s * dt,
+                    first,
+                    self.params.slew_n_per_s,
+                    dt,
                     &mut clamped,
                 );
                 let c = ForceCommand {
@@ -259,7 +292,7 @@ impl<D: HapticDevice> ForceLimiter<D> {
         self.gain = match self.mode {
             Mode::Disabled => 0.0,
             _ if mode_gain_up => step_gain(self.gain, dt, self.params.ramp_in_s, 1.0),
-            _ => step_gain(self.gain, dt, self.params.ramp_out_s, -1.0),
+            _ => step_gain(self.gain, dt_out, self.params.ramp_out_s, -1.0),
         };
         let written = ForceCommand {
             force: target.force * self.gain,
@@ -319,16 +352,23 @@ fn clamp_norm(v: Vec3, max: Real, clamped: &mut bool) -> Vec3 {
     }
 }
 
-fn slew(prev: Vec3, next: Vec3, max_step: Real, clamped: &mut bool) -> Vec3 {
-    if !(max_step.is_finite()) || max_step <= 0.0 {
-        // first write after enable (dt = 0) or an unlimited slew: no history to limit against
+/// `next` moved at most `rate * dt` from `prev`. The first write after enable (`first`: no
+/// history) and an unlimited rate (not finite or <= 0) pass `next` through; `dt = 0` with
+/// history holds `prev`.
+fn slew(prev: Vec3, next: Vec3, first: bool, rate: Real, dt: Real, clamped: &mut bool) -> Vec3 {
+    if first || !rate.is_finite() || rate <= 0.0 {
         return next;
     }
+    let max_step = rate * dt;
     let d = next - prev;
     let n = d.norm();
     if n > max_step {
         *clamped = true;
-        prev + d * (max_step / n)
+        if n > 0.0 && max_step > 0.0 {
+            prev + d * (max_step / n)
+        } else {
+            prev
+        }
     } else {
         next
     }
@@ -340,7 +380,15 @@ fn step_gain(g: Real, dt: Real, ramp_s: Real, dir: Real) -> Real {
     } else {
         1.0
     };
-    (g + dir * step).clamp(0.0, 1.0)
+    // snap round-off at the ends, so a ramp of n steps of 1/n ends in exactly n steps
+    let g = (g + dir * step).clamp(0.0, 1.0);
+    if g < 1e-9 {
+        0.0
+    } else if g > 1.0 - 1e-9 {
+        1.0
+    } else {
+        g
+    }
 }
 
 #[cfg(test)]
@@ -450,6 +498,71 @@ mod tests {
         // 1000 N/s for 1 ms = 1 N
         assert!((r.written.force.x - 1.0).abs() < 1e-9);
         assert!(r.clamped);
+    }
+
+    /// A stall: the writer's clock jumps 0.3 s between two writes. With the tick period set,
+    /// the write after the stall moves the force by at most `slew * period` and the gain by
+    /// `period / ramp_in`; without it, the whole stall is one step.
+    #[test]
+    fn a_stall_is_limited_per_tick_not_per_wall_clock_gap() {
+        let period = 200_000; // 5 kHz
+        let params = LimiterParameters {
+            ramp_in_s: 0.5,
+            slew_n_per_s: 5000.0,
+            ..Default::default()
+        };
+        let run = |set_period: bool| {
+            let mut l = limiter(params);
+            if set_period {
+                l.set_tick_period_ns(period);
+            }
+            let mut t = 0;
+            // ramp in fully against a constant 1 N
+            for _ in 0..3000 {
+                let _ = l.write(t, &cmd(Vec3::new(0.0, 0.0, 1.0))).unwrap();
+                t += period;
+            }
+            let before = l.last_written().force;
+            let g0 = l.gain();
+            t += 300_000_000;
+            let r = l.write(t, &cmd(Vec3::new(0.0, 0.0, 7.0))).unwrap();
+            ((r.written.force - before).norm(), r.gain - g0)
+        };
+        let (step, dg) = run(true);
+        assert!(step <= 1.0 + 1e-12, "{step} N in one tick");
+        assert!(
+            (step - 1.0).abs() < 1e-9,
+            "the slew limit still moves: {step}"
+        );
+        assert!(dg.abs() < 1e-12, "already at full gain");
+        let (unlimited, _) = run(false);
+        assert!(
+            unlimited > 5.9,
+            "without the period the stall is one step: {unlimited}"
+        );
+    }
+
+    /// A ramp-out ends within ceil(ramp_out / period) writes even if the clock stands still.
+    #[test]
+    fn ramp_out_is_bounded_in_ticks_even_with_a_frozen_clock() {
+        let mut l = limiter(LimiterParameters {
+            ramp_in_s: 0.0,
+            ramp_out_s: 0.01,
+            slew_n_per_s: Real::INFINITY,
+            ..Default::default()
+        });
+        l.set_tick_period_ns(MS);
+        let _ = l.write(0, &cmd(Vec3::new(3.0, 0.0, 0.0))).unwrap();
+        let _ = l.write(MS, &cmd(Vec3::new(3.0, 0.0, 0.0))).unwrap();
+        l.ramp_out();
+        let mut writes = 0;
+        while !l.is_quiet() {
+            let _ = l.write(MS, &cmd(Vec3::new(3.0, 0.0, 0.0))).unwrap();
+            writes += 1;
+            assert!(writes <= 10, "ramp-out did not end in 10 ms of ticks");
+        }
+        assert_eq!(writes, 10);
+        assert_eq!(l.last_written().force, Vec3::zeros());
     }
 
     #[test]

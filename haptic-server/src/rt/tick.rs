@@ -301,8 +301,11 @@ impl<D: HapticDevice, F: Physics, K: TickSink> Servo<D, F, K> {
         // A pause of 5 periods restarts the velocity estimate.
         let velocity = VelocityEstimator::new(config.velocity_window, 5 * period_ns);
         let identity_frame = config.world_t_device == Iso3::identity();
+        let mut limiter = ForceLimiter::new(device, config.limiter);
+        // every limit per tick, never per wall-clock gap (a stall is one period)
+        limiter.set_tick_period_ns(period_ns);
         Ok(Self {
-            limiter: ForceLimiter::new(device, config.limiter),
+            limiter,
             period_ns,
             config,
             physics,
