@@ -47,8 +47,9 @@ pub mod service;
 pub use names::{ServiceNameError, ServiceNames, Topic};
 pub use payload::{
     AnchorFrame, ContactRegion, DeviceFrame, FLAG_SCRUBBED, HISTOGRAM_BUCKETS, Header,
-    HeaderCheckError, MAX_ANCHORS, MAX_CONTACTS, MAX_TOOLS, MeshHeader, PROTOCOL_VERSION,
-    SceneHeader, TelemetryFrame, WirePayload, histogram_bucket_upper_ns,
+    HeaderCheckError, MAX_ANCHORS, MAX_CONTACTS, MAX_MESH_FLOATS, MAX_MESH_VERTICES,
+    MAX_SCENE_BLOB_BYTES, MAX_TOOLS, MeshHeader, PROTOCOL_VERSION, SceneHeader, TelemetryFrame,
+    WirePayload, histogram_bucket_upper_ns,
 };
 pub use qos::Qos;
 pub use scene::{SceneAnchor, SceneDecodeError, SceneEncodeError, SceneSnapshot, SnapshotInterp};

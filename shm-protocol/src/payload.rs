@@ -38,6 +38,16 @@ pub const MAX_ANCHORS: usize = 64;
 pub const MAX_CONTACTS: usize = 16;
 /// Capacity of [`DeviceFrame::tool_positions`] (see the module docs for the reason).
 pub const MAX_TOOLS: usize = 8;
+/// Most vertices a `mesh` sample or a scene snapshot may carry: ten times the largest mesh the
+/// worker is benchmarked with (200 000 vertices). Readers refuse (and count) bigger samples
+/// instead of copying them.
+pub const MAX_MESH_VERTICES: usize = 2_000_000;
+/// Most `f32` coordinates of a `mesh` sample: `3 * MAX_MESH_VERTICES`.
+pub const MAX_MESH_FLOATS: usize = 3 * MAX_MESH_VERTICES;
+/// Most bytes of a `scene` snapshot blob (a snapshot of [`MAX_MESH_VERTICES`] vertices takes
+/// about 100 MB). Readers refuse (and count) bigger samples instead of copying or decoding
+/// them.
+pub const MAX_SCENE_BLOB_BYTES: usize = 128 * 1024 * 1024;
 /// Header flag: at least one non-finite number in this sample was replaced by zero.
 pub const FLAG_SCRUBBED: u32 = 1;
 

@@ -18,6 +18,25 @@
 //! `RecordedAnchors::from(&frame).to_frame() == frame` bit for bit (also for NaN payloads,
 //! which never occur on the wire because writers scrub them).
 //!
+//! ## Limits and damage
+//!
+//! The reader trusts nothing in the file:
+//!
+//! - the header is decoded with a byte limit ([`MAX_HEADER_BYTES`]), so a header string
+//!   claiming a huge length is [`RecordReadError::BadHeader`], never an allocation;
+//! - an entry may read at most [`MAX_ENTRY_BYTES`] ([`RecordReadError::EntryTooLarge`]);
+//! - a decoded entry is checked against the wire's capacities ([`RecordEntry::validate`]: at
+//!   most [`MAX_ANCHORS`] anchors, [`MAX_CONTACTS`] regions, [`MAX_TOOLS`] tools,
+//!   [`HISTOGRAM_BUCKETS`] buckets, a scene blob of at most [`MAX_SCENE_BLOB_BYTES`], a mesh of
+//!   at most [`MAX_MESH_FLOATS`] coordinates); a bad one is [`RecordReadError::Invalid`] and
+//!   the reader goes on with the next entry;
+//! - a file that ends inside an entry (the recorder was SIGKILLed, the disk filled up) is not
+//!   an error: [`RecordReader::next_entry`] returns `Ok(None)` after the last complete entry
+//!   and [`RecordReader::truncation`] says where the file was cut, so a reader can report it
+//!   once and use everything before it;
+//! - bytes that do not decode (not at the end of the file) are [`RecordReadError::Damaged`];
+//!   the reader cannot find the next entry after that and ends.
+//!
 //! ## Example
 //!
 //! ```
@@ -45,8 +64,17 @@ use serde::{Deserialize, Serialize};
 
 use crate::payload::{
     AnchorFrame, ContactRegion, DeviceFrame, HISTOGRAM_BUCKETS, Header, MAX_ANCHORS, MAX_CONTACTS,
-    MAX_TOOLS, MeshHeader, PROTOCOL_VERSION, SceneHeader, TelemetryFrame, WireLayout,
+    MAX_MESH_FLOATS, MAX_SCENE_BLOB_BYTES, MAX_TOOLS, MeshHeader, PROTOCOL_VERSION, SceneHeader,
+    TelemetryFrame, WireLayout,
 };
+
+/// Most bytes the header may take after its magic (two names of at most a few hundred bytes;
+/// the limit keeps a damaged length from allocating).
+pub const MAX_HEADER_BYTES: usize = 64 * 1024;
+/// Most bytes one entry may take: a scene snapshot of a few hundred thousand vertices fits
+/// many times over; a damaged length that claims more stops the read instead of filling the
+/// memory.
+pub const MAX_ENTRY_BYTES: u64 = 256 * 1024 * 1024;
 
 /// The file's first eight bytes (inside the bincode header).
 pub const RECORD_MAGIC: [u8; 8] = *b"BSKREC01";
@@ -472,8 +500,18 @@ pub enum RecordReadError {
         /// Which layouts differ.
         layouts: String,
     },
-    /// An entry is damaged or cut short (e.g. the recorder was killed mid-write). Fix: the
-    /// entries before it are fine; re-record for a complete file.
+    /// The file starts with the magic but the rest of the header does not decode within
+    /// [`MAX_HEADER_BYTES`] (a damaged or hostile file). Fix: give a file written by
+    /// `deform record`.
+    #[error("the recording's header is damaged ({cause}); give a file written by `deform record`")]
+    BadHeader {
+        /// bincode's error.
+        cause: String,
+    },
+    /// An entry's bytes do not decode (not at the end of the file: a cut is a
+    /// [`truncation`](RecordReader::truncation), not an error). The reader cannot find the
+    /// next entry after this and ends. Fix: the entries before it are fine; re-record for a
+    /// complete file.
     #[error("entry {index} of the recording is damaged: {cause}")]
     Damaged {
         /// Index of the bad entry.
@@ -481,6 +519,125 @@ pub enum RecordReadError {
         /// bincode's error.
         cause: String,
     },
+    /// An entry claims more than [`MAX_ENTRY_BYTES`] (a damaged length). The reader ends.
+    /// Fix: the entries before it are fine; re-record for a complete file.
+    #[error("entry {index} of the recording is larger than {max} bytes; the file is damaged")]
+    EntryTooLarge {
+        /// Index of the bad entry.
+        index: u64,
+        /// [`MAX_ENTRY_BYTES`].
+        max: u64,
+    },
+    /// An entry decodes but carries more than the wire allows ([`RecordEntry::validate`]).
+    /// The reader stays usable: the next [`next_entry`](RecordReader::next_entry) reads the
+    /// entry after it. Fix: none needed to read the rest; the file was not written by
+    /// `deform record` of this build.
+    #[error("entry {index} of the recording is invalid: {reason}")]
+    Invalid {
+        /// Index of the bad entry.
+        index: u64,
+        /// What is wrong.
+        reason: EntryInvalid,
+    },
+}
+
+impl RecordReadError {
+    /// Whether [`RecordReader::next_entry`] may be called again after this error (only for
+    /// [`Invalid`](Self::Invalid): the entry was read to its end, the next one follows).
+    pub fn is_recoverable(&self) -> bool {
+        matches!(self, Self::Invalid { .. })
+    }
+}
+
+/// What makes a decoded entry invalid ([`RecordEntry::validate`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum EntryInvalid {
+    /// A list is longer than the wire's capacity for it.
+    #[error("{what} holds {len} items, at most {max} allowed")]
+    TooLong {
+        /// Which list (`anchors`, `contacts`, ...).
+        what: &'static str,
+        /// Its length (or count field).
+        len: u64,
+        /// The capacity.
+        max: u64,
+    },
+    /// A mesh's coordinate count is not a multiple of 3.
+    #[error("a mesh of {0} coordinates (not a multiple of 3)")]
+    MeshShape(u64),
+}
+
+/// Where a recording was cut ([`RecordReader::truncation`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Truncation {
+    /// Complete entries before the cut (= the index of the cut entry).
+    pub complete_entries: u64,
+    /// Byte offset where the cut entry starts (everything before it is complete).
+    pub complete_bytes: u64,
+    /// Bytes of the cut entry that are present.
+    pub partial_bytes: u64,
+}
+
+impl core::fmt::Display for Truncation {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(
+            f,
+            "the recording ends inside entry {} ({} of its bytes present after byte {}; the recorder was killed or the disk filled up); the {} complete entries before it are used",
+            self.complete_entries, self.partial_bytes, self.complete_bytes, self.complete_entries
+        )
+    }
+}
+
+fn too_long(what: &'static str, len: usize, max: usize) -> Result<(), EntryInvalid> {
+    if len > max {
+        Err(EntryInvalid::TooLong {
+            what,
+            len: len as u64,
+            max: max as u64,
+        })
+    } else {
+        Ok(())
+    }
+}
+
+impl RecordEntry {
+    /// Checks the entry against the wire's capacities: what a recorder of this build can have
+    /// written. `to_frame` would drop the excess; readers that use the lists directly
+    /// (`export-forces`) would otherwise take a damaged file's 200 000 anchors at face value.
+    ///
+    /// # Errors
+    ///
+    /// [`EntryInvalid`] naming the first list that is too long.
+    pub fn validate(&self) -> Result<(), EntryInvalid> {
+        match &self.sample {
+            RecordedSample::Anchors(a) => {
+                too_long("anchor_count", a.anchor_count as usize, MAX_ANCHORS)?;
+                too_long("contact_count", a.contact_count as usize, MAX_CONTACTS)?;
+                too_long("displacement", a.displacement.len(), MAX_ANCHORS)?;
+                too_long("force", a.force.len(), MAX_ANCHORS)?;
+                too_long("contacts", a.contacts.len(), MAX_CONTACTS)
+            }
+            RecordedSample::Device(d) => {
+                too_long("tool_count", d.tool_count as usize, MAX_TOOLS)?;
+                too_long("tool_positions", d.tool_positions.len(), MAX_TOOLS)
+            }
+            RecordedSample::Telemetry(t) => too_long(
+                "lateness_buckets",
+                t.lateness_buckets.len(),
+                HISTOGRAM_BUCKETS,
+            ),
+            RecordedSample::Scene { blob, .. } => {
+                too_long("scene blob bytes", blob.len(), MAX_SCENE_BLOB_BYTES)
+            }
+            RecordedSample::Mesh { positions, .. } => {
+                too_long("mesh coordinates", positions.len(), MAX_MESH_FLOATS)?;
+                if positions.len() % 3 != 0 {
+                    return Err(EntryInvalid::MeshShape(positions.len() as u64));
+                }
+                Ok(())
+            }
+        }
+    }
 }
 
 /// Writes a recording: the header at creation, then one entry per [`write`](Self::write).
@@ -561,6 +718,8 @@ pub struct RecordReader<R: Read> {
     input: Counting<R>,
     header: RecordHeader,
     index: u64,
+    truncation: Option<Truncation>,
+    ended: bool,
 }
 
 impl<R: Read> core::fmt::Debug for RecordReader<R> {
@@ -568,6 +727,7 @@ impl<R: Read> core::fmt::Debug for RecordReader<R> {
         f.debug_struct("RecordReader")
             .field("header", &self.header)
             .field("index", &self.index)
+            .field("truncation", &self.truncation)
             .finish()
     }
 }
@@ -598,6 +758,9 @@ impl<R: Read> RecordReader<R> {
         let mut input = Counting {
             inner: input,
             count: 0,
+            limit: u64::MAX,
+            over_limit: false,
+            eof: false,
         };
         let mut magic = [0u8; 8];
         // The magic is the first field: bincode writes a fixed array as its raw bytes.
@@ -607,9 +770,14 @@ impl<R: Read> RecordReader<R> {
         if magic != RECORD_MAGIC {
             return Err(RecordReadError::NotARecording);
         }
-        let rest: RecordHeaderRest =
-            bincode::serde::decode_from_std_read(&mut input, bincode::config::standard())
-                .map_err(|_| RecordReadError::NotARecording)?;
+        input.limit = input.count + MAX_HEADER_BYTES as u64;
+        let rest: RecordHeaderRest = bincode::serde::decode_from_std_read(
+            &mut input,
+            bincode::config::standard().with_limit::<MAX_HEADER_BYTES>(),
+        )
+        .map_err(|e| RecordReadError::BadHeader {
+            cause: e.to_string(),
+        })?;
         if rest.record_version != RECORD_VERSION {
             return Err(RecordReadError::VersionMismatch {
                 expected: RECORD_VERSION,
@@ -645,6 +813,8 @@ impl<R: Read> RecordReader<R> {
                 started_ns: rest.started_ns,
             },
             index: 0,
+            truncation: None,
+            ended: false,
         })
     }
 
@@ -653,50 +823,103 @@ impl<R: Read> RecordReader<R> {
         &self.header
     }
 
-    /// The next entry; `Ok(None)` at a clean end of file.
+    /// Where the file was cut, once [`next_entry`](Self::next_entry) has met the cut (it then
+    /// returned `Ok(None)` after the last complete entry). `None` for a file that ends
+    /// between two entries.
+    pub fn truncation(&self) -> Option<Truncation> {
+        self.truncation
+    }
+
+    /// Complete entries read so far (valid or [`Invalid`](RecordReadError::Invalid)).
+    pub fn entries_read(&self) -> u64 {
+        self.index
+    }
+
+    /// The next entry; `Ok(None)` at the end of the file, clean or cut inside an entry (then
+    /// [`truncation`](Self::truncation) says where).
     ///
     /// # Errors
     ///
-    /// [`RecordReadError::Damaged`] for a damaged or truncated entry.
+    /// [`RecordReadError::Invalid`] for an entry beyond the wire's capacities (the next call
+    /// reads the entry after it); [`RecordReadError::Damaged`] or
+    /// [`EntryTooLarge`](RecordReadError::EntryTooLarge) for bytes that do not make an entry
+    /// (every later call returns `Ok(None)`).
     pub fn next_entry(&mut self) -> Result<Option<RecordEntry>, RecordReadError> {
+        if self.ended {
+            return Ok(None);
+        }
         let before = self.input.count;
+        self.input.limit = before.saturating_add(MAX_ENTRY_BYTES);
+        self.input.over_limit = false;
+        self.input.eof = false;
         match bincode::serde::decode_from_std_read::<RecordEntry, _, _>(
             &mut self.input,
-            bincode::config::standard(),
+            bincode::config::standard().with_limit::<{ MAX_ENTRY_BYTES as usize }>(),
         ) {
             Ok(e) => {
+                let index = self.index;
                 self.index += 1;
-                Ok(Some(e))
+                match e.validate() {
+                    Ok(()) => Ok(Some(e)),
+                    Err(reason) => Err(RecordReadError::Invalid { index, reason }),
+                }
             }
-            Err(bincode::error::DecodeError::UnexpectedEnd { .. })
-                if self.input.count == before =>
-            {
-                Ok(None)
+            Err(e) => {
+                self.ended = true;
+                if self.input.over_limit {
+                    return Err(RecordReadError::EntryTooLarge {
+                        index: self.index,
+                        max: MAX_ENTRY_BYTES,
+                    });
+                }
+                let eof = self.input.eof
+                    || matches!(e, bincode::error::DecodeError::UnexpectedEnd { .. })
+                    || matches!(&e, bincode::error::DecodeError::Io { inner, .. }
+                        if inner.kind() == std::io::ErrorKind::UnexpectedEof);
+                if eof {
+                    if self.input.count > before {
+                        self.truncation = Some(Truncation {
+                            complete_entries: self.index,
+                            complete_bytes: before,
+                            partial_bytes: self.input.count - before,
+                        });
+                    }
+                    return Ok(None);
+                }
+                Err(RecordReadError::Damaged {
+                    index: self.index,
+                    cause: e.to_string(),
+                })
             }
-            Err(bincode::error::DecodeError::Io { inner, .. })
-                if inner.kind() == std::io::ErrorKind::UnexpectedEof
-                    && self.input.count == before =>
-            {
-                Ok(None)
-            }
-            Err(e) => Err(RecordReadError::Damaged {
-                index: self.index,
-                cause: e.to_string(),
-            }),
         }
     }
 }
 
 /// Counts the bytes read, so a clean end of file (between entries) can be told from a cut
-/// inside an entry.
+/// inside an entry, and refuses to read past `limit` (an entry's byte budget).
 struct Counting<R> {
     inner: R,
     count: u64,
+    limit: u64,
+    over_limit: bool,
+    eof: bool,
 }
 
 impl<R: Read> Read for Counting<R> {
     fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
-        let n = self.inner.read(buf)?;
+        if buf.is_empty() {
+            return Ok(0);
+        }
+        let room = self.limit.saturating_sub(self.count);
+        if room == 0 {
+            self.over_limit = true;
+            return Err(std::io::Error::other("entry larger than the byte limit"));
+        }
+        let take = buf.len().min(usize::try_from(room).unwrap_or(usize::MAX));
+        let n = self.inner.read(&mut buf[..take])?;
+        if n == 0 {
+            self.eof = true;
+        }
         self.count += n as u64;
         Ok(n)
     }
@@ -767,16 +990,200 @@ mod tests {
         assert!(r.next_entry().unwrap().is_none());
     }
 
+    fn device(seq: u64) -> RecordEntry {
+        let mut f = DeviceFrame::default();
+        f.header.sequence = seq;
+        f.tool_count = 1;
+        f.position = [0.1, -0.2, 0.3];
+        RecordEntry {
+            received_ns: 2000 + seq,
+            sample: RecordedSample::Device((&f).into()),
+        }
+    }
+
+    fn mesh(seq: u64) -> RecordEntry {
+        RecordEntry {
+            received_ns: 3000 + seq,
+            sample: RecordedSample::Mesh {
+                header: (&Header::default()).into(),
+                anchor_sequence: seq,
+                positions: vec![0.5; 9],
+            },
+        }
+    }
+
+    /// Reads to the end: the entries, the error that ended it (if any), the truncation.
+    fn read_all(bytes: &[u8]) -> (Vec<RecordEntry>, Option<String>, Option<Truncation>) {
+        let mut r = match RecordReader::new(bytes) {
+            Ok(r) => r,
+            Err(e) => return (Vec::new(), Some(e.to_string()), None),
+        };
+        let mut out = Vec::new();
+        let mut err = None;
+        for _ in 0..10_000 {
+            match r.next_entry() {
+                Ok(Some(e)) => out.push(e),
+                Ok(None) => break,
+                Err(e) if e.is_recoverable() => err = Some(e.to_string()),
+                Err(e) => {
+                    err = Some(e.to_string());
+                    assert!(r.next_entry().unwrap().is_none(), "ends after {e}");
+                    break;
+                }
+            }
+        }
+        (out, err, r.truncation())
+    }
+
     #[test]
-    fn a_cut_entry_is_damaged_not_the_end() {
+    fn a_cut_entry_is_a_truncation_after_the_complete_ones() {
         let bytes = recording(&[anchors(0), anchors(1)]);
         let cut = &bytes[..bytes.len() - 5];
         let mut r = RecordReader::new(cut).unwrap();
-        assert!(r.next_entry().unwrap().is_some());
-        assert!(matches!(
-            r.next_entry(),
-            Err(RecordReadError::Damaged { index: 1, .. })
-        ));
+        assert_eq!(r.next_entry().unwrap(), Some(anchors(0)));
+        assert_eq!(r.next_entry().unwrap(), None);
+        let t = r.truncation().expect("a truncation notice");
+        assert_eq!(t.complete_entries, 1);
+        assert_eq!(t.complete_bytes + t.partial_bytes, cut.len() as u64);
+        assert!(t.to_string().contains("ends inside entry 1"), "{t}");
+        assert_eq!(r.next_entry().unwrap(), None);
+        // a complete file has no truncation
+        let mut r = RecordReader::new(bytes.as_slice()).unwrap();
+        while r.next_entry().unwrap().is_some() {}
+        assert_eq!(r.truncation(), None);
+    }
+
+    /// A file cut at every byte offset (header included) reads back as exactly the entries
+    /// that end before the cut, with a truncation notice iff the cut is inside an entry, and
+    /// never panics.
+    #[test]
+    fn a_file_cut_at_every_offset_yields_the_complete_prefix() {
+        let entries = vec![anchors(0), device(1), mesh(2), anchors(3)];
+        let header_len = recording(&[]).len();
+        let mut ends = Vec::new();
+        for k in 0..=entries.len() {
+            ends.push(recording(&entries[..k]).len());
+        }
+        let bytes = recording(&entries);
+        assert_eq!(*ends.last().unwrap(), bytes.len());
+        for cut in 0..=bytes.len() {
+            let (got, err, trunc) = read_all(&bytes[..cut]);
+            if cut < header_len {
+                assert!(got.is_empty(), "cut {cut}");
+                let err = err.unwrap_or_else(|| panic!("cut {cut} inside the header reads"));
+                assert!(err.contains("recording"), "cut {cut}: {err}");
+                continue;
+            }
+            assert_eq!(err, None, "cut {cut}");
+            let complete = ends.iter().filter(|&&e| e <= cut).count() - 1;
+            assert_eq!(got, entries[..complete], "cut {cut}");
+            if ends.contains(&cut) {
+                assert_eq!(trunc, None, "cut {cut} between entries");
+            } else {
+                let t = trunc.unwrap_or_else(|| panic!("no truncation notice at cut {cut}"));
+                assert_eq!(t.complete_entries as usize, complete, "cut {cut}");
+                assert_eq!(t.complete_bytes as usize, ends[complete], "cut {cut}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_header_string_claiming_a_huge_length_is_refused_without_allocating() {
+        // magic, record_version 1, protocol_version, layout hashes, then a prefix whose
+        // varint length claims 2^60 bytes
+        let mut bytes = recording(&[]);
+        let h = RecordHeader::new("p", "ring", 1);
+        let mut head = Vec::new();
+        for v in [h.record_version, h.protocol_version] {
+            head.extend(bincode::encode_to_vec(v, bincode::config::standard()).unwrap());
+        }
+        for v in h.layout_hashes {
+            head.extend(bincode::encode_to_vec(v, bincode::config::standard()).unwrap());
+        }
+        bytes.truncate(8 + head.len());
+        assert_eq!(&bytes[8..], &head[..]);
+        bytes.extend(bincode::encode_to_vec(1u64 << 60, bincode::config::standard()).unwrap());
+        bytes.extend(b"ring");
+        match RecordReader::new(bytes.as_slice()) {
+            Err(RecordReadError::BadHeader { cause }) => {
+                assert!(cause.contains("LimitExceeded"), "{cause}")
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn an_entry_beyond_the_wire_capacities_is_invalid_and_the_next_one_reads() {
+        let mut big = RecordedAnchors::from(&AnchorFrame::default());
+        big.anchor_count = 200_000;
+        big.force = vec![[1.0, 2.0, 3.0]; 200_000];
+        let bad = RecordEntry {
+            received_ns: 5,
+            sample: RecordedSample::Anchors(big),
+        };
+        let bytes = recording(&[anchors(0), bad, anchors(2)]);
+        let mut r = RecordReader::new(bytes.as_slice()).unwrap();
+        assert_eq!(r.next_entry().unwrap(), Some(anchors(0)));
+        let e = r.next_entry().unwrap_err();
+        assert!(e.is_recoverable());
+        assert_eq!(
+            e.to_string(),
+            "entry 1 of the recording is invalid: anchor_count holds 200000 items, at most 64 allowed"
+        );
+        assert_eq!(r.next_entry().unwrap(), Some(anchors(2)));
+        assert_eq!(r.next_entry().unwrap(), None);
+        // a mesh that is not made of points
+        let mut m = mesh(0);
+        if let RecordedSample::Mesh { positions, .. } = &mut m.sample {
+            positions.push(1.0);
+        }
+        assert_eq!(m.validate(), Err(EntryInvalid::MeshShape(10)));
+    }
+
+    #[test]
+    fn bytes_that_do_not_decode_mid_file_are_damage_and_end_the_read() {
+        let mut bytes = recording(&[anchors(0)]);
+        bytes.extend([9u8, 0x42, 0, 0, 0, 0, 0, 0, 0]); // received_ns 9, variant 0x42
+        bytes.extend(recording(&[anchors(1)]));
+        let (got, err, trunc) = read_all(&bytes);
+        assert_eq!(got, vec![anchors(0)]);
+        assert!(err.unwrap().contains("entry 1 of the recording is damaged"));
+        assert_eq!(trunc, None);
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(256))]
+
+        /// Any bytes: the reader returns errors or entries, never panics, never hangs.
+        #[test]
+        fn random_bytes_never_panic(bytes in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..4096)) {
+            let _ = read_all(&bytes);
+        }
+
+        /// A valid header followed by any bytes (exercises the entry decoder).
+        #[test]
+        fn random_entries_never_panic(bytes in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..4096)) {
+            let mut all = recording(&[]);
+            all.extend(bytes);
+            let _ = read_all(&all);
+        }
+
+        /// A valid recording with bytes overwritten: a prefix of the entries, never a panic.
+        #[test]
+        fn corrupted_recordings_never_panic(
+            edits in proptest::collection::vec((proptest::prelude::any::<usize>(), proptest::prelude::any::<u8>()), 1..8),
+            cut in proptest::prelude::any::<usize>(),
+        ) {
+            let mut bytes = recording(&[anchors(0), device(1), mesh(2)]);
+            for (at, v) in edits {
+                let n = bytes.len();
+                bytes[at % n] = v;
+            }
+            let n = bytes.len();
+            bytes.truncate(cut % (n + 1));
+            let (got, _, _) = read_all(&bytes);
+            proptest::prop_assert!(got.len() <= 3 + 1);
+        }
     }
 
     #[test]

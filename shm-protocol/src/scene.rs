@@ -96,6 +96,15 @@ pub enum SceneDecodeError {
         /// The blob's version.
         found: u32,
     },
+    /// The blob is longer than [`MAX_SCENE_BLOB_BYTES`](crate::MAX_SCENE_BLOB_BYTES). Fix: the
+    /// writer is broken or hostile; readers skip such samples.
+    #[error("the scene blob holds {len} bytes, more than the {max} a reader accepts")]
+    TooLarge {
+        /// The blob's length.
+        len: usize,
+        /// [`MAX_SCENE_BLOB_BYTES`](crate::MAX_SCENE_BLOB_BYTES).
+        max: usize,
+    },
     /// Per-vertex arrays disagree in length or a triangle/anchor names a missing vertex.
     /// Fix: the writer is broken; report a bug.
     #[error("inconsistent scene snapshot: {0}")]
@@ -120,6 +129,12 @@ impl SceneSnapshot {
     ///
     /// [`SceneDecodeError`] on bad bytes, hash or version mismatch or inconsistent arrays.
     pub fn decode(blob: &[u8], expected_hash: u64) -> Result<Self, SceneDecodeError> {
+        if blob.len() > crate::MAX_SCENE_BLOB_BYTES {
+            return Err(SceneDecodeError::TooLarge {
+                len: blob.len(),
+                max: crate::MAX_SCENE_BLOB_BYTES,
+            });
+        }
         let found = blob_hash(blob);
         if found != expected_hash {
             return Err(SceneDecodeError::HashMismatch {
@@ -127,8 +142,7 @@ impl SceneSnapshot {
                 found,
             });
         }
-        let (s, _): (Self, usize) =
-            bincode::serde::decode_from_slice(blob, bincode::config::standard())?;
+        let s = decode_limited(blob)?;
         if s.snapshot_version != SNAPSHOT_VERSION {
             return Err(SceneDecodeError::VersionMismatch {
                 expected: SNAPSHOT_VERSION,
@@ -159,6 +173,31 @@ impl SceneSnapshot {
         }
         Ok(s)
     }
+}
+
+/// Decodes with bincode's byte limit set to the smallest class >= the blob's length: a string
+/// or list length inside the blob that claims more than the blob holds is a `LimitExceeded`
+/// error, never an allocation of that size (bincode allocates a string's bytes before reading
+/// them). The allocation a blob can cause is bounded by 16 x its length.
+fn decode_limited(blob: &[u8]) -> Result<SceneSnapshot, bincode::error::DecodeError> {
+    use bincode::config::standard;
+    use bincode::serde::decode_from_slice;
+    const KB: usize = 1024;
+    const MB: usize = 1024 * KB;
+    let n = blob.len();
+    let (s, _) = if n <= 64 * KB {
+        decode_from_slice(blob, standard().with_limit::<{ 64 * KB }>())?
+    } else if n <= MB {
+        decode_from_slice(blob, standard().with_limit::<MB>())?
+    } else if n <= 16 * MB {
+        decode_from_slice(blob, standard().with_limit::<{ 16 * MB }>())?
+    } else {
+        decode_from_slice(
+            blob,
+            standard().with_limit::<{ crate::MAX_SCENE_BLOB_BYTES }>(),
+        )?
+    };
+    Ok(s)
 }
 
 /// The scene hash of a blob: FNV-1a 64 of its bytes.
@@ -205,6 +244,39 @@ mod tests {
             SceneSnapshot::decode(&blob, hash ^ 1),
             Err(SceneDecodeError::HashMismatch { .. })
         ));
+    }
+
+    /// A blob whose name claims 2^40 bytes (with a matching hash, as a hostile or broken
+    /// writer would send) is an error, not an allocation that aborts the reader.
+    #[test]
+    fn a_huge_length_inside_the_blob_is_an_error_not_an_allocation() {
+        let (blob, _) = sample().encode().unwrap();
+        // snapshot_version (1 byte varint), then the name: its varint length, then its bytes
+        assert_eq!(blob[1], 3, "the name's length byte");
+        let mut bad = blob[..1].to_vec();
+        bad.extend(bincode::encode_to_vec(1u64 << 40, bincode::config::standard()).unwrap());
+        bad.extend(&blob[2..]);
+        let hash = blob_hash(&bad);
+        match SceneSnapshot::decode(&bad, hash) {
+            Err(SceneDecodeError::Bincode(e)) => {
+                assert!(format!("{e:?}").contains("LimitExceeded"), "{e:?}")
+            }
+            other => panic!("{other:?}"),
+        }
+        let huge = vec![0u8; crate::MAX_SCENE_BLOB_BYTES + 1];
+        assert!(matches!(
+            SceneSnapshot::decode(&huge, 0),
+            Err(SceneDecodeError::TooLarge { .. })
+        ));
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(256))]
+        /// Any bytes with their own hash: decode returns, never panics or aborts.
+        #[test]
+        fn random_blobs_never_panic(bytes in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..2048)) {
+            let _ = SceneSnapshot::decode(&bytes, blob_hash(&bytes));
+        }
     }
 
     #[test]
