@@ -20,6 +20,7 @@ pub mod interp;
 pub mod math;
 pub mod mesh;
 pub mod model;
+pub mod physical;
 pub mod physics;
 pub mod pipeline;
 pub mod precomputed;

@@ -49,7 +49,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::anchors::AnchorSet;
-use crate::contact::{ContactTracker, ContactTrackerBuildError, ToolState};
+use crate::contact::{ContactRegion, ContactTracker, ContactTrackerBuildError, ToolState};
 use crate::force::effective_modulus;
 use crate::math::{Mat3, Real, Vec3};
 use crate::mesh::ElasticObject;
@@ -265,7 +265,6 @@ impl Physics for PrecomputedModel {
             .for_each(|f| *f = Vec3::zeros());
         let events = self.tracker.update(&self.object, tools);
         out.faults.contacts_exceeded = events.dropped > 0;
-        let curvature = self.object.mean_curvature();
         for region in self.tracker.regions() {
             let w = region.face_weights;
             let vs = region.face_vertices.map(|v| v as usize);
@@ -274,20 +273,9 @@ impl Physics for PrecomputedModel {
                 .zip(w)
                 .map(|(&v, wi)| wi * self.tables.normal_compliance[v])
                 .sum();
-            let kappa = region.probe_curvature
-                + curvature
-                    .get(region.deepest_vertex as usize)
-                    .copied()
-                    .unwrap_or(0.0)
-                    .max(0.0);
-            let r_e = if kappa > 0.0 {
-                1.0 / kappa
-            } else {
-                Real::INFINITY
-            };
+            let r_e = hertz_radius(&self.object, region);
             let magnitude = series_force(self.e_star, region.depth, c.max(0.0), r_e);
-            let n = region.normal.into_inner();
-            let force = -n * magnitude;
+            let force = -region.normal.into_inner() * magnitude;
             for (j, u) in out.anchor_displacements.iter_mut().enumerate() {
                 let mut g = Mat3::zeros();
                 for (&v, wi) in vs.iter().zip(w) {
@@ -295,36 +283,65 @@ impl Physics for PrecomputedModel {
                 }
                 *u += g * force;
             }
-            if let Some(f) = out.tool_forces.get_mut(region.tool as usize) {
-                *f -= force;
-            }
-            if out.regions.len() < out.regions.capacity() {
-                out.regions.push(RegionReport {
-                    id: region.id,
-                    tool: region.tool,
-                    point: region.point,
-                    normal: region.normal,
-                    depth: region.depth,
-                    area: region.area,
-                    radius: region.radius,
-                    force,
-                    rebuilt: region.created,
-                });
-            }
+            report_region(out, region, force);
         }
-        let finite = out
-            .anchor_displacements
-            .iter()
-            .chain(out.tool_forces.iter())
-            .all(|v| v.iter().all(|x| x.is_finite()));
-        if !finite {
-            out.faults.non_finite_output = true;
-            out.tool_forces.iter_mut().for_each(|f| *f = Vec3::zeros());
-            out.anchor_displacements
-                .iter_mut()
-                .for_each(|u| *u = Vec3::zeros());
-            out.regions.clear();
-        }
+        contain_non_finite(out);
+    }
+}
+
+/// The effective radius `R_e` of the Hertz contact of `region` \[m\]: `1/R_e = kappa_probe +
+/// max(0, H)`, H the surface's mean curvature at the deepest vertex (infinite when flat).
+pub(crate) fn hertz_radius(object: &ElasticObject, region: &ContactRegion) -> Real {
+    let kappa = region.probe_curvature
+        + object
+            .mean_curvature()
+            .get(region.deepest_vertex as usize)
+            .copied()
+            .unwrap_or(0.0)
+            .max(0.0);
+    if kappa > 0.0 {
+        1.0 / kappa
+    } else {
+        Real::INFINITY
+    }
+}
+
+/// Adds `force` (ON the object) of `region` to its tool (which feels `-force`) and reports the
+/// region within the output's capacity; used by the tiers without beams.
+pub(crate) fn report_region(out: &mut TickOutput, region: &ContactRegion, force: Vec3) {
+    if let Some(f) = out.tool_forces.get_mut(region.tool as usize) {
+        *f -= force;
+    }
+    if out.regions.len() < out.regions.capacity() {
+        out.regions.push(RegionReport {
+            id: region.id,
+            tool: region.tool,
+            point: region.point,
+            normal: region.normal,
+            depth: region.depth,
+            area: region.area,
+            radius: region.radius,
+            force,
+            rebuilt: region.created,
+        });
+    }
+}
+
+/// A non-finite anchor displacement or tool force zeroes both, drops the regions and flags
+/// `non_finite_output`.
+pub(crate) fn contain_non_finite(out: &mut TickOutput) {
+    let finite = out
+        .anchor_displacements
+        .iter()
+        .chain(out.tool_forces.iter())
+        .all(|v| v.iter().all(|x| x.is_finite()));
+    if !finite {
+        out.faults.non_finite_output = true;
+        out.tool_forces.iter_mut().for_each(|f| *f = Vec3::zeros());
+        out.anchor_displacements
+            .iter_mut()
+            .for_each(|u| *u = Vec3::zeros());
+        out.regions.clear();
     }
 }
 

@@ -3,6 +3,7 @@
 //! | tier | force the hand feels | shape the eye sees | needs |
 //! |---|---|---|---|
 //! | `paper` ([`BeamSkeletonModel`]) | the local Hertz-calibrated contact law at the probe's depth | beams from P to the anchors, anchor motion by the depth-share or released-end rule | the skeleton build per region |
+//! | `skeleton` ([`PhysicalSkeletonModel`]) | local Hertz contact in series with the global compliance of the object's load paths to its support | the load paths' own displacement field at the anchors | a closed-form build per region |
 //! | `precomputed` ([`PrecomputedModel`]) | local Hertz contact in series with the object's global compliance at P | the anchors' linear elastic response to the contact force | tables from the finite-element model, computed once per scene and cached |
 //!
 //! [`SceneModel`] is the tier a scene built; `ServoPipeline<SceneModel>` adds the scene's force
@@ -11,6 +12,7 @@ use crate::anchors::AnchorSet;
 use crate::contact::ToolState;
 use crate::mesh::ElasticObject;
 use crate::model::{BeamSkeletonModel, BeamsBuilt};
+use crate::physical::PhysicalSkeletonModel;
 use crate::physics::{Physics, TickOutput};
 use crate::precomputed::PrecomputedModel;
 
@@ -20,6 +22,8 @@ use crate::precomputed::PrecomputedModel;
 pub enum SceneModel {
     /// The paper's beam-skeleton model.
     Paper(BeamSkeletonModel),
+    /// The beam skeleton made physical: load paths to the support.
+    Skeleton(PhysicalSkeletonModel),
     /// The precomputed linear-elastic response.
     Precomputed(PrecomputedModel),
 }
@@ -30,6 +34,7 @@ impl SceneModel {
     pub fn kind(&self) -> &'static str {
         match self {
             Self::Paper(_) => "paper",
+            Self::Skeleton(_) => "skeleton",
             Self::Precomputed(_) => "precomputed",
         }
     }
@@ -39,6 +44,7 @@ impl SceneModel {
     pub fn object(&self) -> &ElasticObject {
         match self {
             Self::Paper(m) => m.object(),
+            Self::Skeleton(m) => m.object(),
             Self::Precomputed(m) => m.object(),
         }
     }
@@ -48,6 +54,7 @@ impl SceneModel {
     pub fn anchors(&self) -> &AnchorSet {
         match self {
             Self::Paper(m) => m.anchors(),
+            Self::Skeleton(m) => m.anchors(),
             Self::Precomputed(m) => m.anchors(),
         }
     }
@@ -57,7 +64,7 @@ impl SceneModel {
     pub fn skeleton_model(&self) -> Option<&BeamSkeletonModel> {
         match self {
             Self::Paper(m) => Some(m),
-            Self::Precomputed(_) => None,
+            Self::Skeleton(_) | Self::Precomputed(_) => None,
         }
     }
 
@@ -74,6 +81,7 @@ impl Physics for SceneModel {
     fn anchor_count(&self) -> usize {
         match self {
             Self::Paper(m) => m.anchor_count(),
+            Self::Skeleton(m) => m.anchor_count(),
             Self::Precomputed(m) => m.anchor_count(),
         }
     }
@@ -81,6 +89,7 @@ impl Physics for SceneModel {
     fn max_regions(&self) -> usize {
         match self {
             Self::Paper(m) => Physics::max_regions(m),
+            Self::Skeleton(m) => m.max_regions(),
             Self::Precomputed(m) => m.max_regions(),
         }
     }
@@ -88,6 +97,7 @@ impl Physics for SceneModel {
     fn max_tools(&self) -> usize {
         match self {
             Self::Paper(m) => Physics::max_tools(m),
+            Self::Skeleton(m) => m.max_tools(),
             Self::Precomputed(m) => m.max_tools(),
         }
     }
@@ -95,6 +105,7 @@ impl Physics for SceneModel {
     fn step(&mut self, tools: &[ToolState], out: &mut TickOutput) {
         match self {
             Self::Paper(m) => m.step(tools, out),
+            Self::Skeleton(m) => m.step(tools, out),
             Self::Precomputed(m) => m.step(tools, out),
         }
     }

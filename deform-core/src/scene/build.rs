@@ -17,6 +17,10 @@ use crate::mesh::generators::{
 use crate::mesh::io::{self, MeshLoadError};
 use crate::mesh::{ElasticObject, ObjectBuildError, SurfaceKind};
 use crate::model::{AnchorChoice, BeamSkeletonModel, ModelBuildError, ModelParameters};
+use crate::physical::{
+    Calibration, PhysicalBuildError, PhysicalParameters, PhysicalSkeletonModel, RingGeometry,
+    Structure,
+};
 use crate::physics::{Physics, TickOutput};
 use crate::pipeline::{EffectCoefficients, ServoPipeline};
 use crate::precomputed::{
@@ -46,6 +50,9 @@ pub enum SceneBuildError {
     /// The anchors could not be selected. Fix: see the message.
     #[error("anchors: {0}")]
     Anchors(#[from] AnchorSelectError),
+    /// The skeleton tier could not be built. Fix: see the message.
+    #[error("skeleton tier: {0}")]
+    Physical(#[from] PhysicalBuildError),
     /// The precomputed tier could not be built from its tables. Fix: see the message.
     #[error("precomputed tier: {0}")]
     Precomputed(#[from] PrecomputedBuildError),
@@ -245,6 +252,51 @@ impl Scene {
         }
     }
 
+    /// How the scene's object carries a load to its support, for the `skeleton` tier: a ring
+    /// for the torus, a shell for the half shell and the tube (their wall), a solid for the
+    /// ellipsoid; a mesh file is a shell of its minimum wall thickness when it has a hole, a
+    /// solid otherwise.
+    pub fn structure(&self, object: &ElasticObject) -> Structure {
+        match &self.object {
+            ObjectSpec::Ring {
+                major_radius_m,
+                tube_radius_m,
+            } => Structure::Ring(RingGeometry {
+                // the generator's torus: axis y, lowest point at the origin
+                centre: Point3::new(0.0, 0.0, major_radius_m + tube_radius_m),
+                axis: Vec3::y_axis(),
+                major_radius: *major_radius_m,
+                tube_radius: *tube_radius_m,
+            }),
+            ObjectSpec::HalfEllipseShell { wall_m, .. } => Structure::Shell { wall: *wall_m },
+            ObjectSpec::HoledCylinder {
+                outer_radius_m,
+                inner_radius_m,
+                ..
+            } => Structure::Shell {
+                wall: outer_radius_m - inner_radius_m,
+            },
+            ObjectSpec::Ellipsoid { .. } => Structure::Solid,
+            ObjectSpec::Mesh { has_hole: true, .. } => Structure::Shell {
+                wall: object.min_wall_thickness(),
+            },
+            ObjectSpec::Mesh { .. } => Structure::Solid,
+        }
+    }
+
+    /// The `skeleton` tier's parameters for `object`.
+    pub fn physical_parameters(&self, object: &ElasticObject) -> PhysicalParameters {
+        PhysicalParameters {
+            youngs_modulus: self.material.youngs_pa,
+            poisson_ratio: self.material.poisson,
+            max_contacts: self.contact_capacity(),
+            max_tools: self.tools.len(),
+            rebuild_tolerance: self.model.rebuild_tolerance_m,
+            structure: self.structure(object),
+            calibration: Calibration::default(),
+        }
+    }
+
     /// The scene's model tier for `object`. The `precomputed` tier needs the `tables` of its
     /// finite-element precomputation (computed for `self.anchor_set(&object)`); the `paper`
     /// tier ignores them.
@@ -260,6 +312,11 @@ impl Scene {
             ModelKind::Paper => {
                 let params = self.model_parameters(&object);
                 SceneModel::Paper(BeamSkeletonModel::new(object, &params)?)
+            }
+            ModelKind::Skeleton => {
+                let anchors = self.anchor_set(&object)?;
+                let params = self.physical_parameters(&object);
+                SceneModel::Skeleton(PhysicalSkeletonModel::new(object, anchors, params)?)
             }
             ModelKind::Precomputed => {
                 let tables = tables.ok_or(SceneBuildError::NeedsTables)?;

@@ -518,8 +518,10 @@ pub enum AnchorMotion {
 #[serde(deny_unknown_fields)]
 pub struct ModelSpec {
     /// The model tier (default `paper`): `paper` is the beam-skeleton model as the paper
-    /// prints it; `precomputed` the object's linear elastic response from the project's
-    /// finite-element model, precomputed once per scene and cached.
+    /// prints it; `skeleton` the beam skeleton made physical (load paths to the support in
+    /// series with the local contact, no precomputation); `precomputed` the object's linear
+    /// elastic response from the project's finite-element model, precomputed once per scene
+    /// and cached.
     #[serde(default)]
     pub kind: ModelKind,
     /// Finite-element level of the `precomputed` tier's precomputation, 0 ..= 4 (default 1).
@@ -559,6 +561,9 @@ pub enum ModelKind {
     /// The beam-skeleton model as the paper prints it (local contact law, beams to anchors).
     #[default]
     Paper,
+    /// The beam skeleton made physical: the local contact in series with the global
+    /// compliance of the object's load paths to its support (`deform_core::physical`).
+    Skeleton,
     /// The precomputed linear-elastic surface response (`deform_core::precomputed`).
     Precomputed,
 }

@@ -8,4 +8,5 @@ mod skeleton;
 // The spec names this file tests/model/model.rs (the model API's tests).
 #[allow(clippy::module_inception)]
 mod model;
+mod physical;
 mod precomputed;

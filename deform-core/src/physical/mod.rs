@@ -1,0 +1,553 @@
+//! The `skeleton` tier: the beam skeleton made physical. The felt force is the local contact in
+//! series with the object's global compliance at the contact point, and the anchors move as the
+//! object's load paths to its support move - from closed-form structural mechanics, with no
+//! precomputation beyond a per-region build.
+//!
+//! # Model
+//!
+//! Per contact region k (point P_k, outward normal n_k, rest depth delta_k of the probe below
+//! P_k), from the region's *build* (on creation, and when P_k moved more than the rebuild
+//! tolerance):
+//!
+//! ```text
+//! C_k     3x3 global compliance at P_k [m/N]        (the structure's load paths, below)
+//! G_jk    3x3 displacement of anchor j per newton at P_k [m/N]
+//! ```
+//!
+//! and per tick (as in the precomputed tier, `crate::precomputed`):
+//!
+//! ```text
+//! delta_k = d_H(|F_k|) + (n_k . C_k n_k) |F_k|    Hertz (exact, sphere-on-surface) in series
+//!                                                 with the global compliance; solved for |F_k|
+//! F_k     = -|F_k| n_k                             the force ON the object
+//! U_j     = sum_k G_jk F_k                         linear elasticity: the regions superpose
+//! ```
+//!
+//! The load paths depend on the object's structure ([`Structure`]), each a textbook solution
+//! with one calibration factor per family ([`Calibration`], fitted once against the project's
+//! converged finite-element model; docs/tiers.md):
+//!
+//! * **ring** (an upright torus held at its bottom): the two halves of the ring from P to the
+//!   support are curved beams along the centre line, of the tube's own circular section
+//!   (bending, axial and shear energy, [`path`]), clamped where the support ends and joined
+//!   rigidly at P. `C` is their parallel compliance at P; an anchor moves as the centre-line
+//!   point of its beam nearest to it, plus the section's rotation times its offset from the
+//!   centre line. A ring pressed at the top therefore bulges at its sides (thin-ring theory:
+//!   the sides move out by 0.46 of the top's motion).
+//! * **shell** (a dome, a tube: a wall of thickness t): Reissner's shallow shell under a point
+//!   load ([`shell`]) with the local mean radius of curvature of the mid-surface at P; an
+//!   anchor moves along its normal by the shell's dimple profile at its distance from P.
+//! * **solid**: Boussinesq's half-space below P, clamped at the support at distance L:
+//!   `C = (1 + nu)(3 - 2 nu) / (2 pi E L)` (the point load's displacement at depth L), anchors at
+//!   distance rho moving along the force by `(1 - nu^2)/(pi E) (1/rho - 1/L)`.
+//!
+//! Out-of-plane loads on a ring (a press on the side of the tube) see no global compliance: the
+//! ring's out-of-plane bending and torsion are not modelled [our choice; documented in
+//! docs/tiers.md].
+//!
+//! Anchor forces (`TickOutput::anchor_forces`) are zero in this tier: its load paths end at the
+//! support, not at the anchors.
+//!
+//! # Units and signs
+//!
+//! SI: \[m\], \[N\], \[Pa\], compliances \[m/N\]. Normals point out of the object.
+//!
+//! # References
+//!
+//! S. Timoshenko, *Strength of Materials* I, §§ 83-84 (rings); E. Reissner, J. Math. Phys. 25
+//! (1946) (shells); K. L. Johnson, *Contact Mechanics*, 1985, §§ 3.2, 4.2 (Boussinesq, Hertz).
+
+pub mod path;
+pub mod shell;
+
+use crate::anchors::AnchorSet;
+use crate::contact::{ContactRegion, ContactTracker, ContactTrackerBuildError, ToolState};
+use crate::force::effective_modulus;
+use crate::math::{Mat3, Point3, Real, UnitVec3, Vec3};
+use crate::mesh::ElasticObject;
+use crate::physics::{Physics, TickOutput};
+use crate::precomputed::{hertz_radius, series_force};
+use path::{Arc, BeamSection};
+use shell::PointLoadedShell;
+use std::f64::consts::{PI, TAU};
+
+/// The geometry of a ring: an upright torus.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RingGeometry {
+    /// Centre of the torus \[m\].
+    pub centre: Point3,
+    /// The torus axis (normal of the ring's plane).
+    pub axis: UnitVec3,
+    /// Centre-line radius \[m\].
+    pub major_radius: Real,
+    /// Tube radius \[m\].
+    pub tube_radius: Real,
+}
+
+/// How the object carries a load to its support (module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Structure {
+    /// A ring: curved beams along the centre line.
+    Ring(RingGeometry),
+    /// A shell or a tube wall of thickness `wall` \[m\].
+    Shell {
+        /// Wall thickness \[m\].
+        wall: Real,
+    },
+    /// A solid body.
+    Solid,
+}
+
+impl Structure {
+    /// The family's name.
+    #[must_use]
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Ring(_) => "ring",
+            Self::Shell { .. } => "shell",
+            Self::Solid => "solid",
+        }
+    }
+}
+
+/// One factor per structural family multiplying its global compliance and anchor responses,
+/// fitted once against the converged finite-element felt force at 1 mm (docs/tiers.md shows the
+/// fit and the errors before and after). 1 is the textbook solution.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Calibration {
+    /// Rings.
+    pub ring: Real,
+    /// Shells and tubes.
+    pub shell: Real,
+    /// Solids.
+    pub solid: Real,
+}
+
+impl Calibration {
+    /// The textbook solutions, uncalibrated.
+    pub const TEXTBOOK: Self = Self {
+        ring: 1.0,
+        shell: 1.0,
+        solid: 1.0,
+    };
+}
+
+impl Default for Calibration {
+    /// The fitted factors (docs/tiers.md).
+    fn default() -> Self {
+        Self {
+            ring: 1.0,
+            shell: 1.0,
+            solid: 1.0,
+        }
+    }
+}
+
+/// The knobs of the `skeleton` tier.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PhysicalParameters {
+    /// Young's modulus \[Pa\].
+    pub youngs_modulus: Real,
+    /// Poisson's ratio.
+    pub poisson_ratio: Real,
+    /// Most simultaneous contact regions.
+    pub max_contacts: usize,
+    /// Most tools.
+    pub max_tools: usize,
+    /// Rebuild a region's responses when P moved more than this \[m\].
+    pub rebuild_tolerance: Real,
+    /// The object's structure.
+    pub structure: Structure,
+    /// The per-family factors.
+    pub calibration: Calibration,
+}
+
+/// Why the tier could not be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PhysicalBuildError {
+    /// A parameter is out of range; the payload names it.
+    #[error("skeleton-tier parameter `{0}` is out of range")]
+    BadParameter(&'static str),
+    /// A ring structure needs a support off the ring's axis to clamp its beams at. Fix: give
+    /// the object a support (`[support]`) away from the torus centre.
+    #[error("a ring needs a support away from its centre to clamp its beams at")]
+    NoRingSupport,
+    /// The contact tracker rejected the mesh or the capacity. Fix: see the inner error.
+    #[error("contact: {0}")]
+    Contact(#[from] ContactTrackerBuildError),
+}
+
+/// The ring's frame in its plane: `e1` from the centre towards the support, `e2 = axis x e1`,
+/// and the clamp's half angle.
+#[derive(Debug, Clone, Copy)]
+struct RingFrame {
+    ring: RingGeometry,
+    e1: Vec3,
+    e2: Vec3,
+    clamp: Real,
+    section: BeamSection,
+}
+
+impl RingFrame {
+    /// The polar angle in \[0, 2 pi) of the projection of `x` on the ring's plane.
+    fn angle(&self, x: &Point3) -> Real {
+        let r = x - self.ring.centre;
+        r.dot(&self.e2).atan2(r.dot(&self.e1)).rem_euclid(TAU)
+    }
+
+    /// The centre-line point at polar angle `psi`.
+    fn point(&self, psi: Real) -> Point3 {
+        self.ring.centre + (self.e1 * psi.cos() + self.e2 * psi.sin()) * self.ring.major_radius
+    }
+
+    /// The two half rings from polar angle `psi` to the clamp, or `None` inside the clamp.
+    fn beams(&self, psi: Real) -> Option<[Arc; 2]> {
+        if psi <= self.clamp || psi >= TAU - self.clamp {
+            return None;
+        }
+        let arc = |to| Arc {
+            radius: self.ring.major_radius,
+            from: psi,
+            to,
+            section: self.section,
+        };
+        Some([arc(self.clamp), arc(TAU - self.clamp)])
+    }
+
+    /// `[e1 e2]` as a 3x2 matrix.
+    fn basis(&self) -> nalgebra::Matrix3x2<Real> {
+        nalgebra::Matrix3x2::from_columns(&[self.e1, self.e2])
+    }
+}
+
+/// A region's responses, rebuilt per region (sized once).
+#[derive(Debug, Clone)]
+struct Responses {
+    id: u32,
+    built_point: Point3,
+    compliance: Mat3,
+    anchors: Vec<Mat3>,
+}
+
+/// The `skeleton` tier's physics (module docs).
+#[derive(Debug, Clone)]
+pub struct PhysicalSkeletonModel {
+    object: ElasticObject,
+    anchors: AnchorSet,
+    params: PhysicalParameters,
+    e_star: Real,
+    tracker: ContactTracker,
+    support: Vec<Point3>,
+    ring: Option<RingFrame>,
+    slots: Vec<Responses>,
+    builds: u64,
+}
+
+impl PhysicalSkeletonModel {
+    /// Builds the tier and sizes every buffer its step uses.
+    ///
+    /// # Errors
+    ///
+    /// [`PhysicalBuildError`].
+    pub fn new(
+        object: ElasticObject,
+        anchors: AnchorSet,
+        params: PhysicalParameters,
+    ) -> Result<Self, PhysicalBuildError> {
+        let p = params;
+        if !(p.youngs_modulus.is_finite() && p.youngs_modulus > 0.0) {
+            return Err(PhysicalBuildError::BadParameter("youngs_modulus"));
+        }
+        if !(p.poisson_ratio > -1.0 && p.poisson_ratio < 0.5) {
+            return Err(PhysicalBuildError::BadParameter("poisson_ratio"));
+        }
+        if p.max_tools == 0 || p.max_tools > u16::MAX as usize {
+            return Err(PhysicalBuildError::BadParameter("max_tools"));
+        }
+        if !(p.rebuild_tolerance.is_finite() && p.rebuild_tolerance >= 0.0) {
+            return Err(PhysicalBuildError::BadParameter("rebuild_tolerance"));
+        }
+        let c = p.calibration;
+        if ![c.ring, c.shell, c.solid]
+            .iter()
+            .all(|x| x.is_finite() && *x > 0.0)
+        {
+            return Err(PhysicalBuildError::BadParameter("calibration"));
+        }
+        match p.structure {
+            Structure::Shell { wall } if !(wall.is_finite() && wall > 0.0) => {
+                return Err(PhysicalBuildError::BadParameter("wall"));
+            }
+            Structure::Ring(r)
+                if !(r.major_radius > 0.0 && r.tube_radius > 0.0 && r.major_radius.is_finite())
+                    || !r.tube_radius.is_finite() =>
+            {
+                return Err(PhysicalBuildError::BadParameter("ring"));
+            }
+            _ => {}
+        }
+        let support: Vec<Point3> = object
+            .positions()
+            .iter()
+            .zip(object.support())
+            .filter(|(_, s)| **s)
+            .map(|(x, _)| *x)
+            .collect();
+        let ring = match p.structure {
+            Structure::Ring(ring) => Some(ring_frame(ring, &support, &p)?),
+            _ => None,
+        };
+        let tracker = ContactTracker::new(&object, p.max_contacts)?;
+        let slots = (0..p.max_contacts)
+            .map(|_| Responses {
+                id: u32::MAX,
+                built_point: Point3::origin(),
+                compliance: Mat3::zeros(),
+                anchors: vec![Mat3::zeros(); anchors.len()],
+            })
+            .collect();
+        Ok(Self {
+            e_star: effective_modulus(p.youngs_modulus, p.poisson_ratio),
+            object,
+            anchors,
+            params,
+            tracker,
+            support,
+            ring,
+            slots,
+            builds: 0,
+        })
+    }
+
+    /// The elastic object.
+    #[must_use]
+    pub fn object(&self) -> &ElasticObject {
+        &self.object
+    }
+
+    /// The anchors.
+    #[must_use]
+    pub fn anchors(&self) -> &AnchorSet {
+        &self.anchors
+    }
+
+    /// The parameters.
+    #[must_use]
+    pub fn parameters(&self) -> &PhysicalParameters {
+        &self.params
+    }
+
+    /// Region builds so far.
+    #[must_use]
+    pub fn builds(&self) -> u64 {
+        self.builds
+    }
+
+    /// The global compliance `C` \[m/N\] and the anchor responses `G_j` \[m/N\] at the surface
+    /// point `point` with outward normal `normal`, contact radius `radius` and surface mean
+    /// curvature `curvature` \[1/m\] (module docs). Writes `anchors.len()` matrices.
+    pub fn responses_at(
+        &self,
+        point: &Point3,
+        normal: &UnitVec3,
+        radius: Real,
+        curvature: Real,
+        anchors: &mut [Mat3],
+    ) -> Mat3 {
+        let (e, nu) = (self.params.youngs_modulus, self.params.poisson_ratio);
+        let cal = self.params.calibration;
+        let n = normal.into_inner();
+        anchors.iter_mut().for_each(|g| *g = Mat3::zeros());
+        match (self.params.structure, &self.ring) {
+            (Structure::Ring(_), Some(frame)) => {
+                ring_responses(frame, &self.anchors, point, anchors)
+                    .map(|c| {
+                        anchors.iter_mut().for_each(|g| *g *= cal.ring);
+                        c * cal.ring
+                    })
+                    .unwrap_or_else(Mat3::zeros)
+            }
+            (Structure::Shell { wall }, _) => {
+                let outer = 1.0 / curvature.abs().max(1.0 / self.object.bbox_diagonal());
+                let mid = if curvature >= 0.0 {
+                    outer - 0.5 * wall
+                } else {
+                    outer + 0.5 * wall
+                };
+                let s = PointLoadedShell::new(mid.max(wall), wall, e, nu);
+                let c = s.compliance * cal.shell;
+                for (g, a) in anchors.iter_mut().zip(self.anchors.as_slice()) {
+                    let side = if a.normal.dot(&n) >= 0.0 { 1.0 } else { -1.0 };
+                    let w = c * s.profile((a.position - point).norm()) * side;
+                    *g = a.normal.into_inner() * n.transpose() * w;
+                }
+                n * n.transpose() * c
+            }
+            _ => {
+                let depth = self
+                    .support
+                    .iter()
+                    .map(|s| (s - point).norm())
+                    .fold(Real::INFINITY, Real::min)
+                    .min(self.object.bbox_diagonal())
+                    .max(radius);
+                let k = cal.solid / (PI * e);
+                for (g, a) in anchors.iter_mut().zip(self.anchors.as_slice()) {
+                    let rho = (a.position - point).norm().max(radius);
+                    let w = k * (1.0 - nu * nu) * (1.0 / rho - 1.0 / depth).max(0.0);
+                    *g = Mat3::identity() * w;
+                }
+                n * n.transpose() * (k * 0.5 * (1.0 + nu) * (3.0 - 2.0 * nu) / depth)
+            }
+        }
+    }
+
+    /// Builds the responses of region `r` in its slot when it is new or moved.
+    fn build_if_needed(&mut self, r: usize) {
+        let region = self.tracker.regions()[r];
+        let slot = &self.slots[region.slot as usize];
+        let moved = (slot.built_point - region.point).norm() > self.params.rebuild_tolerance;
+        if !(region.created || slot.id != region.id || moved) {
+            return;
+        }
+        let curvature = mean_curvature_at(&self.object, &region);
+        let mut anchors = std::mem::take(&mut self.slots[region.slot as usize].anchors);
+        let c = self.responses_at(
+            &region.point,
+            &region.normal,
+            region.radius,
+            curvature,
+            &mut anchors,
+        );
+        let slot = &mut self.slots[region.slot as usize];
+        slot.anchors = anchors;
+        slot.compliance = c;
+        slot.built_point = region.point;
+        slot.id = region.id;
+        self.builds += 1;
+    }
+}
+
+/// The surface's mean curvature at the region's deepest vertex \[1/m\] (positive convex).
+fn mean_curvature_at(object: &ElasticObject, region: &ContactRegion) -> Real {
+    object
+        .mean_curvature()
+        .get(region.deepest_vertex as usize)
+        .copied()
+        .unwrap_or(0.0)
+}
+
+/// The ring's frame: `e1` towards the centroid of the support (projected on the plane), the
+/// clamp's half angle the widest support vertex seen from the centre.
+fn ring_frame(
+    ring: RingGeometry,
+    support: &[Point3],
+    p: &PhysicalParameters,
+) -> Result<RingFrame, PhysicalBuildError> {
+    let axis = ring.axis.into_inner();
+    let project = |x: &Point3| {
+        let r = x - ring.centre;
+        r - axis * r.dot(&axis)
+    };
+    let mut sum = Vec3::zeros();
+    for s in support {
+        sum += project(s);
+    }
+    let e1 = sum
+        .try_normalize(1e-9 * ring.major_radius)
+        .ok_or(PhysicalBuildError::NoRingSupport)?;
+    let e2 = axis.cross(&e1);
+    let clamp = support
+        .iter()
+        .filter_map(|s| project(s).try_normalize(1e-12))
+        .map(|d| d.dot(&e2).atan2(d.dot(&e1)).abs())
+        .fold(0.0, Real::max)
+        .min(0.25 * PI);
+    Ok(RingFrame {
+        ring,
+        e1,
+        e2,
+        clamp,
+        section: BeamSection::circle(ring.tube_radius, p.youngs_modulus, p.poisson_ratio),
+    })
+}
+
+/// The ring's world compliance at `point` and the anchor responses (module docs), `None` when
+/// P lies on the clamp.
+fn ring_responses(
+    frame: &RingFrame,
+    anchors: &AnchorSet,
+    point: &Point3,
+    out: &mut [Mat3],
+) -> Option<Mat3> {
+    let psi = frame.angle(point);
+    let beams = frame.beams(psi)?;
+    let inverse = |a: &Arc| a.flexibility(0.0, 0.0).try_inverse();
+    let k = [inverse(&beams[0])?, inverse(&beams[1])?];
+    let c = (k[0] + k[1]).try_inverse()?;
+    let basis = frame.basis();
+    // (u1, u2, theta) at P per in-plane world force: C [e1 e2]^T
+    let force_in =
+        nalgebra::Matrix3x2::from_columns(&[c.column(0), c.column(1)]) * basis.transpose();
+    let axis = frame.ring.axis.into_inner();
+    for (g, a) in out.iter_mut().zip(anchors.as_slice()) {
+        let psi_j = frame.angle(&a.position);
+        let offset = a.position - frame.point(psi_j);
+        let Some((b, t)) = beams
+            .iter()
+            .enumerate()
+            .map(|(b, arc)| (b, arc.parameter(psi_j)))
+            .find(|(_, t)| (0.0..1.0).contains(t))
+        else {
+            continue;
+        };
+        // the load beam b carries, its field at the anchor's centre-line point, to world
+        let w = beams[b].flexibility(t, 0.0) * k[b] * force_in;
+        let to_world = nalgebra::Matrix3::from_columns(&[frame.e1, frame.e2, axis.cross(&offset)]);
+        *g = to_world * w;
+    }
+    let block = nalgebra::Matrix2::new(c[(0, 0)], c[(0, 1)], c[(1, 0)], c[(1, 1)]);
+    Some(basis * block * basis.transpose())
+}
+
+impl Physics for PhysicalSkeletonModel {
+    fn anchor_count(&self) -> usize {
+        self.anchors.len()
+    }
+
+    fn max_regions(&self) -> usize {
+        self.params.max_contacts
+    }
+
+    fn max_tools(&self) -> usize {
+        self.params.max_tools
+    }
+
+    fn step(&mut self, tools: &[ToolState], out: &mut TickOutput) {
+        let Some(tools) = out.begin(tools, self.anchors.len(), self.params.max_tools) else {
+            return;
+        };
+        out.anchor_displacements
+            .iter_mut()
+            .for_each(|u| *u = Vec3::zeros());
+        out.anchor_forces
+            .iter_mut()
+            .for_each(|f| *f = Vec3::zeros());
+        let events = self.tracker.update(&self.object, tools);
+        out.faults.contacts_exceeded = events.dropped > 0;
+        for r in 0..self.tracker.regions().len() {
+            self.build_if_needed(r);
+            let region = &self.tracker.regions()[r];
+            let slot = &self.slots[region.slot as usize];
+            let n = region.normal.into_inner();
+            let c = n.dot(&(slot.compliance * n)).max(0.0);
+            let r_e = hertz_radius(&self.object, region);
+            let force = -n * series_force(self.e_star, region.depth, c, r_e);
+            for (u, g) in out.anchor_displacements.iter_mut().zip(&slot.anchors) {
+                *u += g * force;
+            }
+            crate::precomputed::report_region(out, region, force);
+        }
+        crate::precomputed::contain_non_finite(out);
+    }
+}

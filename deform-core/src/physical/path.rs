@@ -1,0 +1,226 @@
+//! Planar curved and straight beams by Castigliano's theorem: the compliance of a cantilever
+//! along an arbitrary plane curve, clamped at one end, and the displacement field along it, by
+//! the unit-load method (bending, axial and shear energy).
+//!
+//! # Model
+//!
+//! A beam runs along the plane curve `x(t)`, `t` in \[0, 1\], from its loaded end `x(0)` to its
+//! clamp `x(1)`. A load `L = (F_1, F_2, M)` (force in the plane \[N\], couple about the plane's
+//! normal \[N m\], counter-clockwise positive) applied at `x(t_b)` loads every section between
+//! `t_b` and the clamp with
+//!
+//! ```text
+//! m(s) = M + (x_b - x_s) x F        bending moment        (2-D cross product a x b = a1 b2 - a2 b1)
+//! n(s) = F . tau_s                   axial force            (tau_s the unit tangent towards the clamp)
+//! v(s) = F . nu_s                    shear force            (nu_s = tau_s rotated by +90 degrees)
+//! ```
+//!
+//! i.e. `(m, n, v) = B_s(x_b) L` with `B_s(a)` the 3x3 matrix of rows `(-(a - x_s)_2, (a - x_s)_1, 1)`,
+//! `(tau_1, tau_2, 0)`, `(nu_1, nu_2, 0)`. The complementary energy `1/2 sum ds (m^2/EI + n^2/EA +
+//! k v^2/GA)` gives, by Castigliano / the unit-load method, the displacement and rotation
+//! `(u_1, u_2, theta)` at `x(t_a)` per load at `x(t_b)`:
+//!
+//! ```text
+//! W(t_a, t_b) = int_{max(t_a, t_b)}^{1} B_s(x_a)^T D B_s(x_b) ds,     D = diag(1/EI, 1/EA, k/GA)
+//! ```
+//!
+//! (symmetric in a and b: Maxwell-Betti reciprocity). `W(0, 0)` is the 3x3 compliance of the
+//! loaded end. The integral is the midpoint rule over [`SEGMENTS`] pieces of the loaded span, so
+//! nothing is stored: a beam is a closed-form curve ([`Arc`]) evaluated on the fly.
+//!
+//! For a circular arc of radius `R` with bending only this is the classical thin-ring theory
+//! (Timoshenko, *Strength of Materials* I §83-84; Roark, *Formulas for Stress and Strain*,
+//! table 9), which the tests check.
+//!
+//! # Units
+//!
+//! \[m\], \[N\], \[N m\], \[rad\]; compliances in \[m/N\], \[1/N\] and \[1/(N m)\].
+use crate::math::{Mat3, Real, Vec2};
+
+/// Midpoint-rule pieces of every span integral (the relative error of a smooth arc is about
+/// `(span / SEGMENTS)^2 / 24`: 1e-4 for a half ring).
+pub const SEGMENTS: usize = 96;
+
+/// The flexibilities of a uniform cross-section.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BeamSection {
+    /// `1 / (E I)` \[1/(N m^2)\].
+    pub bending: Real,
+    /// `1 / (E A)` \[1/N\].
+    pub axial: Real,
+    /// `k / (G A)` \[1/N\] (`k` the shear coefficient: 10/9 for a solid circle, 6/5 for a
+    /// rectangle).
+    pub shear: Real,
+}
+
+impl BeamSection {
+    /// A solid circular section of radius `r` of a material with Young's modulus `e` \[Pa\]
+    /// and Poisson's ratio `nu`.
+    #[must_use]
+    pub fn circle(r: Real, e: Real, nu: Real) -> Self {
+        let area = std::f64::consts::PI * r * r;
+        let inertia = 0.25 * area * r * r;
+        let g = e / (2.0 * (1.0 + nu));
+        Self {
+            bending: 1.0 / (e * inertia),
+            axial: 1.0 / (e * area),
+            shear: 10.0 / 9.0 / (g * area),
+        }
+    }
+
+    /// Bending only (the thin-beam limit): axial and shear flexibility zero.
+    #[must_use]
+    pub fn bending_only(ei: Real) -> Self {
+        Self {
+            bending: 1.0 / ei,
+            axial: 0.0,
+            shear: 0.0,
+        }
+    }
+}
+
+/// A circular arc of radius `radius` about the plane's origin, from the loaded end at polar
+/// angle `from` to the clamp at `to` \[rad\] (either direction); points are
+/// `radius (cos psi, sin psi)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Arc {
+    /// Radius \[m\].
+    pub radius: Real,
+    /// Polar angle of the loaded end \[rad\].
+    pub from: Real,
+    /// Polar angle of the clamp \[rad\].
+    pub to: Real,
+    /// The cross-section.
+    pub section: BeamSection,
+}
+
+impl Arc {
+    /// The polar angle at parameter `t` in \[0, 1\].
+    #[must_use]
+    pub fn angle(&self, t: Real) -> Real {
+        self.from + t * (self.to - self.from)
+    }
+
+    /// The point at parameter `t` \[m\].
+    #[must_use]
+    pub fn point(&self, t: Real) -> Vec2 {
+        let psi = self.angle(t);
+        Vec2::new(psi.cos(), psi.sin()) * self.radius
+    }
+
+    /// The parameter of polar angle `psi` (not clamped to \[0, 1\]).
+    #[must_use]
+    pub fn parameter(&self, psi: Real) -> Real {
+        (psi - self.from) / (self.to - self.from)
+    }
+
+    /// `W(t_a, t_b)` (module docs): the displacement and rotation `(u_1, u_2, theta)` at
+    /// `x(t_a)` per unit load `(F_1, F_2, M)` at `x(t_b)`. Zero when either point lies at or
+    /// beyond the clamp.
+    #[must_use]
+    pub fn flexibility(&self, t_a: Real, t_b: Real) -> Mat3 {
+        let start = t_a.max(t_b).max(0.0);
+        if start >= 1.0 {
+            return Mat3::zeros();
+        }
+        let (a, b) = (self.point(t_a), self.point(t_b));
+        let sweep = self.to - self.from;
+        let dt = (1.0 - start) / SEGMENTS as Real;
+        let ds = self.radius * sweep.abs() * dt;
+        let s = &self.section;
+        let d = Mat3::from_diagonal(&nalgebra::Vector3::new(s.bending, s.axial, s.shear)) * ds;
+        let mut w = Mat3::zeros();
+        for i in 0..SEGMENTS {
+            let t = start + (i as Real + 0.5) * dt;
+            let psi = self.angle(t);
+            let (sin, cos) = psi.sin_cos();
+            let x = Vec2::new(cos, sin) * self.radius;
+            // unit tangent towards the clamp
+            let tau = Vec2::new(-sin, cos) * sweep.signum();
+            let nu = Vec2::new(-tau.y, tau.x);
+            let ba = influence(&a, &x, &tau, &nu);
+            let bb = influence(&b, &x, &tau, &nu);
+            w += ba.transpose() * d * bb;
+        }
+        w
+    }
+}
+
+/// `B_s(a)` of the module docs: section forces `(m, n, v)` at `x` per unit load at `a`.
+fn influence(a: &Vec2, x: &Vec2, tau: &Vec2, nu: &Vec2) -> Mat3 {
+    let r = a - x;
+    Mat3::new(-r.y, r.x, 1.0, tau.x, tau.y, 0.0, nu.x, nu.y, 0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    /// Roark table 9 / Timoshenko: a quarter ring clamped at one end, loaded at the other
+    /// (thin, bending only): radial load: u_r = F R^3 pi/(4 EI); rotation per couple:
+    /// theta = M R (pi/2) / EI.
+    #[test]
+    fn a_quarter_ring_matches_thin_ring_theory() {
+        let (r, ei) = (0.06, 0.02);
+        let arc = Arc {
+            radius: r,
+            from: 0.0,
+            to: PI / 2.0,
+            section: BeamSection::bending_only(ei),
+        };
+        let w = arc.flexibility(0.0, 0.0);
+        // the tip at (R, 0), clamp at (0, R): a force along e_1 (radial)
+        let radial = w[(0, 0)];
+        let exact = PI / 4.0 * r * r * r / ei;
+        assert!((radial / exact - 1.0).abs() < 1e-4, "{radial} vs {exact}");
+        let rot = w[(2, 2)];
+        assert!((rot / (r * PI / 2.0 / ei) - 1.0).abs() < 1e-12);
+        // tangential: (3 pi / 4 - 2) R^3 / EI
+        let tang = w[(1, 1)];
+        let exact_t = (3.0 * PI / 4.0 - 2.0) * r * r * r / ei;
+        assert!((tang / exact_t - 1.0).abs() < 1e-4, "{tang} vs {exact_t}");
+        // reciprocity and positive definiteness
+        assert!((w - w.transpose()).norm() < 1e-12 * w.norm());
+        assert!(w.symmetric_eigen().eigenvalues.iter().all(|l| *l > 0.0));
+    }
+
+    /// A ring pinched by two opposite forces (Timoshenko §84): held at the bottom, the two
+    /// half rings join at the top without rotation; the top moves by (pi/4 - 2/pi) F R^3/EI
+    /// and the ends of the horizontal diameter move apart by (2/pi - 1/2) F R^3 / EI.
+    #[test]
+    fn two_half_rings_give_the_pinched_ring() {
+        let (r, ei) = (0.06, 0.02);
+        let s = BeamSection::bending_only(ei);
+        // clamp at psi = -pi/2 (bottom), load at +pi/2 (top), both ways round
+        let a = Arc {
+            radius: r,
+            from: PI / 2.0,
+            to: -PI / 2.0,
+            section: s,
+        };
+        let b = Arc {
+            radius: r,
+            from: PI / 2.0,
+            to: 1.5 * PI,
+            section: s,
+        };
+        let ka = a.flexibility(0.0, 0.0).try_inverse().unwrap();
+        let kb = b.flexibility(0.0, 0.0).try_inverse().unwrap();
+        let c = (ka + kb).try_inverse().unwrap();
+        let top = c[(1, 1)];
+        let k = r * r * r / ei;
+        assert!(
+            (top / ((PI / 4.0 - 2.0 / PI) * k) - 1.0).abs() < 1e-3,
+            "{top}"
+        );
+        // the side point of beam a, at psi = 0 (t = 1/2), under a unit downward force
+        let load = ka * c * nalgebra::Vector3::new(0.0, -1.0, 0.0);
+        let side = a.flexibility(0.5, 0.0) * load;
+        assert!(side.x > 0.0, "the side bulges outward: {side}");
+        assert!(
+            (side.x / (0.5 * (2.0 / PI - 0.5) * k) - 1.0).abs() < 2e-3,
+            "{side}"
+        );
+    }
+}

@@ -1,0 +1,191 @@
+//! The `skeleton` tier (`deform_core::physical`) against the converged finite-element reference
+//! of the project (committed values, not a FEM run) and against the physics it rests on: the felt
+//! force at 0.2-2 mm on the four shipped objects and the unshipped thick ring, the ring's sides
+//! bulging outward under a top press, linearity and superposition of the anchor motion, zero
+//! force without contact and a contained non-finite input.
+use deform_core::contact::{Probe, ToolState};
+use deform_core::math::{Iso3, Point3, Real, Vec3};
+use deform_core::physics::{Physics, TickOutput};
+use deform_core::scene::{ModelKind, Scene};
+use deform_core::tiers::SceneModel;
+use std::path::{Path, PathBuf};
+
+/// Converged FEM felt force [N] of a rigid sphere pressed 0.2, 0.5, 1 and 2 mm along the inward
+/// normal (docs/accuracy/tables.md, "FEM estimate, normal case": four quadratic-tetrahedron
+/// levels, the finest or the Richardson estimate; commit a7e6f04), with the press point, its
+/// outward normal and the sphere's radius.
+const REFERENCE: [(&str, [Real; 3], [Real; 3], Real, [Real; 4]); 5] = [
+    (
+        "ring.toml",
+        [0.0, 0.0, 0.140],
+        [0.0, 0.0, 1.0],
+        0.010,
+        [0.13, 0.34, 0.70, 1.44],
+    ),
+    (
+        "half-ellipse-shell.toml",
+        [0.0, 0.0, 0.100],
+        [0.0, 0.0, 1.0],
+        0.010,
+        [0.44, 1.53, 3.23, 6.98],
+    ),
+    (
+        "holed-cylinder-grasp.toml",
+        [0.040, 0.0, 0.050],
+        [1.0, 0.0, 0.0],
+        0.008,
+        [0.63, 2.00, 4.52, 10.4],
+    ),
+    (
+        "ellipsoid.toml",
+        [0.0, 0.0, 0.080],
+        [0.0, 0.0, 1.0],
+        0.010,
+        [1.44, 5.23, 14.2, 38.1],
+    ),
+    (
+        "study/thick-ring.toml",
+        [0.0, 0.0, 0.130],
+        [0.0, 0.0, 1.0],
+        0.010,
+        [0.54, 1.59, 3.58, 7.85],
+    ),
+];
+const DEPTHS: [Real; 4] = [0.2e-3, 0.5e-3, 1.0e-3, 2.0e-3];
+
+fn scenes() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes")
+}
+
+/// The scene's object in the `skeleton` tier.
+fn skeleton_tier(file: &str) -> SceneModel {
+    let path = scenes().join(file);
+    let mut scene = Scene::load(&path).unwrap();
+    scene.model.kind = ModelKind::Skeleton;
+    let object = scene.build_object(path.parent().unwrap()).unwrap();
+    scene.build_model(object, None).unwrap()
+}
+
+/// A sphere of radius `r` pressed `depth` below `at` along `-normal`.
+fn press(at: [Real; 3], normal: [Real; 3], r: Real, depth: Real) -> ToolState {
+    let c = Vec3::from(at) + Vec3::from(normal) * (r - depth);
+    ToolState {
+        world_t_tool: Iso3::translation(c.x, c.y, c.z),
+        probe: Probe::Sphere { radius: r },
+        velocity: Vec3::zeros(),
+    }
+}
+
+#[test]
+fn the_felt_force_is_within_20_percent_of_the_converged_fem() {
+    let mut worst: (Real, &str, Real) = (0.0, "", 0.0);
+    for (file, at, normal, r, fem) in REFERENCE {
+        let mut model = skeleton_tier(file);
+        let mut out = TickOutput::for_physics(&model, 1);
+        let mut ratios = [0.0; 4];
+        for (i, depth) in DEPTHS.into_iter().enumerate() {
+            model.step(&[press(at, normal, r, depth)], &mut out);
+            let f = out.tool_forces[0];
+            // pushed back out along the normal
+            assert!(f.dot(&Vec3::from(normal)) > 0.99 * f.norm(), "{file}: {f}");
+            ratios[i] = f.norm() / fem[i];
+            let err = (ratios[i] - 1.0).abs();
+            if err > worst.0 {
+                worst = (err, file, depth);
+            }
+        }
+        println!("{file}: tier / FEM at 0.2, 0.5, 1, 2 mm = {ratios:.3?}");
+    }
+    assert!(
+        worst.0 <= 0.20,
+        "worst {:.3} on {} at {} mm",
+        worst.0,
+        worst.1,
+        worst.2 * 1e3
+    );
+}
+
+#[test]
+fn a_ring_pressed_at_the_top_bulges_at_its_sides() {
+    let mut model = skeleton_tier("ring.toml");
+    let mut out = TickOutput::for_physics(&model, 1);
+    model.step(
+        &[press([0.0, 0.0, 0.140], [0.0, 0.0, 1.0], 0.010, 1.0e-3)],
+        &mut out,
+    );
+    let centre = Point3::new(0.0, 0.0, 0.070);
+    let mut sides = 0;
+    for (a, u) in model
+        .anchors()
+        .as_slice()
+        .iter()
+        .zip(&out.anchor_displacements)
+    {
+        let r = a.position - centre;
+        // anchors near the horizontal diameter move away from the centre (thin-ring theory:
+        // by about 0.46 of the top's motion); anchors near the top move down
+        if r.z.abs() < 0.3 * r.norm() {
+            sides += 1;
+            assert!(u.x * r.x > 0.0, "side anchor at {r} moved {u}");
+        }
+        if r.z > 0.8 * r.norm() {
+            assert!(u.z < 0.0, "top anchor at {r} moved {u}");
+        }
+    }
+    assert!(sides >= 2, "the ring's default anchors include its sides");
+}
+
+#[test]
+fn anchor_motion_is_linear_in_the_force_and_regions_superpose() {
+    let mut model = skeleton_tier("ring-two-contacts.toml");
+    let mut out = TickOutput::for_physics(&model, 2);
+    let left = press(
+        [-0.0495, 0.0, 0.1095],
+        [-0.7071, 0.0, 0.7071],
+        0.010,
+        1.0e-3,
+    );
+    let right = press([0.0495, 0.0, 0.1095], [0.7071, 0.0, 0.7071], 0.010, 1.0e-3);
+    let away = ToolState {
+        world_t_tool: Iso3::translation(0.0, 0.0, 1.0),
+        ..left
+    };
+    let run = |model: &mut SceneModel, out: &mut TickOutput, a: ToolState, b: ToolState| {
+        model.step(&[away, away], out); // forget the regions
+        model.step(&[a, b], out);
+        (out.anchor_displacements.clone(), out.tool_forces.clone())
+    };
+    let (ul, fl) = run(&mut model, &mut out, left, away);
+    let (ur, fr) = run(&mut model, &mut out, away, right);
+    let (both, fb) = run(&mut model, &mut out, left, right);
+    assert!(fl[0].norm() > 0.0 && fr[1].norm() > 0.0);
+    assert!((fb[0] - fl[0]).norm() < 1e-12 && (fb[1] - fr[1]).norm() < 1e-12);
+    for j in 0..both.len() {
+        let sum = ul[j] + ur[j];
+        assert!(
+            (both[j] - sum).norm() <= 1e-12 * sum.norm().max(1e-9),
+            "anchor {j}"
+        );
+    }
+    // mirror symmetry of the two presses about x = 0: the anchors' x motions cancel in sum
+    let net: Real = both.iter().map(|u| u.x).sum();
+    let scale: Real = both.iter().map(|u| u.norm()).sum();
+    assert!(net.abs() < 0.05 * scale, "{net} vs {scale}");
+    // no contact: no force, anchors at rest
+    model.step(&[away, away], &mut out);
+    assert!(out.tool_forces.iter().all(|f| *f == Vec3::zeros()));
+    assert!(out.anchor_displacements.iter().all(|u| *u == Vec3::zeros()));
+    // a non-finite pose is ignored, never written
+    let bad = ToolState {
+        world_t_tool: Iso3::translation(Real::NAN, 0.0, 0.0),
+        ..left
+    };
+    model.step(&[bad, right], &mut out);
+    assert!(out.faults.non_finite_input);
+    assert!(
+        out.tool_forces
+            .iter()
+            .chain(&out.anchor_displacements)
+            .all(|v| v.iter().all(|x| x.is_finite()))
+    );
+}
