@@ -236,7 +236,7 @@ pub struct EchoArgs {
     #[arg(long, default_value_t = 10)]
     pub count: u64,
     /// Give up when nothing arrives for this long [s].
-    #[arg(long, default_value_t = 5.0)]
+    #[arg(long, default_value_t = 5.0, value_parser = seconds)]
     pub timeout_s: f64,
     /// One JSON object per line.
     #[arg(long)]
@@ -253,10 +253,10 @@ pub struct StatsArgs {
     #[arg(value_enum)]
     pub topic: TopicArg,
     /// Measure for this long after the first sample [s].
-    #[arg(long, default_value_t = 5.0)]
+    #[arg(long, default_value_t = 5.0, value_parser = positive_seconds)]
     pub seconds: f64,
     /// Give up when no first sample arrives within this long [s].
-    #[arg(long, default_value_t = 5.0)]
+    #[arg(long, default_value_t = 5.0, value_parser = seconds)]
     pub timeout_s: f64,
     /// Poll interval of the subscriber [us].
     #[arg(long, default_value_t = 100)]
@@ -272,9 +272,10 @@ pub struct StatsArgs {
 /// `deform record`.
 #[derive(Debug, clap::Args)]
 pub struct RecordArgs {
-    /// Record for this long [s].
-    #[arg(long)]
-    pub seconds: f64,
+    /// Record for this long [s] (default: until Ctrl-C, SIGINT or SIGTERM; the file is
+    /// complete either way).
+    #[arg(long, value_parser = positive_seconds)]
+    pub seconds: Option<f64>,
     /// Output file.
     #[arg(short = 'o', long = "output", value_name = "FILE")]
     pub output: std::path::PathBuf,
@@ -294,8 +295,9 @@ pub struct RecordArgs {
 pub struct ReplayArgs {
     /// The recording.
     pub file: std::path::PathBuf,
-    /// Time scale: 1 = as recorded, 2 = twice as fast, 0 = as fast as possible.
-    #[arg(long, default_value_t = 1.0)]
+    /// Time scale: 1 = as recorded, 2 = twice as fast, 0 = as fast as possible (otherwise
+    /// within [0.001, 1000000]).
+    #[arg(long, default_value_t = 1.0, value_parser = speed)]
     pub speed: f64,
     /// Replay under this prefix instead of the recorded one.
     #[arg(long)]
@@ -304,17 +306,21 @@ pub struct ReplayArgs {
     #[arg(long)]
     pub scene: Option<String>,
     /// Wait this long after publishing the scene before the first frame [s].
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, default_value_t = 0.5, value_parser = seconds)]
     pub lead_s: f64,
     /// Also wait until the anchors topic has this many subscribers.
     #[arg(long, default_value_t = 0)]
     pub wait_subscribers: usize,
     /// Give up waiting for subscribers after this long [s].
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = 10.0, value_parser = seconds)]
     pub timeout_s: f64,
     /// Keep the topics up this long after the last sample [s].
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, default_value_t = 0.5, value_parser = seconds)]
     pub linger_s: f64,
+    /// Longest pause replayed between two entries [s]; a longer gap in the receive times
+    /// (or a time that goes back) is shortened to this (or to 0), counted and reported once.
+    #[arg(long, default_value_t = 10.0, value_parser = seconds)]
+    pub max_gap_s: f64,
     /// Also republish recorded meshes (off: a running mesh-worker makes its own).
     #[arg(long)]
     pub with_mesh: bool,
@@ -388,11 +394,11 @@ pub enum SceneCommand {
     Run {
         /// The scene file.
         file: std::path::PathBuf,
-        /// Scene time to play [s].
-        #[arg(long, default_value_t = 5.0)]
+        /// Scene time to play [s], at most 10000.
+        #[arg(long, default_value_t = 5.0, value_parser = scene_seconds)]
         seconds: f64,
         /// Rows per second of scene time (the model steps at the scene's servo rate).
-        #[arg(long, default_value_t = 100.0)]
+        #[arg(long, default_value_t = 100.0, value_parser = rate_hz)]
         rows_per_s: f64,
     },
     /// Render the scene headless to PNG pictures: the deformed mesh at chosen moments
@@ -405,7 +411,7 @@ pub enum SceneCommand {
         #[arg(long, default_value = "docs/figures")]
         out_dir: std::path::PathBuf,
         /// Moments to picture [s], comma separated.
-        #[arg(long, value_delimiter = ',', default_values_t = vec![0.0, 1.5, 2.5])]
+        #[arg(long, value_delimiter = ',', default_values_t = vec![0.0, 1.5, 2.5], value_parser = scene_time)]
         times: Vec<f64>,
         /// Displacement magnification of the pictures (the colours show the true magnitude).
         #[arg(long, default_value_t = 40.0)]
@@ -417,7 +423,7 @@ pub enum SceneCommand {
         #[arg(long, default_value_t = 25.0, allow_negative_numbers = true)]
         elevation_deg: f64,
         /// Scene time of the force-against-time plot [s].
-        #[arg(long, default_value_t = 4.0)]
+        #[arg(long, default_value_t = 4.0, value_parser = scene_seconds)]
         forces_seconds: f64,
     },
 }
@@ -530,6 +536,86 @@ pub enum ModelArg {
     Exact,
     /// Thin curved beam (Castigliano, bending energy only).
     Thin,
+}
+
+/// Longest duration any seconds flag takes [s] (11.6 days): more is a typo, and
+/// `Duration::from_secs_f64` / `Instant + Duration` must never see an absurd value.
+pub const MAX_SECONDS: f64 = 1e6;
+/// Longest scene time `deform scene run|figures` plays [s] (10^7 servo ticks at 1 kHz).
+pub const MAX_SCENE_SECONDS: f64 = 1e4;
+
+fn number(s: &str) -> Result<f64, String> {
+    let x: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("{s:?} is not a number"))?;
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(format!("{s} is not a finite number"))
+    }
+}
+
+/// A duration in [0, MAX_SECONDS] s.
+fn seconds(s: &str) -> Result<f64, String> {
+    let x = number(s)?;
+    if (0.0..=MAX_SECONDS).contains(&x) {
+        Ok(x)
+    } else {
+        Err(format!("{x} s is outside [0, {MAX_SECONDS:e}] s"))
+    }
+}
+
+/// A duration in (0, MAX_SECONDS] s.
+fn positive_seconds(s: &str) -> Result<f64, String> {
+    let x = number(s)?;
+    if x > 0.0 && x <= MAX_SECONDS {
+        Ok(x)
+    } else {
+        Err(format!("{x} s is outside (0, {MAX_SECONDS:e}] s"))
+    }
+}
+
+/// A scene time in (0, MAX_SCENE_SECONDS] s.
+fn scene_seconds(s: &str) -> Result<f64, String> {
+    let x = number(s)?;
+    if x > 0.0 && x <= MAX_SCENE_SECONDS {
+        Ok(x)
+    } else {
+        Err(format!("{x} s is outside (0, {MAX_SCENE_SECONDS:e}] s"))
+    }
+}
+
+/// A moment of scene time in [0, MAX_SCENE_SECONDS] s.
+fn scene_time(s: &str) -> Result<f64, String> {
+    let x = number(s)?;
+    if (0.0..=MAX_SCENE_SECONDS).contains(&x) {
+        Ok(x)
+    } else {
+        Err(format!("{x} s is outside [0, {MAX_SCENE_SECONDS:e}] s"))
+    }
+}
+
+/// A rate in (0, 1e6] Hz.
+fn rate_hz(s: &str) -> Result<f64, String> {
+    let x = number(s)?;
+    if x > 0.0 && x <= 1e6 {
+        Ok(x)
+    } else {
+        Err(format!("{x} Hz is outside (0, 1e6] Hz"))
+    }
+}
+
+/// A replay speed: 0 (as fast as possible) or within [1e-3, 1e6].
+fn speed(s: &str) -> Result<f64, String> {
+    let x = number(s)?;
+    if x == 0.0 || (1e-3..=1e6).contains(&x) {
+        Ok(x)
+    } else {
+        Err(format!(
+            "{x} is neither 0 (as fast as possible) nor within [0.001, 1e6]"
+        ))
+    }
 }
 
 /// Parses the command line. `--help` and `--version` print and exit 0; any other parse error

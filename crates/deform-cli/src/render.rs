@@ -125,10 +125,17 @@ pub fn lines_png(
 ) -> Result<()> {
     let root = BitMapBackend::new(path, (1000, 620)).into_drawing_area();
     root.fill(&WHITE)?;
-    let t_max = time.last().copied().unwrap_or(1.0).max(1e-9);
+    // non-finite values never size an axis (plotters would not end laying out its ticks)
+    let t_max = time
+        .iter()
+        .copied()
+        .filter(|t| t.is_finite())
+        .fold(0.0, Real::max)
+        .max(1e-9);
     let y_max = series
         .iter()
         .flat_map(|(_, v)| v.iter().copied())
+        .filter(|v| v.is_finite())
         .fold(0.0, Real::max)
         .max(1e-9)
         * 1.08;

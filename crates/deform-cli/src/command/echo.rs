@@ -13,7 +13,7 @@ pub fn run(args: &EchoArgs) -> Result<()> {
     let names = shm::names(&args.ns)?;
     let topic = Topic::from(args.topic);
     let node = shm::node()?;
-    let reader = TopicReader::open(&node, &names, topic)?;
+    let reader = TopicReader::open(&node, &names, topic, "echo")?;
     let timeout = Duration::from_secs_f64(args.timeout_s.max(0.0));
     let mut last = Instant::now();
     let mut printed = 0u64;
@@ -54,6 +54,13 @@ pub fn run(args: &EchoArgs) -> Result<()> {
                 std::thread::sleep(Duration::from_micros(200));
             }
         }
+    }
+    if reader.rejected() > 0 {
+        eprintln!(
+            "deform echo: skipped {} invalid sample(s) on {}",
+            reader.rejected(),
+            names.name(topic)
+        );
     }
     Ok(())
 }

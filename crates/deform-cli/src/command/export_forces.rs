@@ -8,12 +8,27 @@
 //! aJ_fx,fy,fz     beam force at anchor J, summed over regions [N]
 //! aJ_n            |F_J|                                      [N]
 //! ```
+//!
+//! Limits: the reader skips (and counts) entries beyond the wire's capacities, so a damaged
+//! frame of 200 000 anchors never becomes 800 000 columns; a file cut by a SIGKILL exports
+//! every complete frame and says so once. A frame whose forces are not finite or above
+//! [`PLOT_MAX_FORCE_N`] stays in the CSV (it is the data) but is left out of the plot (an
+//! axis up to 1e200 N or NaN never reaches plotters), counted and reported once.
 use std::fmt::Write as _;
 
 use anyhow::{Context, Result};
-use shm_protocol::record::{RecordReader, RecordedSample};
+use shm_protocol::record::RecordedSample;
 
 use super::InputError;
+use super::recording::Recording;
+
+/// Largest force magnitude plotted [N]; a device exerts at most tens of newtons, so a larger
+/// (or non-finite) value is damage, not data to scale an axis by.
+pub const PLOT_MAX_FORCE_N: f64 = 1e6;
+
+fn plottable(v: f64) -> bool {
+    v.is_finite() && v.abs() <= PLOT_MAX_FORCE_N
+}
 use crate::cli::ExportForcesArgs;
 
 fn norm(v: &[f64; 3]) -> f64 {
@@ -21,11 +36,11 @@ fn norm(v: &[f64; 3]) -> f64 {
 }
 
 pub fn run(args: &ExportForcesArgs) -> Result<()> {
-    let mut r = RecordReader::open(&args.file).map_err(|e| InputError(e.to_string()))?;
+    let mut r = Recording::open(&args.file)?;
     let mut rows: Vec<(f64, u64, f64, Vec<[f64; 3]>)> = Vec::new();
     let mut t0: Option<u64> = None;
     let mut anchors = 0usize;
-    while let Some(e) = r.next_entry().map_err(|e| InputError(e.to_string()))? {
+    while let Some(e) = r.next()? {
         let RecordedSample::Anchors(a) = e.sample else {
             continue;
         };
@@ -46,6 +61,7 @@ pub fn run(args: &ExportForcesArgs) -> Result<()> {
             a.force[..n].to_vec(),
         ));
     }
+    r.report("export-forces");
     if rows.is_empty() {
         return Err(InputError(format!(
             "{} holds no anchor frames; record the anchors topic (`deform record`)",
@@ -75,9 +91,28 @@ pub fn run(args: &ExportForcesArgs) -> Result<()> {
         args.output.display()
     );
     if let Some(png) = &args.plot {
+        // frames with a force (or a time, also at most 1e6 s) that cannot be plotted are left
+        // out (counted, said once)
+        let ok = |r: &&(f64, u64, f64, Vec<[f64; 3]>)| {
+            plottable(r.0) && plottable(r.2) && r.3.iter().all(|f| plottable(norm(f)))
+        };
+        let good: Vec<_> = rows.iter().filter(ok).collect();
+        let left_out = rows.len() - good.len();
+        if left_out > 0 {
+            eprintln!(
+                "deform export-forces: {left_out} frame(s) carry non-finite forces or forces above {PLOT_MAX_FORCE_N:e} N; kept in the CSV, left out of the plot"
+            );
+        }
+        if good.is_empty() {
+            return Err(InputError(format!(
+                "no frame of {} has plottable forces (finite, at most {PLOT_MAX_FORCE_N:e} N); the CSV is written",
+                args.file.display()
+            ))
+            .into());
+        }
         // at most ~4000 points per series
-        let step = rows.len().div_ceil(4000).max(1);
-        let picked: Vec<_> = rows.iter().step_by(step).collect();
+        let step = good.len().div_ceil(4000).max(1);
+        let picked: Vec<_> = good.iter().step_by(step).collect();
         let time: Vec<f64> = picked.iter().map(|r| r.0).collect();
         let mut series: Vec<(String, Vec<f64>)> = (0..anchors)
             .map(|j| {

@@ -7,6 +7,7 @@ mod echo;
 mod export_forces;
 mod fem;
 mod record;
+mod recording;
 mod replay;
 mod scene;
 mod shm;

@@ -1,9 +1,23 @@
 //! `deform record`: every sample of every topic of one namespace, with its receive time, into
 //! a versioned bincode file (format: `shm_protocol::record`).
+//!
+//! ```text
+//! install the SIGINT/SIGTERM latch (iceoryx2-bb-posix's handler), say "recording ..."
+//! until --seconds have passed (or, without --seconds, forever):
+//!   drain every topic (invalid samples are skipped and counted, TopicReader)
+//!   write each sample as one entry; flush at least every 100 ms
+//!   SIGINT/SIGTERM? stop
+//! flush; print the summary
+//! ```
+//!
+//! A signal ends the recording between two entries, so the file is complete. A SIGKILL or a
+//! full disk can cut the last entry; readers then use every complete entry before it
+//! (`RecordReader::truncation`). The flush interval bounds what a SIGKILL loses to 100 ms.
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
+use iceoryx2_bb_posix::signal::SignalHandler;
 use serde_json::json;
 use shm_protocol::Topic;
 use shm_protocol::record::{RecordEntry, RecordHeader, RecordWriter};
@@ -12,10 +26,10 @@ use super::InputError;
 use super::shm::{self, TopicReader};
 use crate::cli::RecordArgs;
 
+/// Buffered entries reach the file at least this often.
+const FLUSH_EVERY: Duration = Duration::from_millis(100);
+
 pub fn run(args: &RecordArgs) -> Result<()> {
-    if !(args.seconds.is_finite() && args.seconds > 0.0) {
-        return Err(InputError(format!("--seconds {} must be > 0", args.seconds)).into());
-    }
     let names = shm::names(&args.ns)?;
     let node = shm::node()?;
     let wanted: Vec<Topic> = if args.topics.is_empty() {
@@ -26,7 +40,7 @@ pub fn run(args: &RecordArgs) -> Result<()> {
     let mut readers = Vec::new();
     let mut absent = Vec::new();
     for t in wanted {
-        match TopicReader::open(&node, &names, t) {
+        match TopicReader::open(&node, &names, t, "record") {
             Ok(r) => readers.push((t, r)),
             Err(e)
                 if e.downcast_ref::<InputError>().is_some()
@@ -57,57 +71,102 @@ pub fn run(args: &RecordArgs) -> Result<()> {
         &RecordHeader::new(names.prefix(), names.scene(), started),
     )
     .with_context(|| format!("creating {}", args.output.display()))?;
-    let end = Instant::now() + Duration::from_secs_f64(args.seconds);
+    // From here on SIGINT and SIGTERM only set a flag that the loop polls.
+    let _ = SignalHandler::termination_requested();
+    let recording: Vec<&str> = readers.iter().map(|(t, _)| t.as_str()).collect();
+    let begin = Instant::now();
+    let end = args.seconds.map(|s| begin + Duration::from_secs_f64(s));
+    eprintln!(
+        "deform record: recording {} to {} {}",
+        recording.join(", "),
+        args.output.display(),
+        match args.seconds {
+            Some(s) => format!("for {s} s (Ctrl-C stops early)"),
+            None => "until Ctrl-C".to_owned(),
+        }
+    );
     let mut counts: BTreeMap<&'static str, u64> = BTreeMap::new();
     let mut progress = shm::Progress::new("record");
     let poll = Duration::from_micros(200);
-    while Instant::now() < end {
+    let mut last_flush = Instant::now();
+    let mut signalled = false;
+    let write_err = |e: shm_protocol::record::RecordWriteError| {
+        anyhow::anyhow!(
+            "{e}; the file holds every entry written before (readers use them and report the cut)"
+        )
+    };
+    while end.is_none_or(|e| Instant::now() < e) {
+        if SignalHandler::termination_requested() {
+            signalled = true;
+            break;
+        }
         let mut any = false;
         for (t, r) in &readers {
             while let Some(s) = r.receive()? {
                 any = true;
-                writer.write(&RecordEntry {
-                    received_ns: shm::now_ns(),
-                    sample: s.to_recorded(),
-                })?;
+                writer
+                    .write(&RecordEntry {
+                        received_ns: shm::now_ns(),
+                        sample: s.to_recorded(),
+                    })
+                    .map_err(write_err)?;
                 *counts.entry(t.as_str()).or_default() += 1;
             }
         }
+        if last_flush.elapsed() >= FLUSH_EVERY {
+            writer.flush().map_err(write_err)?;
+            last_flush = Instant::now();
+        }
         progress.tick(|| {
-            format!(
-                "{} samples, {:.0} s left",
-                counts.values().sum::<u64>(),
-                (end - Instant::now()).as_secs_f64()
-            )
+            let n = counts.values().sum::<u64>();
+            match end {
+                Some(e) => format!(
+                    "{n} samples, {:.0} s left",
+                    e.saturating_duration_since(Instant::now()).as_secs_f64()
+                ),
+                None => format!("{n} samples, Ctrl-C stops"),
+            }
         });
         if !any {
             std::thread::sleep(poll);
         }
     }
-    writer.flush()?;
+    writer.flush().map_err(write_err)?;
+    let seconds = begin.elapsed().as_secs_f64();
     let total: u64 = counts.values().sum();
+    let rejected: u64 = readers.iter().map(|(_, r)| r.rejected()).sum();
     if total == 0 {
         return Err(InputError(format!(
-            "nothing published under {}/{} within {} s; the file {} holds only the header",
+            "nothing published under {}/{} within {seconds:.1} s; the file {} holds only the header",
             names.prefix(),
             names.scene(),
-            args.seconds,
             args.output.display()
         ))
         .into());
     }
+    let stopped = if signalled { "signal" } else { "duration" };
     if args.json {
         println!(
             "{}",
-            json!({ "file": args.output, "seconds": args.seconds, "samples": total, "topics": counts })
+            json!({ "file": args.output, "seconds": seconds, "samples": total, "topics": counts,
+                    "rejected": rejected, "stopped": stopped })
         );
     } else {
         let per: Vec<String> = counts.iter().map(|(k, v)| format!("{k} {v}")).collect();
         println!(
-            "recorded {total} samples in {:.1} s to {} ({})",
-            args.seconds,
+            "recorded {total} samples in {seconds:.1} s to {} ({}){}{}",
             args.output.display(),
-            per.join(", ")
+            per.join(", "),
+            if rejected > 0 {
+                format!(", {rejected} invalid samples skipped")
+            } else {
+                String::new()
+            },
+            if signalled {
+                ", stopped by a signal"
+            } else {
+                ""
+            }
         );
     }
     Ok(())

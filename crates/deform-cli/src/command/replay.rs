@@ -7,8 +7,13 @@
 //! create the services of those topics; publish the scene; wait --lead-s (and, with
 //!   --wait-subscribers N, until the anchors topic has N subscribers) re-offering the scene
 //!   history, so a mesh worker can attach before the first anchor frame
-//! pass 2: publish each entry at t0 + (received_ns - first_received_ns) / speed
+//! pass 2: publish each entry at t0 + offset / speed, offset = the sum of the gaps between
+//!   receive times, a gap that goes back counted as 0 and one over --max-gap-s as --max-gap-s
+//!   (both reported once), so no recording makes it sleep for centuries
 //! ```
+//!
+//! A file cut inside an entry (the recorder was SIGKILLed) replays every complete entry and
+//! says so once; invalid entries are skipped and counted (`recording::Recording`).
 use std::collections::BTreeSet;
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -17,13 +22,14 @@ use anyhow::Result;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::{AllocationStrategy, PortFactory as _};
 use serde_json::json;
-use shm_protocol::record::{RecordReader, RecordedHeader, RecordedSample};
+use shm_protocol::record::{RecordedHeader, RecordedSample};
 use shm_protocol::service::{self as svc, ServiceCreateError};
 use shm_protocol::{
     AnchorFrame, DeviceFrame, Header, MeshHeader, SceneHeader, ServiceNames, TelemetryFrame, Topic,
 };
 
 use super::InputError;
+use super::recording::Recording;
 use super::shm::{self, S};
 use crate::cli::ReplayArgs;
 
@@ -31,28 +37,86 @@ struct Scan {
     topics: BTreeSet<&'static str>,
     scene: Option<(RecordedHeader, Vec<u8>)>,
     entries: u64,
-    first_ns: u64,
-    last_ns: u64,
+    /// Replay time of the last entry [ns] ([`Timeline`]).
+    span_ns: u64,
+    timeline: Timeline,
 }
 
-fn open(path: &Path) -> Result<RecordReader<std::io::BufReader<std::fs::File>>> {
-    RecordReader::open(path).map_err(|e| InputError(e.to_string()).into())
+/// The replay schedule: each entry's offset from the first, from the receive times, with a
+/// time that goes back replayed without a wait and a gap longer than `max_gap_ns` shortened
+/// to it (both counted), so no recording can make the replay sleep for centuries.
+#[derive(Debug, Clone, Copy)]
+struct Timeline {
+    max_gap_ns: u64,
+    prev: Option<u64>,
+    offset_ns: u64,
+    back: u64,
+    long_gaps: u64,
 }
 
-fn scan(path: &Path) -> Result<Scan> {
-    let mut r = open(path)?;
+impl Timeline {
+    fn new(max_gap_s: f64) -> Self {
+        Self {
+            max_gap_ns: (max_gap_s * 1e9) as u64,
+            prev: None,
+            offset_ns: 0,
+            back: 0,
+            long_gaps: 0,
+        }
+    }
+
+    /// The offset of an entry received at `received_ns` [ns].
+    fn at(&mut self, received_ns: u64) -> u64 {
+        if let Some(prev) = self.prev {
+            let dt = match received_ns.checked_sub(prev) {
+                None => {
+                    self.back += 1;
+                    0
+                }
+                Some(dt) if dt > self.max_gap_ns => {
+                    self.long_gaps += 1;
+                    self.max_gap_ns
+                }
+                Some(dt) => dt,
+            };
+            self.offset_ns = self.offset_ns.saturating_add(dt);
+        }
+        self.prev = Some(received_ns);
+        self.offset_ns
+    }
+
+    /// One line on what was adjusted, if anything.
+    fn note(&self, max_gap_s: f64) -> Option<String> {
+        let mut parts = Vec::new();
+        if self.back > 0 {
+            parts.push(format!(
+                "{} entr{} received before the one ahead of it (replayed without a wait)",
+                self.back,
+                if self.back == 1 { "y" } else { "ies" }
+            ));
+        }
+        if self.long_gaps > 0 {
+            parts.push(format!(
+                "{} gap{} longer than --max-gap-s {max_gap_s} s (shortened to it)",
+                self.long_gaps,
+                if self.long_gaps == 1 { "" } else { "s" }
+            ));
+        }
+        (!parts.is_empty()).then(|| parts.join("; "))
+    }
+}
+
+fn scan(path: &Path, max_gap_s: f64) -> Result<Scan> {
+    let mut r = Recording::open(path)?;
     let mut s = Scan {
         topics: BTreeSet::new(),
         scene: None,
         entries: 0,
-        first_ns: 0,
-        last_ns: 0,
+        span_ns: 0,
+        timeline: Timeline::new(max_gap_s),
     };
-    while let Some(e) = r.next_entry().map_err(|e| InputError(e.to_string()))? {
-        if s.entries == 0 {
-            s.first_ns = e.received_ns;
-        }
-        s.last_ns = e.received_ns;
+    while let Some(e) = r.next()? {
+        s.span_ns = s.timeline.at(e.received_ns);
         s.entries += 1;
         let _ = s.topics.insert(e.sample.topic().as_str());
         if let RecordedSample::Scene { header, blob } = e.sample
@@ -60,6 +124,10 @@ fn scan(path: &Path) -> Result<Scan> {
         {
             s.scene = Some((header, blob));
         }
+    }
+    r.report("replay");
+    if let Some(note) = s.timeline.note(max_gap_s) {
+        eprintln!("deform replay: {}: {note}", path.display());
     }
     Ok(s)
 }
@@ -101,11 +169,11 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
         ))
         .into());
     }
-    let scan = scan(&args.file)?;
+    let scan = scan(&args.file, args.max_gap_s)?;
     if scan.entries == 0 {
         return Err(InputError(format!("{} holds no samples", args.file.display())).into());
     }
-    let header = open(&args.file)?.header().clone();
+    let header = Recording::open(&args.file)?.header().clone();
     let names = ServiceNames::new(
         args.prefix.as_deref().unwrap_or(&header.prefix),
         args.scene.as_deref().unwrap_or(&header.scene),
@@ -154,7 +222,7 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
         "deform replay: {} samples ({}) over {:.2} s under {}/{}",
         scan.entries,
         scan.topics.iter().copied().collect::<Vec<_>>().join(", "),
-        (scan.last_ns - scan.first_ns) as f64 * 1e-9,
+        scan.span_ns as f64 * 1e-9,
         names.prefix(),
         names.scene()
     );
@@ -184,21 +252,23 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
         }
         std::thread::sleep(Duration::from_millis(5));
     }
-    let mut r = open(&args.file)?;
+    let mut r = Recording::open(&args.file)?;
+    let mut timeline = Timeline::new(args.max_gap_s);
     let start = Instant::now();
     let mut sent = 0u64;
     let mut progress = shm::Progress::new("replay");
     let mut last_offer = Instant::now();
     let first_scene_hash = scan.scene.as_ref().map(|(h, _)| h.scene_hash);
-    while let Some(e) = r.next_entry().map_err(|e| InputError(e.to_string()))? {
+    while let Some(e) = r.next()? {
+        let offset_ns = timeline.at(e.received_ns);
         if args.speed > 0.0 {
-            let at = start
-                + Duration::from_secs_f64(
-                    (e.received_ns - scan.first_ns) as f64 * 1e-9 / args.speed,
-                );
-            let now = Instant::now();
-            if at > now {
-                std::thread::sleep(at - now);
+            let wait = Duration::try_from_secs_f64(offset_ns as f64 * 1e-9 / args.speed)
+                .unwrap_or(Duration::MAX);
+            if let Some(at) = start.checked_add(wait) {
+                let now = Instant::now();
+                if at > now {
+                    std::thread::sleep(at - now);
+                }
             }
         }
         match &e.sample {

@@ -190,7 +190,7 @@ type Factory<P, H> = iceoryx2::service::port_factory::publish_subscribe::PortFac
 /// A subscriber on any one of our topics (with its service handle, held for the port's
 /// lifetime).
 #[allow(dead_code)] // the service handles are held, not read
-pub enum TopicReader {
+enum Port {
     /// `anchors`.
     Anchors(Factory<AnchorFrame, ()>, Sub<AnchorFrame, ()>),
     /// `device`.
@@ -204,6 +204,18 @@ pub enum TopicReader {
     ),
     /// `mesh`.
     Mesh(Factory<[f32], MeshHeader>, Sub<[f32], MeshHeader>),
+}
+
+/// A subscriber on one topic that validates every sample: one of another protocol or layout,
+/// a scene blob over [`MAX_SCENE_BLOB_BYTES`](shm_protocol::MAX_SCENE_BLOB_BYTES) or
+/// disagreeing with its `blob_len`, a mesh over
+/// [`MAX_MESH_FLOATS`](shm_protocol::MAX_MESH_FLOATS) or disagreeing with its `vertex_count` is
+/// skipped (never copied), counted, and reported once on stderr.
+pub struct TopicReader {
+    port: Port,
+    command: &'static str,
+    service: String,
+    rejected: std::cell::Cell<u64>,
 }
 
 /// An owned copy of one received sample.
@@ -325,95 +337,153 @@ impl AnySample {
 }
 
 impl TopicReader {
-    /// Opens `topic` and subscribes (a late subscriber gets the newest sample as history).
+    /// Opens `topic` and subscribes (a late subscriber gets the newest sample as history);
+    /// `command` names the subcommand in the one-time rejection note.
     ///
     /// # Errors
     ///
     /// No such topic, protocol mismatch (input errors), iceoryx2 failures.
-    pub fn open(node: &Node<S>, names: &ServiceNames, topic: Topic) -> Result<Self> {
+    pub fn open(
+        node: &Node<S>,
+        names: &ServiceNames,
+        topic: Topic,
+        command: &'static str,
+    ) -> Result<Self> {
         use shm_protocol::service as svc;
         let err = |e| open_error(e, names);
         let sub_err = |e: &dyn core::fmt::Debug| {
             anyhow::anyhow!("could not subscribe to {}: {e:?}", names.name(topic))
         };
-        Ok(match topic {
+        let port = match topic {
             Topic::Anchors => {
                 let f = svc::open::<S, AnchorFrame>(node, names).map_err(err)?;
                 let s = f.subscriber_builder().create().map_err(|e| sub_err(&e))?;
-                TopicReader::Anchors(f, s)
+                Port::Anchors(f, s)
             }
             Topic::Device => {
                 let f = svc::open::<S, DeviceFrame>(node, names).map_err(err)?;
                 let s = f.subscriber_builder().create().map_err(|e| sub_err(&e))?;
-                TopicReader::Device(f, s)
+                Port::Device(f, s)
             }
             Topic::Telemetry => {
                 let f = svc::open::<S, TelemetryFrame>(node, names).map_err(err)?;
                 let s = f.subscriber_builder().create().map_err(|e| sub_err(&e))?;
-                TopicReader::Telemetry(f, s)
+                Port::Telemetry(f, s)
             }
             Topic::Scene => {
                 let f = svc::open_scene::<S>(node, names).map_err(err)?;
                 let s = f.subscriber_builder().create().map_err(|e| sub_err(&e))?;
-                TopicReader::Scene(f, s)
+                Port::Scene(f, s)
             }
             Topic::Mesh => {
                 let f = svc::open_mesh::<S>(node, names).map_err(err)?;
                 let s = f.subscriber_builder().create().map_err(|e| sub_err(&e))?;
-                TopicReader::Mesh(f, s)
+                Port::Mesh(f, s)
             }
+        };
+        Ok(Self {
+            port,
+            command,
+            service: names.name(topic),
+            rejected: std::cell::Cell::new(0),
         })
     }
 
-    /// The next sample, if any; a sample of another protocol or layout is an input error.
+    /// Samples skipped so far (wrong protocol or layout, too large, inconsistent lengths).
+    pub fn rejected(&self) -> u64 {
+        self.rejected.get()
+    }
+
+    fn reject(&self, why: &str) {
+        let n = self.rejected.get() + 1;
+        self.rejected.set(n);
+        if n == 1 {
+            eprintln!(
+                "deform {}: skipping a sample on {}: {why} (such samples are counted and skipped; said once)",
+                self.command, self.service
+            );
+        }
+    }
+
+    /// The next valid sample, if any; invalid ones before it are skipped and counted
+    /// ([`TopicReader`]).
     ///
     /// # Errors
     ///
-    /// Header check failures (version or layout mismatch), iceoryx2 receive failures.
+    /// iceoryx2 receive failures.
     pub fn receive(&self) -> Result<Option<AnySample>> {
-        use shm_protocol::SceneHeader;
+        use shm_protocol::{MAX_MESH_FLOATS, MAX_SCENE_BLOB_BYTES, SceneHeader};
         let rx = |e: &dyn core::fmt::Debug| anyhow::anyhow!("receive failed: {e:?}");
-        let check = |r: Result<(), shm_protocol::HeaderCheckError>| {
-            r.map_err(|e| anyhow::Error::from(InputError(e.to_string())))
-        };
-        Ok(match self {
-            TopicReader::Anchors(_, s) => match s.receive().map_err(|e| rx(&e))? {
-                None => None,
-                Some(x) => {
-                    check(x.payload().header.check::<AnchorFrame>(None))?;
-                    Some(AnySample::Anchors(Box::new(*x.payload())))
-                }
-            },
-            TopicReader::Device(_, s) => match s.receive().map_err(|e| rx(&e))? {
-                None => None,
-                Some(x) => {
-                    check(x.payload().header.check::<DeviceFrame>(None))?;
-                    Some(AnySample::Device(Box::new(*x.payload())))
-                }
-            },
-            TopicReader::Telemetry(_, s) => match s.receive().map_err(|e| rx(&e))? {
-                None => None,
-                Some(x) => {
-                    check(x.payload().header.check::<TelemetryFrame>(None))?;
-                    Some(AnySample::Telemetry(Box::new(*x.payload())))
-                }
-            },
-            TopicReader::Scene(_, s) => match s.receive().map_err(|e| rx(&e))? {
-                None => None,
-                Some(x) => {
-                    let h = x.user_header().header;
-                    check(h.check::<SceneHeader>(None))?;
-                    Some(AnySample::Scene(h, x.payload().to_vec()))
-                }
-            },
-            TopicReader::Mesh(_, s) => match s.receive().map_err(|e| rx(&e))? {
-                None => None,
-                Some(x) => {
-                    let h = *x.user_header();
-                    check(h.header.check::<MeshHeader>(None))?;
-                    Some(AnySample::Mesh(h, x.payload().to_vec()))
-                }
-            },
-        })
+        loop {
+            let got = match &self.port {
+                Port::Anchors(_, s) => match s.receive().map_err(|e| rx(&e))? {
+                    None => return Ok(None),
+                    Some(x) => x
+                        .payload()
+                        .header
+                        .check::<AnchorFrame>(None)
+                        .map(|()| AnySample::Anchors(Box::new(*x.payload())))
+                        .map_err(|e| e.to_string()),
+                },
+                Port::Device(_, s) => match s.receive().map_err(|e| rx(&e))? {
+                    None => return Ok(None),
+                    Some(x) => x
+                        .payload()
+                        .header
+                        .check::<DeviceFrame>(None)
+                        .map(|()| AnySample::Device(Box::new(*x.payload())))
+                        .map_err(|e| e.to_string()),
+                },
+                Port::Telemetry(_, s) => match s.receive().map_err(|e| rx(&e))? {
+                    None => return Ok(None),
+                    Some(x) => x
+                        .payload()
+                        .header
+                        .check::<TelemetryFrame>(None)
+                        .map(|()| AnySample::Telemetry(Box::new(*x.payload())))
+                        .map_err(|e| e.to_string()),
+                },
+                Port::Scene(_, s) => match s.receive().map_err(|e| rx(&e))? {
+                    None => return Ok(None),
+                    Some(x) => {
+                        let h = *x.user_header();
+                        let len = x.payload().len();
+                        match h.header.check::<SceneHeader>(None) {
+                            Err(e) => Err(e.to_string()),
+                            Ok(()) if len > MAX_SCENE_BLOB_BYTES => Err(format!(
+                                "a scene blob of {len} bytes (at most {MAX_SCENE_BLOB_BYTES})"
+                            )),
+                            Ok(()) if h.blob_len != len as u64 => Err(format!(
+                                "the header says {} blob bytes, the sample holds {len}",
+                                h.blob_len
+                            )),
+                            Ok(()) => Ok(AnySample::Scene(h.header, x.payload().to_vec())),
+                        }
+                    }
+                },
+                Port::Mesh(_, s) => match s.receive().map_err(|e| rx(&e))? {
+                    None => return Ok(None),
+                    Some(x) => {
+                        let h = *x.user_header();
+                        let len = x.payload().len();
+                        match h.header.check::<MeshHeader>(None) {
+                            Err(e) => Err(e.to_string()),
+                            Ok(()) if len > MAX_MESH_FLOATS => Err(format!(
+                                "a mesh of {len} coordinates (at most {MAX_MESH_FLOATS})"
+                            )),
+                            Ok(()) if h.vertex_count as usize * 3 != len => Err(format!(
+                                "the header says {} vertices, the sample holds {len} coordinates",
+                                h.vertex_count
+                            )),
+                            Ok(()) => Ok(AnySample::Mesh(h, x.payload().to_vec())),
+                        }
+                    }
+                },
+            };
+            match got {
+                Ok(sample) => return Ok(Some(sample)),
+                Err(why) => self.reject(&why),
+            }
+        }
     }
 }

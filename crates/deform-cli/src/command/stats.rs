@@ -58,6 +58,8 @@ struct Report {
     restarts: u64,
     first_sequence: Option<u64>,
     last_sequence: Option<u64>,
+    /// Samples skipped as invalid (wrong protocol or layout, inconsistent lengths).
+    rejected_samples: u64,
 }
 
 fn histogram() -> Result<Histogram<u64>> {
@@ -71,7 +73,7 @@ pub fn run(args: &StatsArgs) -> Result<()> {
     let names = shm::names(&args.ns)?;
     let topic = Topic::from(args.topic);
     let node = shm::node()?;
-    let reader = TopicReader::open(&node, &names, topic)?;
+    let reader = TopicReader::open(&node, &names, topic, "stats")?;
     let poll = Duration::from_micros(args.poll_us);
     let mut inter = histogram()?;
     let mut latency = histogram()?;
@@ -180,6 +182,7 @@ pub fn run(args: &StatsArgs) -> Result<()> {
         restarts,
         first_sequence: first_seq,
         last_sequence: last_seq,
+        rejected_samples: reader.rejected(),
     };
     if args.json {
         println!("{}", serde_json::to_string(&report)?);
@@ -211,5 +214,11 @@ pub fn run(args: &StatsArgs) -> Result<()> {
         "  sequence       gaps {}  missing {}  restarts {}",
         report.sequence_gaps, report.missing, report.restarts
     );
+    if report.rejected_samples > 0 {
+        println!(
+            "  rejected       {} invalid samples skipped",
+            report.rejected_samples
+        );
+    }
     Ok(())
 }
