@@ -109,3 +109,62 @@ fn precomputed_tier_steps_allocate_nothing() {
     assert!(max_force > 0.1, "the probe never pressed: {max_force} N");
     assert_eq!(allocations, 0, "step allocated {allocations} times");
 }
+
+/// The skeleton tier's step allocates nothing either, on each of its structures (ring, shell,
+/// solid), with region creation, response rebuilds while the probe slides, and release.
+#[test]
+fn skeleton_tier_steps_allocate_nothing() {
+    use deform_core::anchors::{AnchorParameters, AnchorSet};
+    use deform_core::math::Point3;
+    use deform_core::physical::{
+        Calibration, PhysicalParameters, PhysicalSkeletonModel, RingGeometry, Structure,
+    };
+    use deform_core::physics::Physics;
+    let ring = generators::ring(&Default::default()).unwrap();
+    let ring_structure = Structure::Ring(RingGeometry {
+        centre: Point3::new(0.0, 0.0, 0.070),
+        axis: Vec3::y_axis(),
+        major_radius: 0.060,
+        tube_radius: 0.010,
+    });
+    for structure in [
+        ring_structure,
+        Structure::Shell { wall: 0.02 },
+        Structure::Solid,
+    ] {
+        let anchors = AnchorSet::select(&ring, &AnchorParameters::default()).unwrap();
+        let params = PhysicalParameters {
+            youngs_modulus: 3.0e6,
+            poisson_ratio: 0.47,
+            max_contacts: 2,
+            max_tools: 2,
+            rebuild_tolerance: 5.0e-4,
+            structure,
+            calibration: Calibration::default(),
+        };
+        let mut model = PhysicalSkeletonModel::new(ring.clone(), anchors, params).unwrap();
+        let mut out = TickOutput::for_physics(&model, 2);
+        let far = ToolState {
+            world_t_tool: Iso3::translation(0.0, 0.0, 1.0),
+            ..tool_at(0)
+        };
+        let mut max_force: f64 = 0.0;
+        counting_alloc::arm();
+        for i in 0..10_000 {
+            model.step(&[tool_at(i), far], &mut out);
+            max_force = max_force.max(out.tool_forces[0].norm());
+        }
+        counting_alloc::disarm();
+        let allocations = counting_alloc::allocations();
+        let name = structure.name();
+        assert!(
+            max_force > 0.1,
+            "{name}: the probe never pressed: {max_force} N"
+        );
+        assert!(
+            model.builds() > 2,
+            "{name}: the slide rebuilds the responses"
+        );
+        assert_eq!(allocations, 0, "{name}: step allocated {allocations} times");
+    }
+}

@@ -1,8 +1,10 @@
-//! The precomputed tier against the FEM it was built from, at one press of each scene given:
-//! the felt force at 0.5/1/2 mm sphere depth (tier vs FEM rigid-sphere contact) and the anchor
-//! displacements per newton (tier vs FEM patch load of the tier's force).
+//! A model tier against the FEM, at one press of the scene given: the felt force at 0.5/1/2 mm
+//! sphere depth (tier vs FEM rigid-sphere contact) and the anchor displacements per newton
+//! (tier vs FEM patch load of the tier's force). The `precomputed` tier's tables are built at
+//! LEVEL, the reference FEM is one level finer.
 //!
-//! `cargo run --release -p fem --example tier_check -- scenes/ring.toml 0.0,0.0,0.14 [LEVEL]`
+//! `cargo run --release -p fem --example tier_check -- scenes/ring.toml 0.0,0.0,0.14 [LEVEL] [TIER]`
+//! (TIER: `precomputed`, the default, `skeleton` or `paper`)
 use deform_core::contact::{Probe, ToolState};
 use deform_core::math::{Iso3, Vec3};
 use deform_core::physics::{Physics, TickOutput};
@@ -16,24 +18,32 @@ fn main() {
     let at: Vec<f64> = args[1].split(',').map(|s| s.parse().unwrap()).collect();
     let level: usize = args.get(2).map_or(1, |s| s.parse().unwrap());
     let mut scene = Scene::load(path).unwrap();
-    scene.model.kind = ModelKind::Precomputed;
+    scene.model.kind = match args.get(3).map_or("precomputed", String::as_str) {
+        "precomputed" => ModelKind::Precomputed,
+        "skeleton" => ModelKind::Skeleton,
+        "paper" => ModelKind::Paper,
+        other => panic!("unknown tier {other}: precomputed, skeleton or paper"),
+    };
     let dir = path.parent().unwrap();
     let object = scene.build_object(dir).unwrap();
     let anchors = scene.anchor_set(&object).unwrap();
-    let t = std::time::Instant::now();
-    let opts = PrecomputeOptions {
-        level,
-        ..PrecomputeOptions::default()
-    };
-    let (tables, report) =
-        response_tables(&scene, &object, &anchors, &opts, &mut |_, _| {}).unwrap();
-    println!(
-        "precompute level {level}: {} dofs, {} solves, {:.1} s",
-        report.dofs,
-        report.solves,
-        t.elapsed().as_secs_f64()
-    );
-    let mut model = scene.build_model(object, Some(tables)).unwrap();
+    let tables = (scene.model.kind == ModelKind::Precomputed).then(|| {
+        let t = std::time::Instant::now();
+        let opts = PrecomputeOptions {
+            level,
+            ..PrecomputeOptions::default()
+        };
+        let (tables, report) =
+            response_tables(&scene, &object, &anchors, &opts, &mut |_, _| {}).unwrap();
+        println!(
+            "precompute level {level}: {} dofs, {} solves, {:.1} s",
+            report.dofs,
+            report.solves,
+            t.elapsed().as_secs_f64()
+        );
+        tables
+    });
+    let mut model = scene.build_model(object, tables).unwrap();
     let reference = Model::graded(&scene, level + 1, Some([at[0], at[1], at[2]])).unwrap();
     let sp = reference.snap([at[0], at[1], at[2]]).unwrap();
     let n = Vec3::from(sp.normal);

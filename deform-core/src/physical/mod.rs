@@ -37,9 +37,11 @@
 //! * **shell** (a dome, a tube: a wall of thickness t): Reissner's shallow shell under a point
 //!   load ([`shell`]) with the local mean radius of curvature of the mid-surface at P; an
 //!   anchor moves along its normal by the shell's dimple profile at its distance from P.
-//! * **solid**: Boussinesq's half-space below P, clamped at the support at distance L:
-//!   `C = (1 + nu)(3 - 2 nu) / (2 pi E L)` (the point load's displacement at depth L), anchors at
-//!   distance rho moving along the force by `(1 - nu^2)/(pi E) (1/rho - 1/L)`.
+//! * **solid**: Boussinesq's half-space below P down to the support at distance L, and the body's
+//!   rigid motion on its support patch (a flat punch of radius a_s, the support's extent):
+//!   `C = (1 + nu)(3 - 2 nu) / (2 pi E L) + (1 - nu^2) / (2 E a_s)` (the point load's
+//!   displacement at depth L; the punch's compliance), anchors at distance rho moving along the
+//!   force by `(1 - nu^2)/(pi E) (1/rho - 1/L) + (1 - nu^2) / (2 E a_s)`.
 //!
 //! Out-of-plane loads on a ring (a press on the side of the tube) see no global compliance: the
 //! ring's out-of-plane bending and torsion are not modelled [our choice; documented in
@@ -58,6 +60,7 @@
 //! (1946) (shells); K. L. Johnson, *Contact Mechanics*, 1985, §§ 3.2, 4.2 (Boussinesq, Hertz).
 
 pub mod path;
+pub mod reference;
 pub mod shell;
 
 use crate::anchors::AnchorSet;
@@ -130,15 +133,36 @@ impl Calibration {
         shell: 1.0,
         solid: 1.0,
     };
+
+    /// The factor of `structure`'s family.
+    #[must_use]
+    pub fn of(&self, structure: &Structure) -> Real {
+        match structure {
+            Structure::Ring(_) => self.ring,
+            Structure::Shell { .. } => self.shell,
+            Structure::Solid => self.solid,
+        }
+    }
+
+    /// The factor of `structure`'s family set to `factor`.
+    pub fn set(&mut self, structure: &Structure, factor: Real) {
+        match structure {
+            Structure::Ring(_) => self.ring = factor,
+            Structure::Shell { .. } => self.shell = factor,
+            Structure::Solid => self.solid = factor,
+        }
+    }
 }
 
 impl Default for Calibration {
-    /// The fitted factors (docs/tiers.md).
+    /// The fitted factors (docs/tiers.md; `cargo run --release -p deform-core --example
+    /// calibrate_skeleton` refits them): the worst felt-force error over 0.2-2 mm on the
+    /// reference objects goes from 14 % (textbook) to 10 % (fitted).
     fn default() -> Self {
         Self {
-            ring: 1.0,
-            shell: 1.0,
-            solid: 1.0,
+            ring: 0.86,
+            shell: 1.05,
+            solid: 0.50,
         }
     }
 }
@@ -238,6 +262,7 @@ pub struct PhysicalSkeletonModel {
     e_star: Real,
     tracker: ContactTracker,
     support: Vec<Point3>,
+    support_radius: Real,
     ring: Option<RingFrame>,
     slots: Vec<Responses>,
     builds: u64,
@@ -279,8 +304,10 @@ impl PhysicalSkeletonModel {
                 return Err(PhysicalBuildError::BadParameter("wall"));
             }
             Structure::Ring(r)
-                if !(r.major_radius > 0.0 && r.tube_radius > 0.0 && r.major_radius.is_finite())
-                    || !r.tube_radius.is_finite() =>
+                if !(r.major_radius > 0.0
+                    && r.tube_radius > 0.0
+                    && r.major_radius.is_finite()
+                    && r.tube_radius.is_finite()) =>
             {
                 return Err(PhysicalBuildError::BadParameter("ring"));
             }
@@ -293,6 +320,7 @@ impl PhysicalSkeletonModel {
             .filter(|(_, s)| **s)
             .map(|(x, _)| *x)
             .collect();
+        let support_radius = patch_radius(&support).max(object.mean_edge_length());
         let ring = match p.structure {
             Structure::Ring(ring) => Some(ring_frame(ring, &support, &p)?),
             _ => None,
@@ -303,7 +331,7 @@ impl PhysicalSkeletonModel {
                 id: u32::MAX,
                 built_point: Point3::origin(),
                 compliance: Mat3::zeros(),
-                anchors: vec![Mat3::zeros(); anchors.len()],
+                anchors: vec![Mat3::zeros(); anchors.len()], // rt-ok: sized once in new
             })
             .collect();
         Ok(Self {
@@ -313,6 +341,7 @@ impl PhysicalSkeletonModel {
             params,
             tracker,
             support,
+            support_radius,
             ring,
             slots,
             builds: 0,
@@ -392,12 +421,15 @@ impl PhysicalSkeletonModel {
                     .min(self.object.bbox_diagonal())
                     .max(radius);
                 let k = cal.solid / (PI * e);
+                // the body's rigid motion on its support patch: a flat punch of radius a_s
+                let punch = cal.solid * (1.0 - nu * nu) / (2.0 * e * self.support_radius);
                 for (g, a) in anchors.iter_mut().zip(self.anchors.as_slice()) {
                     let rho = (a.position - point).norm().max(radius);
                     let w = k * (1.0 - nu * nu) * (1.0 / rho - 1.0 / depth).max(0.0);
-                    *g = Mat3::identity() * w;
+                    *g = Mat3::identity() * (w + punch);
                 }
-                n * n.transpose() * (k * 0.5 * (1.0 + nu) * (3.0 - 2.0 * nu) / depth)
+                let column = k * 0.5 * (1.0 + nu) * (3.0 - 2.0 * nu) / depth;
+                n * n.transpose() * (column + punch)
             }
         }
     }
@@ -435,6 +467,19 @@ fn mean_curvature_at(object: &ElasticObject, region: &ContactRegion) -> Real {
         .get(region.deepest_vertex as usize)
         .copied()
         .unwrap_or(0.0)
+}
+
+/// The radius of the support patch \[m\]: the largest distance of a support vertex from their
+/// centroid (0 without support).
+fn patch_radius(support: &[Point3]) -> Real {
+    if support.is_empty() {
+        return 0.0;
+    }
+    let centroid = support.iter().fold(Vec3::zeros(), |s, p| s + p.coords) / support.len() as Real;
+    support
+        .iter()
+        .map(|p| (p.coords - centroid).norm())
+        .fold(0.0, Real::max)
 }
 
 /// The ring's frame: `e1` towards the centroid of the support (projected on the plane), the

@@ -30,7 +30,7 @@ pub const KEI_CUTOFF: Real = 10.0;
 /// `-pi/4` at 0, 0 beyond [`KEI_CUTOFF`]).
 #[must_use]
 pub fn kei(x: Real) -> Real {
-    if !(x > 0.0) {
+    if x.is_nan() || x <= 0.0 {
         return -std::f64::consts::FRAC_PI_4;
     }
     if x >= KEI_CUTOFF {

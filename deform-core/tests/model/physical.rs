@@ -5,53 +5,12 @@
 //! force without contact and a contained non-finite input.
 use deform_core::contact::{Probe, ToolState};
 use deform_core::math::{Iso3, Point3, Real, Vec3};
+use deform_core::physical::reference::FEM_FELT_FORCE;
+use deform_core::physical::{Calibration, PhysicalSkeletonModel};
 use deform_core::physics::{Physics, TickOutput};
 use deform_core::scene::{ModelKind, Scene};
 use deform_core::tiers::SceneModel;
 use std::path::{Path, PathBuf};
-
-/// Converged FEM felt force [N] of a rigid sphere pressed 0.2, 0.5, 1 and 2 mm along the inward
-/// normal (docs/accuracy/tables.md, "FEM estimate, normal case": four quadratic-tetrahedron
-/// levels, the finest or the Richardson estimate; commit a7e6f04), with the press point, its
-/// outward normal and the sphere's radius.
-const REFERENCE: [(&str, [Real; 3], [Real; 3], Real, [Real; 4]); 5] = [
-    (
-        "ring.toml",
-        [0.0, 0.0, 0.140],
-        [0.0, 0.0, 1.0],
-        0.010,
-        [0.13, 0.34, 0.70, 1.44],
-    ),
-    (
-        "half-ellipse-shell.toml",
-        [0.0, 0.0, 0.100],
-        [0.0, 0.0, 1.0],
-        0.010,
-        [0.44, 1.53, 3.23, 6.98],
-    ),
-    (
-        "holed-cylinder-grasp.toml",
-        [0.040, 0.0, 0.050],
-        [1.0, 0.0, 0.0],
-        0.008,
-        [0.63, 2.00, 4.52, 10.4],
-    ),
-    (
-        "ellipsoid.toml",
-        [0.0, 0.0, 0.080],
-        [0.0, 0.0, 1.0],
-        0.010,
-        [1.44, 5.23, 14.2, 38.1],
-    ),
-    (
-        "study/thick-ring.toml",
-        [0.0, 0.0, 0.130],
-        [0.0, 0.0, 1.0],
-        0.010,
-        [0.54, 1.59, 3.58, 7.85],
-    ),
-];
-const DEPTHS: [Real; 4] = [0.2e-3, 0.5e-3, 1.0e-3, 2.0e-3];
 
 fn scenes() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes")
@@ -76,32 +35,54 @@ fn press(at: [Real; 3], normal: [Real; 3], r: Real, depth: Real) -> ToolState {
     }
 }
 
-#[test]
-fn the_felt_force_is_within_20_percent_of_the_converged_fem() {
-    let mut worst: (Real, &str, Real) = (0.0, "", 0.0);
-    for (file, at, normal, r, fem) in REFERENCE {
-        let mut model = skeleton_tier(file);
+/// The worst relative felt-force error over the reference objects and depths with
+/// `calibration`, printing the ratios.
+fn worst_force_error(calibration: Calibration) -> (Real, String) {
+    let mut worst: (Real, String) = (0.0, String::new());
+    for e in FEM_FELT_FORCE {
+        let path = scenes().join(e.scene);
+        let scene = Scene::load(&path).unwrap();
+        let object = scene.build_object(path.parent().unwrap()).unwrap();
+        let anchors = scene.anchor_set(&object).unwrap();
+        let mut params = scene.physical_parameters(&object);
+        params.calibration = calibration;
+        let mut model = PhysicalSkeletonModel::new(object, anchors, params).unwrap();
         let mut out = TickOutput::for_physics(&model, 1);
         let mut ratios = [0.0; 4];
-        for (i, depth) in DEPTHS.into_iter().enumerate() {
-            model.step(&[press(at, normal, r, depth)], &mut out);
+        for (i, depth) in e.depths.into_iter().enumerate() {
+            model.step(&[press(e.at, e.normal, e.probe_radius, depth)], &mut out);
             let f = out.tool_forces[0];
             // pushed back out along the normal
-            assert!(f.dot(&Vec3::from(normal)) > 0.99 * f.norm(), "{file}: {f}");
-            ratios[i] = f.norm() / fem[i];
+            assert!(
+                f.dot(&Vec3::from(e.normal)) > 0.99 * f.norm(),
+                "{}: {f}",
+                e.scene
+            );
+            ratios[i] = f.norm() / e.force[i];
             let err = (ratios[i] - 1.0).abs();
             if err > worst.0 {
-                worst = (err, file, depth);
+                worst = (err, format!("{} at {} mm", e.scene, depth * 1e3));
             }
         }
-        println!("{file}: tier / FEM at 0.2, 0.5, 1, 2 mm = {ratios:.3?}");
+        println!(
+            "{}: tier / FEM at 0.2, 0.5, 1, 2 mm = {ratios:.3?}",
+            e.scene
+        );
     }
+    worst
+}
+
+#[test]
+fn the_felt_force_is_within_20_percent_of_the_converged_fem() {
+    // the goal for this tier, with the fitted factors ...
+    let (fitted, at) = worst_force_error(Calibration::default());
+    assert!(fitted <= 0.20, "worst {fitted:.3} on {at}");
+    // ... and already with the textbook solutions: the fit is a correction, not the model
+    let (textbook, at) = worst_force_error(Calibration::TEXTBOOK);
+    assert!(textbook <= 0.20, "textbook: worst {textbook:.3} on {at}");
     assert!(
-        worst.0 <= 0.20,
-        "worst {:.3} on {} at {} mm",
-        worst.0,
-        worst.1,
-        worst.2 * 1e3
+        fitted < textbook,
+        "the fit improves on the textbook: {fitted} vs {textbook}"
     );
 }
 
@@ -139,13 +120,12 @@ fn a_ring_pressed_at_the_top_bulges_at_its_sides() {
 fn anchor_motion_is_linear_in_the_force_and_regions_superpose() {
     let mut model = skeleton_tier("ring-two-contacts.toml");
     let mut out = TickOutput::for_physics(&model, 2);
-    let left = press(
-        [-0.0495, 0.0, 0.1095],
-        [-0.7071, 0.0, 0.7071],
-        0.010,
-        1.0e-3,
-    );
-    let right = press([0.0495, 0.0, 0.1095], [0.7071, 0.0, 0.7071], 0.010, 1.0e-3);
+    // on the outer equator of the tube at +-45 degrees from the top (centre (0, 0, 70) mm,
+    // outer radius 70 mm)
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    let (r, c) = (0.070, 0.070);
+    let left = press([-r * h, 0.0, c + r * h], [-h, 0.0, h], 0.010, 1.0e-3);
+    let right = press([r * h, 0.0, c + r * h], [h, 0.0, h], 0.010, 1.0e-3);
     let away = ToolState {
         world_t_tool: Iso3::translation(0.0, 0.0, 1.0),
         ..left
