@@ -6,7 +6,7 @@ use shm_protocol::ServiceNames;
 use shm_protocol::names::DEFAULT_PREFIX;
 
 use crate::export::ExportFormat;
-use crate::worker::{ExportParameters, WorkerParameters};
+use crate::worker::{ExportParameters, MAX_DURATION_S, MAX_FPS, MIN_FPS, WorkerParameters};
 
 /// The graphics-rate mesh worker of the beam-skeleton haptic deformation system.
 ///
@@ -27,8 +27,8 @@ pub struct WorkerArgs {
     /// Service-name prefix (tests use a unique one).
     #[arg(long, default_value = DEFAULT_PREFIX)]
     pub prefix: String,
-    /// Graphics rate, in Hz.
-    #[arg(long, default_value_t = 60.0)]
+    /// Graphics rate, in Hz, within [0.001, 10000].
+    #[arg(long, default_value_t = 60.0, value_parser = fps)]
     pub fps: f64,
     /// Declare the server stale after this long without an anchor frame, in milliseconds.
     #[arg(long, default_value_t = 500)]
@@ -42,12 +42,74 @@ pub struct WorkerArgs {
     /// Export file format.
     #[arg(long, value_enum, default_value_t = ExportFormat::Obj)]
     pub export_format: ExportFormat,
-    /// Stop after this many seconds (default: run until SIGINT/SIGTERM).
-    #[arg(long, value_name = "S")]
+    /// Stop after this many seconds, within [0, 1e6] (default: run until SIGINT/SIGTERM).
+    #[arg(long, value_name = "S", value_parser = duration_s)]
     pub duration_s: Option<f64>,
     /// Print the summary as one JSON object on the last stdout line.
     #[arg(long)]
     pub json: bool,
+}
+
+fn number(s: &str) -> Result<f64, String> {
+    let x: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("{s:?} is not a number"))?;
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(format!("{s} is not a finite number"))
+    }
+}
+
+/// `--fps`: a finite rate in [`MIN_FPS`, `MAX_FPS`] Hz.
+fn fps(s: &str) -> Result<f64, String> {
+    let x = number(s)?;
+    if (MIN_FPS..=MAX_FPS).contains(&x) {
+        Ok(x)
+    } else {
+        Err(format!("{x} Hz is outside [{MIN_FPS}, {MAX_FPS}] Hz"))
+    }
+}
+
+/// `--duration-s`: a finite duration in [0, `MAX_DURATION_S`] s.
+fn duration_s(s: &str) -> Result<f64, String> {
+    let x = number(s)?;
+    if (0.0..=MAX_DURATION_S).contains(&x) {
+        Ok(x)
+    } else {
+        Err(format!("{x} s is outside [0, {MAX_DURATION_S:e}] s"))
+    }
+}
+
+/// Parses the command line: `--help` and `--version` print and exit 0; any other error is
+/// one line on stderr, `mesh-worker: <clap's message> (see mesh-worker --help)`, exit 2.
+///
+/// # Errors
+///
+/// The exit code to end with.
+pub fn parse() -> Result<WorkerArgs, std::process::ExitCode> {
+    use clap::Parser;
+    use clap::error::ErrorKind;
+    match WorkerArgs::try_parse() {
+        Ok(a) => Ok(a),
+        Err(e) if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) => {
+            let _ = e.print();
+            Err(std::process::ExitCode::SUCCESS)
+        }
+        Err(e) => {
+            let text = e.render().to_string();
+            let message: Vec<&str> = text
+                .lines()
+                .take_while(|l| !l.trim().is_empty())
+                .map(str::trim)
+                .collect();
+            let message = message.join(" ");
+            let message = message.strip_prefix("error: ").unwrap_or(&message);
+            eprintln!("mesh-worker: {message} (see mesh-worker --help)");
+            Err(std::process::ExitCode::from(2))
+        }
+    }
 }
 
 /// Why the arguments do not make worker parameters.
@@ -56,8 +118,9 @@ pub enum WorkerArgsError {
     /// Bad prefix or scene name. Fix: see the message.
     #[error(transparent)]
     Name(#[from] shm_protocol::ServiceNameError),
-    /// `--duration-s` is negative or not finite. Fix: give a positive number of seconds.
-    #[error("--duration-s {0} must be a finite number of seconds >= 0")]
+    /// `--duration-s` is negative, not finite or above `MAX_DURATION_S`. Fix: give a number
+    /// of seconds in [0, 1e6].
+    #[error("--duration-s {0} must be a finite number of seconds in [0, 1e6]")]
     Duration(f64),
 }
 
@@ -78,7 +141,9 @@ impl WorkerArgs {
         });
         p.duration = match self.duration_s {
             None => None,
-            Some(s) if s.is_finite() && s >= 0.0 => Some(Duration::from_secs_f64(s)),
+            Some(s) if s.is_finite() && (0.0..=MAX_DURATION_S).contains(&s) => {
+                Some(Duration::from_secs_f64(s))
+            }
             Some(s) => return Err(WorkerArgsError::Duration(s)),
         };
         Ok(p)

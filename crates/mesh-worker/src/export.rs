@@ -39,7 +39,45 @@ pub enum MeshExportError {
     },
 }
 
-/// The path of frame `frame` of scene `scene` in `dir`.
+/// Longest scene-name part of an exported file name (characters).
+pub const MAX_NAME_CHARS: usize = 64;
+
+/// The scene name as a file-name part: only `[A-Za-z0-9._-]` (every other character becomes
+/// `_`), no leading `.` (so never `..` or a hidden file), at most [`MAX_NAME_CHARS`]
+/// characters, `scene` if nothing is left. The name comes from the `scene` topic, i.e. from
+/// whoever publishes there, so it is never trusted as a path.
+///
+/// # Example
+///
+/// ```
+/// use mesh_worker::export::file_stem;
+/// assert_eq!(file_stem("ring"), "ring");
+/// assert_eq!(file_stem("/etc/passwd"), "_etc_passwd");
+/// assert_eq!(file_stem("../../x"), "_.._x");
+/// assert_eq!(file_stem(".."), "scene");
+/// ```
+pub fn file_stem(scene: &str) -> String {
+    let cleaned: String = scene
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .take(MAX_NAME_CHARS)
+        .collect();
+    let trimmed = cleaned.trim_start_matches('.');
+    if trimmed.is_empty() {
+        "scene".to_owned()
+    } else {
+        trimmed.to_owned()
+    }
+}
+
+/// The path of frame `frame` of scene `scene` in `dir`: always a file directly inside `dir`
+/// (the name goes through [`file_stem`]).
 ///
 /// # Example
 ///
@@ -47,9 +85,15 @@ pub enum MeshExportError {
 /// use mesh_worker::export::{frame_path, ExportFormat};
 /// let p = frame_path("/tmp/out".as_ref(), "ring", 42, ExportFormat::Ply);
 /// assert_eq!(p.to_str(), Some("/tmp/out/ring-000042.ply"));
+/// let p = frame_path("/tmp/out".as_ref(), "/etc/cron.d/x", 1, ExportFormat::Obj);
+/// assert_eq!(p.to_str(), Some("/tmp/out/_etc_cron.d_x-000001.obj"));
 /// ```
 pub fn frame_path(dir: &Path, scene: &str, frame: u64, format: ExportFormat) -> PathBuf {
-    dir.join(format!("{scene}-{frame:06}.{}", format.extension()))
+    dir.join(format!(
+        "{}-{frame:06}.{}",
+        file_stem(scene),
+        format.extension()
+    ))
 }
 
 /// Renders a mesh (`positions` flattened `[x0, y0, z0, ...]` \[m\]) in `format`.
@@ -118,6 +162,46 @@ mod tests {
     use super::*;
 
     const TRI: [f32; 9] = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.5];
+
+    /// Whatever the snapshot's name, the exported file is a plain file directly inside the
+    /// export directory, named from `[A-Za-z0-9._-]` only.
+    #[test]
+    fn a_hostile_scene_name_never_leaves_the_export_dir() {
+        let dir = Path::new("/srv/export");
+        let names = [
+            "/etc/passwd",
+            "../../../../tmp/evil",
+            "..",
+            ".",
+            "",
+            "a/../../b",
+            "C:\\windows",
+            "name\0with nul",
+            "ünïcödé/..",
+            &"x".repeat(10_000),
+        ];
+        for name in names {
+            let p = frame_path(dir, name, 7, ExportFormat::Obj);
+            assert_eq!(p.parent(), Some(dir), "{name:?} -> {}", p.display());
+            let file = p.file_name().unwrap().to_str().unwrap();
+            assert!(!file.starts_with('.'), "{file}");
+            assert!(
+                file.chars()
+                    .all(|c| c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-')),
+                "{file}"
+            );
+            assert!(
+                file.len() <= MAX_NAME_CHARS + ".000007.obj".len() + 1,
+                "{file}"
+            );
+            assert!(
+                p.components()
+                    .all(|c| !matches!(c, std::path::Component::ParentDir)),
+                "{}",
+                p.display()
+            );
+        }
+    }
 
     #[test]
     fn ply_header_counts_match_the_body() {

@@ -1,11 +1,11 @@
 //! `mesh-worker`: parse, run on tokio until the duration ends or SIGINT/SIGTERM, print the summary.
 use std::process::ExitCode;
 
-use clap::Parser;
-use mesh_worker::cli::WorkerArgs;
-
 fn main() -> ExitCode {
-    let args = WorkerArgs::parse();
+    let args = match mesh_worker::cli::parse() {
+        Ok(a) => a,
+        Err(code) => return code,
+    };
     tracing_subscriber::fmt()
         .with_writer(std::io::stderr)
         .with_env_filter(

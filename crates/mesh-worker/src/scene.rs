@@ -207,6 +207,25 @@ impl DeformedScene {
             .apply(&self.anchor_disp, &self.contacts, &mut self.displacement);
     }
 
+    /// Whether every deformed coordinate `x + u` of the last [`apply`](Self::apply) is finite
+    /// and fits an `f32` (what the `mesh` topic carries). A frame with huge finite anchor
+    /// displacements (1e300 m) interpolates to values that are finite in `f64` but infinite
+    /// in `f32`; the worker drops such a frame ([`reset`](Self::reset)) instead of publishing
+    /// infinities.
+    pub fn shape_is_finite(&self) -> bool {
+        let max = f64::from(f32::MAX);
+        self.object
+            .positions()
+            .iter()
+            .zip(&self.displacement)
+            .all(|(x, u)| (0..3).all(|c| (x[c] + u[c]).abs() <= max))
+    }
+
+    /// Back to the rest shape (zero displacement).
+    pub fn reset(&mut self) {
+        self.displacement.fill(Vec3::zeros());
+    }
+
     /// Writes the deformed positions `x + u` as `[x0, y0, z0, x1, ...]` `f32` \[m\] into `out`
     /// (up to its length).
     pub fn write_positions(&self, out: &mut [f32]) {
@@ -308,6 +327,39 @@ mod tests {
             DeformedScene::new(&s, 0, None),
             Err(SceneRebuildError::Object(_))
         ));
+    }
+
+    #[test]
+    fn huge_finite_or_non_finite_displacements_are_not_a_finite_shape() {
+        let s = ring_snapshot(16, 6).unwrap();
+        let mut scene = DeformedScene::new(&s, 0, None).unwrap();
+        let mut f = AnchorFrame {
+            anchor_count: s.anchors.len() as u32,
+            ..AnchorFrame::default()
+        };
+        f.displacement[0] = [1e-3, 0.0, 0.0];
+        scene.apply(&f);
+        assert!(scene.shape_is_finite());
+        // finite in f64, infinite in f32: caught
+        for bad in [1e300, 1e39] {
+            f.displacement[0] = [bad, 0.0, 0.0];
+            scene.apply(&f);
+            assert!(!scene.shape_is_finite(), "{bad}");
+            scene.reset();
+            assert!(scene.shape_is_finite());
+            assert_eq!(scene.max_displacement(), 0.0);
+        }
+        // whatever the interpolator makes of non-finite input, a shape that passes the check
+        // is finite in f32
+        let mut out = vec![0.0f32; 3 * scene.vertex_count()];
+        for bad in [f64::INFINITY, f64::NAN, -1e300] {
+            f.displacement[1] = [0.0, bad, 0.0];
+            scene.apply(&f);
+            if scene.shape_is_finite() {
+                scene.write_positions(&mut out);
+                assert!(out.iter().all(|x| x.is_finite()), "{bad}");
+            }
+        }
     }
 
     #[test]

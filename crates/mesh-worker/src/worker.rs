@@ -15,8 +15,21 @@
 //! ```
 //!
 //! Restart detection: a frame from another publisher (`sample.origin()`), a sequence number
-//! below the last one, or a new scene hash each count as a server restart; a new hash
-//! rebuilds the scene from the new snapshot, the same hash keeps the weights.
+//! below the last one, or a switch to another scene each count as a server restart.
+//!
+//! A second scene on the topic (another hash; a restarted server, a replay, or a stray
+//! publisher) is rebuilt *beside* the current one and adopted only when the anchor frames
+//! carry its hash. Until then the current scene and the frames that match it stay in use, so
+//! a snapshot nobody drives never makes the worker reject the real frames. The two scenes
+//! swap roles whenever the frames switch; frames of any third hash are rejected (counted).
+//!
+//! What the worker reads is checked before use (issue 12): a scene sample of another
+//! protocol or layout, over [`MAX_SCENE_BLOB_BYTES`](shm_protocol::MAX_SCENE_BLOB_BYTES), with a
+//! `blob_len` that disagrees with its payload or a blob that does not decode within its own
+//! length is skipped, counted (`rejected_scenes`) and logged once; a frame whose interpolated
+//! shape is not finite in `f32` (huge or non-finite displacements) is dropped, the in-memory
+//! shape reset to rest, counted (`non_finite_frames`) and logged once; export file names keep
+//! only `[A-Za-z0-9._-]` of the snapshot's name (`export::file_stem`).
 //!
 //! `skipped` counts graphics deadlines the worker missed because a frame took longer than
 //! the period (it then continues with the newest anchor frame, never with a backlog). The
@@ -39,7 +52,9 @@ use iceoryx2::prelude::PortFactory as _;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 use shm_protocol::service::{self, ServiceCreateError, ServiceOpenError};
-use shm_protocol::{AnchorFrame, Header, MeshHeader, SceneHeader, SceneSnapshot, ServiceNames};
+use shm_protocol::{
+    AnchorFrame, Header, MAX_SCENE_BLOB_BYTES, MeshHeader, SceneHeader, SceneSnapshot, ServiceNames,
+};
 
 use crate::clock::monotonic_ns;
 use crate::export::{self, ExportFormat, MeshExportError};
@@ -52,6 +67,13 @@ const RETRY: Duration = Duration::from_millis(100);
 /// With no anchor frame for this long and no publisher left on `anchors`, the server has
 /// exited (cleanly) and the worker lets go at once instead of waiting for `--stale-ms`.
 const STOPPED_AFTER: Duration = Duration::from_millis(50);
+
+/// Lowest graphics rate \[Hz\] (a frame every 1000 s); below it the period is absurd.
+pub const MIN_FPS: f64 = 1e-3;
+/// Highest graphics rate \[Hz\].
+pub const MAX_FPS: f64 = 10_000.0;
+/// Longest `--duration-s` \[s\] (11.6 days).
+pub const MAX_DURATION_S: f64 = 1e6;
 
 /// Exporting deformed meshes to files.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -123,6 +145,11 @@ pub struct WorkerSummary {
     pub dead_nodes_cleaned: u64,
     /// Anchor frames rejected (other scene, version or layout).
     pub rejected_frames: u64,
+    /// Scene samples rejected (other version or layout, too large, inconsistent length,
+    /// undecodable).
+    pub rejected_scenes: u64,
+    /// Frames dropped because their interpolated shape was not finite in `f32`.
+    pub non_finite_frames: u64,
     /// Files exported.
     pub exported: u64,
     /// Vertices of the current scene (0 if none was loaded).
@@ -202,6 +229,8 @@ struct Worker {
     link: Link,
     mesh: Option<MeshLink>,
     scene: Option<DeformedScene>,
+    /// A second scene seen on the topic, adopted when the frames carry its hash (module docs).
+    candidate: Option<DeformedScene>,
     frame: AnchorFrame,
     export_buf: Vec<f32>,
     latency: Histogram<u64>,
@@ -221,10 +250,15 @@ pub async fn run(
     p: WorkerParameters,
     shutdown: impl Future<Output = ()> + Send,
 ) -> Result<WorkerSummary, WorkerRunError> {
-    if !(p.fps.is_finite() && p.fps > 0.0 && p.fps <= 10_000.0) {
+    if !(p.fps.is_finite() && (MIN_FPS..=MAX_FPS).contains(&p.fps)) {
         return Err(WorkerRunError::BadParameter(format!(
-            "--fps {} is outside (0, 10000] Hz",
+            "--fps {} is outside [{MIN_FPS}, {MAX_FPS}] Hz",
             p.fps
+        )));
+    }
+    if p.duration.is_some_and(|d| d.as_secs_f64() > MAX_DURATION_S) {
+        return Err(WorkerRunError::BadParameter(format!(
+            "--duration-s is above {MAX_DURATION_S:e} s"
         )));
     }
     if p.stale.is_zero() {
@@ -255,7 +289,7 @@ pub async fn run(
     // one of the topic's two publisher slots.
     let cleaned = node.try_cleanup_dead_nodes();
     let period = Duration::from_secs_f64(1.0 / p.fps);
-    let end = p.duration.map(|d| Instant::now() + d);
+    let end = p.duration.and_then(|d| Instant::now().checked_add(d));
     let mut w = Worker {
         node,
         link: Link::Idle {
@@ -263,6 +297,7 @@ pub async fn run(
         },
         mesh: None,
         scene: None,
+        candidate: None,
         frame: AnchorFrame::default(),
         export_buf: Vec::new(),
         latency: Histogram::new_with_bounds(1, 60_000_000, 3)
@@ -280,6 +315,8 @@ pub async fn run(
             stale_events: 0,
             dead_nodes_cleaned: cleaned.cleanups,
             rejected_frames: 0,
+            rejected_scenes: 0,
+            non_finite_frames: 0,
             exported: 0,
             vertices: 0,
             max_displacement_m: 0.0,
@@ -336,10 +373,10 @@ impl Worker {
             }
             Link::AwaitingScene { scene, since } => {
                 let since = *since;
-                match Self::receive_scene(&scene.sub) {
+                match Self::receive_scene(&scene.sub, &mut self.summary.rejected_scenes) {
                     Some((snapshot, hash)) => {
                         self.load(snapshot, hash).await;
-                        if self.scene.as_ref().map(DeformedScene::scene_hash) == Some(hash) {
+                        if self.has_scene(hash) {
                             self.go_live()?;
                         }
                     }
@@ -374,25 +411,55 @@ impl Worker {
         }
     }
 
-    fn receive_scene(sub: &Subscriber<S, [u8], SceneHeader>) -> Option<(SceneSnapshot, u64)> {
+    /// The newest valid snapshot on the topic; invalid samples are counted in `rejected` and
+    /// the first one is logged (module docs).
+    fn receive_scene(
+        sub: &Subscriber<S, [u8], SceneHeader>,
+        rejected: &mut u64,
+    ) -> Option<(SceneSnapshot, u64)> {
         let mut newest = None;
         while let Ok(Some(s)) = sub.receive() {
             let h = *s.user_header();
-            if let Err(e) = h.header.check::<SceneHeader>(None) {
-                tracing::warn!("scene sample rejected: {e}");
-                continue;
-            }
-            match SceneSnapshot::decode(s.payload(), h.header.scene_hash) {
+            let len = s.payload().len();
+            let checked = match h.header.check::<SceneHeader>(None) {
+                Err(e) => Err(e.to_string()),
+                Ok(()) if len > MAX_SCENE_BLOB_BYTES => Err(format!(
+                    "a blob of {len} bytes (at most {MAX_SCENE_BLOB_BYTES})"
+                )),
+                Ok(()) if h.blob_len != len as u64 => Err(format!(
+                    "the header says {} blob bytes, the sample holds {len}",
+                    h.blob_len
+                )),
+                Ok(()) => SceneSnapshot::decode(s.payload(), h.header.scene_hash)
+                    .map_err(|e| e.to_string()),
+            };
+            match checked {
                 Ok(snapshot) => newest = Some((snapshot, h.header.scene_hash)),
-                Err(e) => tracing::warn!("scene sample rejected: {e}"),
+                Err(e) => {
+                    *rejected += 1;
+                    if *rejected == 1 {
+                        tracing::warn!(
+                            "scene sample rejected: {e} (such samples are counted in rejected_scenes; said once)"
+                        );
+                    }
+                }
             }
         }
         newest
     }
 
+    /// Whether the current or the candidate scene has `hash`.
+    fn has_scene(&self, hash: u64) -> bool {
+        [&self.scene, &self.candidate]
+            .iter()
+            .any(|s| s.as_ref().map(DeformedScene::scene_hash) == Some(hash))
+    }
+
     /// Rebuilds the scene unless it is already loaded (same hash).
+    /// A first scene becomes the current one; a later one with another hash becomes the
+    /// candidate (module docs).
     async fn load(&mut self, snapshot: SceneSnapshot, hash: u64) {
-        if self.scene.as_ref().map(DeformedScene::scene_hash) == Some(hash) {
+        if self.has_scene(hash) {
             tracing::info!("scene {:#018x} unchanged; keeping the weights", hash);
             return;
         }
@@ -409,12 +476,38 @@ impl Worker {
                     started.elapsed().as_secs_f64() * 1e3
                 );
                 self.summary.scenes_loaded += 1;
-                self.summary.vertices = scene.vertex_count();
-                self.export_buf = vec![0.0; 3 * scene.vertex_count()];
-                self.scene = Some(scene);
+                if self.scene.is_none() {
+                    self.adopt(scene);
+                } else {
+                    tracing::info!(
+                        "a second scene ({hash:#018x}) is on the topic; the worker keeps the current one until anchor frames carry the new hash"
+                    );
+                    self.candidate = Some(scene);
+                }
             }
             Ok(Err(e)) => tracing::error!("could not rebuild the scene: {e}"),
             Err(e) => tracing::error!("scene rebuild task failed: {e}"),
+        }
+    }
+
+    /// Makes `scene` the current one (sizing the export buffer).
+    fn adopt(&mut self, scene: DeformedScene) {
+        self.summary.vertices = scene.vertex_count();
+        self.export_buf = vec![0.0; 3 * scene.vertex_count()];
+        self.scene = Some(scene);
+    }
+
+    /// The anchor frames switched to the candidate's hash: it becomes current, the old
+    /// current becomes the candidate.
+    fn switch_scene(&mut self) {
+        if let Some(next) = self.candidate.take() {
+            tracing::info!(
+                "anchor frames carry scene {:#018x}: switched to it",
+                next.scene_hash()
+            );
+            self.summary.restarts += 1;
+            self.candidate = self.scene.take();
+            self.adopt(next);
         }
     }
 
@@ -487,22 +580,25 @@ impl Worker {
     async fn live_tick(&mut self, now: Instant) -> Result<(), WorkerRunError> {
         // 1. a new scene snapshot (server restarted with another scene)?
         let update = match &self.link {
-            Link::Live { scene, .. } => Self::receive_scene(&scene.sub),
+            Link::Live { scene, .. } => {
+                Self::receive_scene(&scene.sub, &mut self.summary.rejected_scenes)
+            }
             _ => None,
         };
         if let Some((snapshot, hash)) = update
-            && self.scene.as_ref().map(DeformedScene::scene_hash) != Some(hash)
+            && !self.has_scene(hash)
         {
-            tracing::info!("new scene snapshot {hash:#018x}: rebuilding");
-            self.summary.restarts += 1;
+            tracing::info!("new scene snapshot {hash:#018x}: rebuilding beside the current one");
             self.load(snapshot, hash).await;
         }
         let Some(scene_hash) = self.scene.as_ref().map(DeformedScene::scene_hash) else {
             return Ok(());
         };
-        // 2. drain the anchors to the newest frame.
+        let other_hash = self.candidate.as_ref().map(DeformedScene::scene_hash);
+        // 2. drain the anchors to the newest frame (of the current or the candidate scene).
         let mut got = false;
         let mut restarted = false;
+        let (mut active, mut switched) = (scene_hash, false);
         if let Link::Live {
             anchors,
             anchors_svc,
@@ -520,9 +616,23 @@ impl Worker {
                 };
                 *last_data = now;
                 let f = sample.payload();
-                if f.header.check::<AnchorFrame>(Some(scene_hash)).is_err() {
+                if f.header.check::<AnchorFrame>(None).is_err() {
                     self.summary.rejected_frames += 1;
                     continue;
+                }
+                let hash = f.header.scene_hash;
+                if hash != active {
+                    let other = if switched {
+                        Some(scene_hash)
+                    } else {
+                        other_hash
+                    };
+                    if other != Some(hash) {
+                        self.summary.rejected_frames += 1;
+                        continue;
+                    }
+                    active = hash;
+                    switched = !switched;
                 }
                 let o = sample.origin();
                 let seq = f.header.sequence;
@@ -557,7 +667,9 @@ impl Worker {
                 return Ok(());
             }
         }
-        if restarted {
+        if switched {
+            self.switch_scene();
+        } else if restarted {
             self.summary.restarts += 1;
             tracing::info!("server restarted (new publisher or sequence reset); same scene");
         }
@@ -572,6 +684,17 @@ impl Worker {
             return Ok(());
         };
         scene.apply(&self.frame);
+        if !scene.shape_is_finite() {
+            scene.reset();
+            self.summary.non_finite_frames += 1;
+            if self.summary.non_finite_frames == 1 {
+                tracing::warn!(
+                    "anchor frame {} interpolates to a shape that is not finite in f32; dropped (such frames are counted in non_finite_frames; said once)",
+                    self.frame.header.sequence
+                );
+            }
+            return Ok(());
+        }
         let n = scene.vertex_count();
         let loan = mesh
             .publisher

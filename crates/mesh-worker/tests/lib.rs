@@ -373,3 +373,238 @@ fn a_silent_publisher_is_declared_stale_after_the_stale_time() {
     assert_eq!(json["stale_events"], 1, "said once: {json}");
     drop(silent);
 }
+
+/// Every f64 flag of the binary: absurd, non-finite or out-of-range values are one line on
+/// stderr naming the flag, exit code 2 (they used to panic: `--duration-s 1e300`,
+/// `--fps 1e-300`).
+#[test]
+fn absurd_rate_and_duration_flags_exit_2_with_one_line() {
+    let cases: &[(&[&str], &str)] = &[
+        (&["--duration-s", "1e300"], "--duration-s"),
+        (&["--duration-s=-1"], "--duration-s"),
+        (&["--duration-s", "inf"], "--duration-s"),
+        (&["--fps", "1e-300"], "--fps"),
+        (&["--fps", "nan"], "--fps"),
+        (&["--fps", "20000"], "--fps"),
+        (&["--fps", "0"], "--fps"),
+    ];
+    for (args, flag) in cases {
+        let out = Command::new(env!("CARGO_BIN_EXE_mesh-worker"))
+            .args(["--prefix", "test-mw-flags"])
+            .args(*args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+        assert!(err.contains(flag), "{args:?}: {err}");
+        assert!(err.starts_with("mesh-worker: "), "{args:?}: {err}");
+    }
+}
+
+/// A blob whose name's length claims 2^40 bytes, with a matching hash.
+fn hostile_blob() -> Vec<u8> {
+    let (blob, _) = ring_snapshot(8, 4).unwrap().encode().unwrap();
+    let mut bad = blob[..1].to_vec();
+    bad.extend(bincode::encode_to_vec(1u64 << 40, bincode::config::standard()).unwrap());
+    bad.extend(&blob[2..]);
+    bad
+}
+
+/// Hostile scene samples (a huge inner length, a `blob_len` that lies) are skipped and
+/// counted; the good scene after them loads; a frame of 1e300 m displacements (finite in
+/// f64, infinite in f32) is dropped and counted, never published as infinities.
+#[test]
+fn hostile_scene_samples_and_non_finite_frames_are_counted_and_survived() {
+    use iceoryx2::port::update_connections::UpdateConnections;
+    use iceoryx2::prelude::AllocationStrategy;
+    use shm_protocol::{AnchorFrame, Header, SceneHeader, scene::blob_hash};
+    let names = names();
+    let node = node();
+    let scene_svc = service::create_scene(&node, &names).unwrap();
+    let anchors_svc = service::create::<_, AnchorFrame>(&node, &names).unwrap();
+    let scene_pub = scene_svc
+        .publisher_builder()
+        .initial_max_slice_len(4096)
+        .allocation_strategy(AllocationStrategy::PowerOfTwo)
+        .create()
+        .unwrap();
+    let anchors_pub = anchors_svc.publisher_builder().create().unwrap();
+    let send_scene = |blob: &[u8], hash: u64, blob_len: u64| {
+        let mut s = scene_pub.loan_slice_uninit(blob.len()).unwrap();
+        *s.user_header_mut() = SceneHeader {
+            header: Header::for_payload::<SceneHeader>(hash),
+            blob_len,
+        };
+        s.write_from_slice(blob).send().unwrap();
+    };
+    let bad = hostile_blob();
+    send_scene(&bad, blob_hash(&bad), bad.len() as u64);
+    let worker = spawn_worker(&names, &["--fps", "50", "--stale-ms", "5000"]);
+    wait_for("the first rejection", Duration::from_secs(30), || {
+        let _ = scene_pub.update_connections();
+        worker.has("scene sample rejected")
+    });
+    let good = ring_snapshot(16, 6).unwrap();
+    let (blob, hash) = good.encode().unwrap();
+    send_scene(&blob, hash, blob.len() as u64 + 1); // blob_len lies: rejected too
+    send_scene(&blob, hash, blob.len() as u64);
+    let mesh = until(
+        Instant::now() + Duration::from_secs(30),
+        "the mesh service",
+        || service::open_mesh(&node, &names).ok(),
+    );
+    let mesh_sub = mesh.subscriber_builder().create().unwrap();
+    let mut frame = AnchorFrame {
+        header: Header::for_payload::<AnchorFrame>(hash),
+        anchor_count: good.anchors.len() as u32,
+        ..AnchorFrame::default()
+    };
+    frame.displacement[0] = [0.0, 0.0, 0.001];
+    let mut seq = 0;
+    let mut meshes = 0;
+    let check_meshes = |meshes: &mut u64| {
+        while let Some(s) = mesh_sub.receive().unwrap() {
+            assert!(
+                s.payload().iter().all(|x| x.is_finite()),
+                "a non-finite mesh was published"
+            );
+            *meshes += 1;
+        }
+    };
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while meshes < 3 {
+        assert!(Instant::now() < deadline, "no mesh:\n{}", worker.log());
+        frame.header.sequence = seq;
+        seq += 1;
+        anchors_pub.send_copy(frame).unwrap();
+        check_meshes(&mut meshes);
+        std::thread::sleep(Duration::from_millis(2)); // the publisher's pace
+    }
+    frame.displacement[0] = [1e300, -1e300, 1e300];
+    while !worker.has("not finite in f32") {
+        assert!(Instant::now() < deadline, "no drop:\n{}", worker.log());
+        frame.header.sequence = seq;
+        seq += 1;
+        anchors_pub.send_copy(frame).unwrap();
+        check_meshes(&mut meshes);
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    check_meshes(&mut meshes);
+    let said = worker_log_count(&worker, "scene sample rejected");
+    worker.signal("-TERM");
+    let (code, json) = worker.finish_json(Duration::from_secs(10));
+    assert_eq!(code, 0);
+    assert_eq!(said, 1, "said once");
+    assert_eq!(json["rejected_scenes"], 2, "{json}");
+    assert_eq!(json["scenes_loaded"], 1, "{json}");
+    assert!(json["non_finite_frames"].as_u64().unwrap() >= 1, "{json}");
+    assert_eq!(json["frames"].as_u64().unwrap(), meshes, "{json}");
+    assert_eq!(
+        json["max_displacement_m"], 0.0,
+        "the dropped frame reset the shape"
+    );
+}
+
+fn worker_log_count(worker: &Proc, needle: &str) -> usize {
+    worker.log().matches(needle).count()
+}
+
+/// A second scene published mid-stream (a stray publisher; the server keeps sending frames of
+/// its own scene) is rebuilt beside the current one and never makes the worker reject the
+/// real frames: the meshes keep coming, of the first scene.
+#[test]
+fn a_second_scene_mid_stream_does_not_stop_the_real_frames() {
+    use iceoryx2::prelude::AllocationStrategy;
+    use shm_protocol::{Header, SceneHeader};
+    let names = names();
+    let first = ring_snapshot(20, 8).unwrap();
+    let rest = first.positions.clone();
+    let _server =
+        SimulatedServer::start(SimulatedServerParameters::new(names.clone(), first)).unwrap();
+    let worker = spawn_worker(&names, &["--fps", "40", "--stale-ms", "2000"]);
+    let _ = collect_mesh(&names, &rest, Duration::from_secs(30), 3);
+    let node = node();
+    let svc = service::open_scene(&node, &names).unwrap();
+    let stray = svc
+        .publisher_builder()
+        .initial_max_slice_len(1 << 16)
+        .allocation_strategy(AllocationStrategy::PowerOfTwo)
+        .create()
+        .unwrap();
+    let second = ring_snapshot(24, 8).unwrap();
+    assert_ne!(second.positions.len(), rest.len());
+    let (blob, hash) = second.encode().unwrap();
+    let mut s = stray.loan_slice_uninit(blob.len()).unwrap();
+    *s.user_header_mut() = SceneHeader {
+        header: Header::for_payload::<SceneHeader>(hash),
+        blob_len: blob.len() as u64,
+    };
+    s.write_from_slice(&blob).send().unwrap();
+    wait_for("the second scene", Duration::from_secs(30), || {
+        worker.has("a second scene")
+    });
+    let after = monotonic_ns();
+    let frames =
+        test_support::collect_mesh(&node, &names, &rest, 20, Duration::from_secs(30), after);
+    assert!(
+        frames.iter().all(|f| f.vertices == rest.len()),
+        "meshes of the first scene"
+    );
+    worker.signal("-TERM");
+    let (code, json) = worker.finish_json(Duration::from_secs(10));
+    assert_eq!(code, 0);
+    assert_eq!(json["rejected_frames"], 0, "{json}");
+    assert_eq!(json["scenes_loaded"], 2, "{json}");
+    assert_eq!(json["restarts"], 0, "{json}");
+    assert_eq!(json["vertices"].as_u64().unwrap() as usize, rest.len());
+}
+
+/// The snapshot's name is the export file's name; a name that is a path (absolute, with
+/// `..`) stays a plain file name inside --export-dir.
+#[test]
+fn a_scene_name_that_is_a_path_is_exported_inside_the_export_dir() {
+    let names = names();
+    let mut snapshot = ring_snapshot(16, 6).unwrap();
+    snapshot.name = "/../../escaped/../x".to_owned();
+    let base = std::env::temp_dir().join(format!(
+        "mw-hostile-{}-{}",
+        std::process::id(),
+        monotonic_ns()
+    ));
+    let dir = base.join("out");
+    std::fs::create_dir_all(&dir).unwrap();
+    let _server =
+        SimulatedServer::start(SimulatedServerParameters::new(names.clone(), snapshot)).unwrap();
+    let worker = spawn_worker(
+        &names,
+        &[
+            "--fps",
+            "40",
+            "--export-dir",
+            dir.to_str().unwrap(),
+            "--export-every",
+            "2",
+        ],
+    );
+    let stem = mesh_worker::export::file_stem("/../../escaped/../x");
+    assert_eq!(stem, "_.._.._escaped_.._x");
+    let expected = dir.join(format!("{stem}-000002.obj"));
+    wait_for("an exported frame", Duration::from_secs(30), || {
+        expected.exists()
+    });
+    worker.signal("-INT");
+    let (code, _) = worker.finish_json(Duration::from_secs(10));
+    assert_eq!(code, 0);
+    let outside: Vec<_> = std::fs::read_dir(&base)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(outside, vec![std::ffi::OsString::from("out")]);
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let name = e.unwrap().file_name().into_string().unwrap();
+        assert!(name.starts_with(&stem), "{name}");
+    }
+    assert!(!std::path::Path::new("/escaped").exists());
+    let _ = std::fs::remove_dir_all(&base);
+}
