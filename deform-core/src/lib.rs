@@ -17,6 +17,7 @@ pub mod beam;
 pub mod contact;
 pub mod force;
 pub mod interp;
+pub mod io;
 pub mod math;
 pub mod mesh;
 pub mod model;

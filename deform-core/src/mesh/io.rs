@@ -19,6 +19,7 @@ use std::io::Cursor;
 use std::path::Path;
 
 use super::{MeshBuildError, TriMesh};
+use crate::io::{MAX_MESH_FILE_BYTES, read_limited};
 use crate::math::Point3;
 
 /// Why a mesh file could not be loaded.
@@ -71,7 +72,7 @@ fn validate(file: &str, pos: Vec<Point3>, tris: Vec<[u32; 3]>) -> Result<TriMesh
 }
 
 fn read(path: &Path) -> Result<Vec<u8>, MeshLoadError> {
-    std::fs::read(path).map_err(|e| MeshLoadError::Read {
+    read_limited(path, MAX_MESH_FILE_BYTES).map_err(|e| MeshLoadError::Read {
         file: path.display().to_string(),
         message: e.to_string(),
     })

@@ -5,6 +5,7 @@ use std::path::Path;
 use toml::de::{DeTable, DeValue};
 
 use super::types::*;
+use crate::io::{MAX_SCENE_FILE_BYTES, read_limited_string};
 
 /// Most anchors a scene may ask for: at most the capacity of the anchor frame on the wire
 /// (`shm-protocol`'s `MAX_ANCHORS`; `wire-bridge` asserts it at compile time), so that every
@@ -74,7 +75,7 @@ impl Scene {
     pub fn load(path: impl AsRef<Path>) -> Result<Scene, SceneLoadError> {
         let path = path.as_ref();
         let label = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| SceneLoadError {
+        let text = read_limited_string(path, MAX_SCENE_FILE_BYTES).map_err(|e| SceneLoadError {
             file: label.clone(),
             line: 1,
             column: 1,
