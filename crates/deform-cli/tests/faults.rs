@@ -550,3 +550,55 @@ fn absurd_seconds_rate_and_speed_flags_exit_2_with_one_line() {
     let o = run(DEFORM, &["replay", "/nonexistent.bskrec", "--speed", "0"]);
     assert!(stderr(&o).contains("nonexistent"), "{}", stderr(&o));
 }
+
+/// A scene file or a scene's mesh that is a FIFO, `/dev/zero` or too large: one line, exit 2,
+/// at once (the FIFO used to hang the loader, `/dev/zero` to read without end).
+#[test]
+fn scene_and_mesh_files_that_are_not_regular_or_too_large_exit_2_at_once() {
+    let d = dir("files");
+    let fifo = d.join("mesh.obj");
+    assert!(
+        Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .is_ok_and(|s| s.success())
+    );
+    std::os::unix::fs::symlink("/dev/zero", d.join("zero.obj")).unwrap();
+    std::fs::write(d.join("big.toml"), vec![b'#'; 2 * 1024 * 1024]).unwrap();
+    let base = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/ellipsoid.toml"),
+    )
+    .unwrap();
+    let object = "kind = \"ellipsoid\"\nsemi_axes_m = [0.060, 0.060, 0.040]";
+    assert!(base.contains(object));
+    let scene = |mesh: &str| base.replace(object, &format!("kind = \"mesh\"\npath = \"{mesh}\""));
+    std::fs::write(d.join("fifo.toml"), scene("mesh.obj")).unwrap();
+    std::fs::write(d.join("zero.toml"), scene("zero.obj")).unwrap();
+    let fifo_scene = d.join("scene-fifo.toml");
+    assert!(
+        Command::new("mkfifo")
+            .arg(&fifo_scene)
+            .status()
+            .is_ok_and(|s| s.success())
+    );
+    let cases = [
+        ("fifo.toml", "not a regular file"),
+        ("zero.toml", "not a regular file"),
+        ("scene-fifo.toml", "not a regular file"),
+        ("big.toml", "larger than 1048576 bytes"),
+    ];
+    for (file, needle) in cases {
+        let mut cmd = Command::new(DEFORM);
+        let _ = cmd.args(["scene", "check", d.join(file).to_str().unwrap()]);
+        let exit = Proc::spawn("deform scene check", cmd).wait(Duration::from_secs(60));
+        assert_eq!(exit.code, 2, "{file}: {}", exit.stderr);
+        assert_eq!(
+            exit.stderr.trim().lines().count(),
+            1,
+            "{file}: {}",
+            exit.stderr
+        );
+        assert!(exit.stderr.contains(needle), "{file}: {}", exit.stderr);
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
