@@ -1,7 +1,98 @@
 //! Command-line types of the `haptic-server` binary (clap).
+//!
+//! Every number that becomes a `Duration` or a rate is checked here by a `value_parser`
+//! (finite, in range), so a flag like `--await-worker-s 1e300` is a clap error (exit code 2)
+//! naming the flag and the valid range, never a `Duration::from_secs_f64` panic.
 use std::path::PathBuf;
 
 use clap::{Parser, Subcommand, ValueEnum};
+
+use crate::device::FaultWindow;
+
+/// The longest time any flag accepts \[s\] (11.6 days).
+pub const MAX_SECONDS: f64 = 1e6;
+
+fn number(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("{s:?} is not a number"))?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("{s} is not finite"))
+    }
+}
+
+/// Seconds in `[0, MAX_SECONDS]` (a wait that may be zero).
+///
+/// # Errors
+///
+/// A sentence with the valid range.
+pub fn parse_seconds(s: &str) -> Result<f64, String> {
+    let v = number(s)?;
+    if (0.0..=MAX_SECONDS).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{} s is out of range; use 0 to 1e6 s", s.trim()))
+    }
+}
+
+/// Seconds in `(0, MAX_SECONDS]` (a run time).
+///
+/// # Errors
+///
+/// A sentence with the valid range.
+pub fn parse_positive_seconds(s: &str) -> Result<f64, String> {
+    let v = number(s)?;
+    if v > 0.0 && v <= MAX_SECONDS {
+        Ok(v)
+    } else {
+        Err(format!(
+            "{} s is out of range; use more than 0 and at most 1e6 s",
+            s.trim()
+        ))
+    }
+}
+
+/// A servo rate in `[1, 10000]` Hz.
+///
+/// # Errors
+///
+/// A sentence with the valid range.
+pub fn parse_rate_hz(s: &str) -> Result<f64, String> {
+    let v = number(s)?;
+    if (1.0..=10_000.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!(
+            "{} Hz is out of range; use 1 to 10000 Hz",
+            s.trim()
+        ))
+    }
+}
+
+/// A graphics rate in `(0, 1000]` Hz.
+///
+/// # Errors
+///
+/// A sentence with the valid range.
+pub fn parse_fps(s: &str) -> Result<f64, String> {
+    let v = number(s)?;
+    if v > 0.0 && v <= 1000.0 {
+        Ok(v)
+    } else {
+        Err(format!(
+            "{} Hz is out of range; use more than 0 and at most 1000 Hz",
+            s.trim()
+        ))
+    }
+}
+
+fn parse_fault(s: &str) -> Result<FaultWindow, String> {
+    s.parse()
+        .map_err(|e: crate::device::faulty::FaultSpecError| e.to_string())
+}
 
 /// Hard-real-time haptic server: beam-skeleton global deformation at >= 1 kHz.
 #[derive(Debug, Parser)]
@@ -37,10 +128,11 @@ pub struct LaunchArgs {
     /// so launch can read its summary).
     #[command(flatten)]
     pub run: RunArgs,
-    /// The worker's graphics rate \[Hz\].
-    #[arg(long, default_value_t = 60.0)]
+    /// The worker's graphics rate in Hz, more than 0 and at most 1000.
+    #[arg(long, default_value_t = 60.0, value_parser = parse_fps)]
     pub fps: f64,
-    /// The worker declares the server stale after this long without an anchor frame \[ms\].
+    /// The worker declares the server stale after this many milliseconds without an anchor
+    /// frame.
     #[arg(long, default_value_t = 500)]
     pub stale_ms: u64,
     /// An extra argument for mesh-worker (repeatable), e.g. --worker-arg=--export-dir=out.
@@ -51,11 +143,11 @@ pub struct LaunchArgs {
 /// `haptic-server baseline` arguments.
 #[derive(Debug, clap::Args)]
 pub struct BaselineArgs {
-    /// Loop rate \[Hz\].
-    #[arg(long, default_value_t = 1000.0)]
+    /// Loop rate in Hz, 1..=10000.
+    #[arg(long, default_value_t = 1000.0, value_parser = parse_rate_hz)]
     pub rate_hz: f64,
-    /// Run time \[s\].
-    #[arg(long, default_value_t = 10.0)]
+    /// Run time in seconds, more than 0 and at most 1e6.
+    #[arg(long, default_value_t = 10.0, value_parser = parse_positive_seconds)]
     pub duration_s: f64,
     /// Ask for SCHED_FIFO 80, mlockall and pinning to the last CPU.
     #[arg(long)]
@@ -93,11 +185,12 @@ pub struct RunArgs {
     /// --duration-s the run stops there (reported once).
     #[arg(long, value_name = "FILE")]
     pub recording: Option<PathBuf>,
-    /// Servo rate \[Hz\], 1..=10000 (default: the scene's, else 1000).
-    #[arg(long)]
+    /// Servo rate in Hz, 1..=10000 (default: the scene's, else 1000).
+    #[arg(long, value_parser = parse_rate_hz)]
     pub rate_hz: Option<f64>,
-    /// Run for this many seconds, then stop cleanly; absent: until SIGINT/SIGTERM.
-    #[arg(long)]
+    /// Run for this many seconds (more than 0, at most 1e6), then stop cleanly; absent: until
+    /// SIGINT/SIGTERM.
+    #[arg(long, value_parser = parse_positive_seconds)]
     pub duration_s: Option<f64>,
     /// Ask for SCHED_FIFO 80, mlockall and pinning to the last CPU (refusals are reported).
     #[arg(long)]
@@ -112,7 +205,15 @@ pub struct RunArgs {
     #[arg(long)]
     pub scene_name: Option<String>,
     /// Before the servo loop starts, wait up to S seconds for a mesh worker to publish on the
-    /// `mesh` topic (startup only; `launch` uses it so --duration-s covers the worker too).
-    #[arg(long, value_name = "S")]
+    /// `mesh` topic (startup only; `launch` uses it so --duration-s covers the worker too);
+    /// 0..=1e6.
+    #[arg(long, value_name = "S", value_parser = parse_seconds)]
     pub await_worker_s: Option<f64>,
+    /// Inject a fault (repeatable; docs/reliability.md): KIND@START..END on ticks START <=
+    /// k < END counted from the first tick, or KIND@START for one tick. Kinds: nan, inf,
+    /// frozen, jump, read-error, write-error, deadline-miss, stall (the device, through the
+    /// fault-injecting driver that wraps every driver), panic (the servo thread),
+    /// panic-publisher (after START frames), panic-supervisor (once START ticks ran).
+    #[arg(long = "inject-fault", value_name = "KIND@START..END", value_parser = parse_fault)]
+    pub inject_fault: Vec<FaultWindow>,
 }

@@ -71,6 +71,10 @@ pub struct ServerConfig {
     /// (`haptic-server launch` asks for it). Default `None`: start at once. Startup only:
     /// once running, the loop never waits on anyone.
     pub await_worker_s: Option<Real>,
+    /// Faults to inject (`--inject-fault KIND@START..END`): the device wraps every driver in
+    /// `device::FaultInjecting` with them; `panic-publisher` and `panic-supervisor` are the
+    /// supervisor's. Default none.
+    pub inject: Vec<crate::device::FaultWindow>,
 }
 
 /// The built-in default scene: `scenes/ring.toml`, embedded at compile time.
@@ -201,6 +205,7 @@ impl ServerConfig {
             base_dir,
             telemetry_period_s: 0.1,
             await_worker_s: None,
+            inject: Vec::new(),
         })
     }
 }

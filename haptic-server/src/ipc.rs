@@ -168,11 +168,25 @@ pub fn run_publisher(
     sink: &mut IpcSink,
     stop: &AtomicBool,
 ) -> (u64, u64) {
+    run_publisher_with(consumer, sink, stop, None)
+}
+
+/// [`run_publisher`] that panics once `panic_after` frames were handled (fault injection:
+/// `--inject-fault panic-publisher@N`); `None` never panics.
+pub fn run_publisher_with(
+    consumer: &mut Consumer<'_, FramePair, HANDOFF_CAPACITY>,
+    sink: &mut IpcSink,
+    stop: &AtomicBool,
+    panic_after: Option<u64>,
+) -> (u64, u64) {
     let (mut sent, mut failed) = (0u64, 0u64);
     loop {
         let stopping = stop.load(Ordering::Acquire);
         let mut any = false;
         while let Some((a, d)) = consumer.pop() {
+            if panic_after.is_some_and(|n| sent + failed >= n) {
+                panic!("fault injection: publisher panic");
+            }
             any = true;
             if sink.publish(&a, &d) {
                 sent += 1;

@@ -12,6 +12,7 @@
 //! - [`ipc`]: the servo thread's publishers;
 //! - [`supervisor`]: the non-real-time side - services, scene snapshot, telemetry at 10 Hz,
 //!   signals, the run summary;
+//! - [`watchdog`]: the supervisor's check that the servo thread still ticks;
 //! - [`config`]: the server configuration and the default scene.
 //!
 //! Rules of the servo thread (docs/runtime.md §2): no heap allocation after start, no locks, no
@@ -24,6 +25,7 @@ pub mod device;
 pub mod ipc;
 pub mod rt;
 pub mod supervisor;
+pub mod watchdog;
 
 /// The math aliases of `deform-core` (`Real = f64`, `Vec3`, `Point3`, `Iso3`, ...).
 pub use deform_core::math;

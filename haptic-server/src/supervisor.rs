@@ -19,6 +19,14 @@
 //! Signals: iceoryx2's node installs its SIGINT/SIGTERM handler on the first `node.wait`,
 //! which the supervisor calls right after creating its node; a termination request then
 //! makes the servo ramp down and every iceoryx2 resource is dropped in order.
+//!
+//! Panics (docs/reliability.md): each thread has a panic boundary. The servo thread's
+//! ([`run_guarded`]) ramps the force to zero through the limiter and releases the device; the
+//! publisher's asks the servo to stop (it ramps down as on SIGINT); the supervisor's (around
+//! its loop, plus a guard for anything else in the scope) asks both to stop before the scope
+//! joins them. `run` then returns [`RunError::Panicked`] naming the thread: the process exits,
+//! it never hangs. The watchdog ([`crate::watchdog`]) reports a servo thread that has not
+//! ticked for `STALL_PERIODS` periods.
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
@@ -37,12 +45,20 @@ use shm_protocol::{
     ServiceNames, TelemetryFrame, WirePayload,
 };
 
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
 use crate::config::{DeviceChoice, ServerConfig};
+use crate::device::faulty::{Delay, FaultInjecting, FaultKind, FaultWindow};
 use crate::device::{HapticDevice, SimulatedDevice};
-use crate::ipc::{FramePair, HANDOFF_CAPACITY, HandoffSink, IpcSink, frame_queue, run_publisher};
+use crate::ipc::{
+    FramePair, HANDOFF_CAPACITY, HandoffSink, IpcSink, frame_queue, run_publisher_with,
+};
 use crate::rt::setup::{self, RtGranted};
 use crate::rt::stats::ServoStats;
-use crate::rt::{LoopControl, LoopEnd, MonotonicClock, Servo, run_loop};
+use crate::rt::{
+    GuardedEnd, LoopControl, LoopEnd, MonotonicClock, STALL_PERIODS, Servo, run_guarded,
+};
+use crate::watchdog::{Watchdog, WatchdogEvent};
 use deform_core::physics::Physics;
 use deform_core::tiers::SceneModel;
 use wire_bridge::snapshot::SnapshotRecord;
@@ -78,9 +94,21 @@ pub enum RunError {
     /// Fix: see the message.
     #[error("servo start failed: {0}")]
     ServoStart(String),
-    /// The servo thread panicked (a bug).
+    /// The servo thread panicked (a bug) before its loop ran, or could not be joined.
     #[error("the servo thread panicked; this is a bug, please report it")]
     ServoPanicked,
+    /// A thread of the server panicked (a bug, or `--inject-fault panic*`): the force was
+    /// ramped out through the limiter and the device released, then the run ended.
+    #[error(
+        "the {thread} thread panicked (a bug, please report it; or an injected fault); {}",
+        if *ramped_to_zero { "the force was ramped to zero and the device released" } else { "the force did NOT reach zero before the device was released" }
+    )]
+    Panicked {
+        /// `servo`, `publisher` or `supervisor`.
+        thread: &'static str,
+        /// Whether the force reached zero before the device was released.
+        ramped_to_zero: bool,
+    },
 }
 
 impl RunError {
@@ -120,6 +148,10 @@ pub struct RunSummary {
     pub fault_bits: u32,
     /// Whether the force ramped to zero before the device was released.
     pub ramped_to_zero: bool,
+    /// Ticks that came more than `STALL_PERIODS` periods after the previous one.
+    pub stalls: u64,
+    /// Stalls the supervisor's watchdog reported while the servo thread was silent.
+    pub watchdog_stalls: u64,
     /// Real-time refusals, one sentence each (empty without `--rt`).
     pub rt_refusals: Vec<String>,
     /// Wall time of the loop \[s\].
@@ -258,7 +290,8 @@ fn ipc_err(e: impl core::fmt::Debug) -> RunError {
     RunError::Ipc(format!("{e:?}"))
 }
 
-/// [`run`] with an already constructed device.
+/// [`run`] with an already constructed device (wrapped in the fault-injecting driver with
+/// `config.inject`, as every device is).
 ///
 /// # Errors
 ///
@@ -271,6 +304,26 @@ pub fn run_with_device<D: HapticDevice + 'static>(
 }
 
 fn run_device<D: HapticDevice + 'static>(
+    config: &ServerConfig,
+    device: D,
+    replay: Option<ReplayEnd>,
+) -> Result<RunSummary, RunError> {
+    // every driver goes through the fault injector (an empty schedule passes through)
+    let rate = config.servo.rate_hz;
+    let period_ns = if rate.is_finite() && rate >= 1.0 {
+        (1e9 / rate).round() as u64
+    } else {
+        1_000_000
+    };
+    if !config.inject.is_empty() {
+        let list: Vec<String> = config.inject.iter().map(ToString::to_string).collect();
+        tracing::warn!(faults = %list.join(" "), "fault injection scheduled (ticks)");
+    }
+    let device = FaultInjecting::new(device, &config.inject, period_ns, Delay::Real);
+    run_injected(config, device, replay)
+}
+
+fn run_injected<D: HapticDevice + 'static>(
     config: &ServerConfig,
     device: D,
     replay: Option<ReplayEnd>,
@@ -337,69 +390,130 @@ fn serve<D: HapticDevice + 'static, F: Physics + 'static>(
     }
     let publisher_stop = AtomicBool::new(false);
     let queue = frame_queue();
+    let publisher_panic_after = first_tick_of(&config.inject, FaultKind::PanicPublisher);
+    let supervisor_panic_at = first_tick_of(&config.inject, FaultKind::PanicSupervisor);
     // The servo thread and the publisher thread, scoped so both borrow the hand-off queue.
-    let (end, refusals) = std::thread::scope(
-        |scope| -> Result<(Option<LoopEnd>, Vec<String>), RunError> {
-            let sink = HandoffSink::new(&queue)
-                .ok_or_else(|| RunError::Ipc("hand-off producer taken".into()))?;
-            let consumer = queue
-                .acquire_consumer()
-                .ok_or_else(|| RunError::Ipc("hand-off consumer taken".into()))?;
-            let publisher = spawn_publisher(scope, consumer, names.clone(), &publisher_stop)?;
-            let (servo, ready) = spawn_servo(
-                scope,
-                config,
-                scene_hash,
-                (device, physics),
-                sink,
-                &stats,
-                &control,
-            )?;
-            let granted = match ready.recv() {
-                Ok(Ok(g)) => g,
-                Ok(Err(e)) => {
-                    let _ = servo.join();
-                    publisher_stop.store(true, Ordering::Release);
-                    let _ = publisher.join();
-                    return Err(RunError::ServoStart(e));
-                }
-                Err(_) => {
-                    publisher_stop.store(true, Ordering::Release);
-                    return Err(RunError::ServoPanicked);
-                }
-            };
-            let refusals = granted.refusals(&config.rt);
-            for r in &refusals {
-                tracing::warn!("{r}");
+    let (end, refusals) = std::thread::scope(|scope| -> Result<(Ended, Vec<String>), RunError> {
+        // whatever panics in this closure, both threads are told to stop before the scope
+        // joins them (the servo ramps the force out): a panic never hangs the process
+        let _guard = StopOnPanic {
+            control: &control,
+            publisher_stop: &publisher_stop,
+        };
+        let sink = HandoffSink::new(&queue)
+            .ok_or_else(|| RunError::Ipc("hand-off producer taken".into()))?;
+        let consumer = queue
+            .acquire_consumer()
+            .ok_or_else(|| RunError::Ipc("hand-off consumer taken".into()))?;
+        let publisher = spawn_publisher(
+            scope,
+            consumer,
+            names.clone(),
+            (&publisher_stop, &control),
+            publisher_panic_after,
+        )?;
+        let (servo, ready) = spawn_servo(
+            scope,
+            config,
+            scene_hash,
+            (device, physics),
+            sink,
+            &stats,
+            &control,
+        )?;
+        let granted = match ready.recv() {
+            Ok(Ok(g)) => g,
+            Ok(Err(e)) => {
+                let _ = servo.join();
+                publisher_stop.store(true, Ordering::Release);
+                let _ = publisher.join();
+                return Err(RunError::ServoStart(e));
             }
-            tracing::info!(rate_hz = rate, "servo loop running");
-            let mut seq = 0u64;
-            let mut telemetry = || {
-                publish_telemetry(
-                    &services.telemetry_pub,
-                    &stats,
-                    rate,
-                    granted.bits(),
-                    scene_hash,
-                    &mut seq,
-                );
-            };
+            Err(_) => {
+                publisher_stop.store(true, Ordering::Release);
+                return Err(RunError::ServoPanicked);
+            }
+        };
+        let refusals = granted.refusals(&config.rt);
+        for r in &refusals {
+            tracing::warn!("{r}");
+        }
+        tracing::info!(rate_hz = rate, "servo loop running");
+        let mut seq = 0u64;
+        let mut telemetry = || {
+            publish_telemetry(
+                &services.telemetry_pub,
+                &stats,
+                rate,
+                granted.bits(),
+                scene_hash,
+                &mut seq,
+            );
+        };
+        let supervised = catch_unwind(AssertUnwindSafe(|| {
             supervise(
                 config,
                 &services,
                 replay.as_ref(),
-                &control,
-                &stats,
-                &servo,
+                (&control, &stats),
+                (&servo, &publisher),
+                supervisor_panic_at,
                 &mut telemetry,
             );
-            let end = stop(servo, publisher, &publisher_stop)?;
-            telemetry();
-            Ok((end, refusals))
-        },
-    )?;
+        }));
+        if supervised.is_err() {
+            tracing::error!("the supervisor panicked; ramping the force to zero");
+            let _ = stats
+                .fault_bits
+                .fetch_or(wire_bridge::faults::SERVO_PANICKED, Ordering::Relaxed);
+            control.request_stop();
+        }
+        let end = stop(servo, publisher, &publisher_stop, &control);
+        telemetry();
+        let end = end?;
+        if supervised.is_err() {
+            return Err(RunError::Panicked {
+                thread: "supervisor",
+                ramped_to_zero: matches!(end, Ended::Loop(e) if e.ramped_to_zero),
+            });
+        }
+        Ok((end, refusals))
+    })?;
     drop(services);
     summarise(&stats, rate, end, refusals)
+}
+
+/// How the servo thread ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Ended {
+    /// Before its loop (setup failed; reported on the ready channel).
+    NotStarted,
+    /// Its loop ended as asked.
+    Loop(LoopEnd),
+}
+
+/// The first tick of a scheduled fault of `kind`.
+fn first_tick_of(schedule: &[FaultWindow], kind: FaultKind) -> Option<u64> {
+    schedule
+        .iter()
+        .filter(|w| w.kind == kind)
+        .map(|w| w.start)
+        .min()
+}
+
+/// Tells the servo and the publisher to stop if dropped while panicking.
+struct StopOnPanic<'a> {
+    control: &'a LoopControl,
+    publisher_stop: &'a AtomicBool,
+}
+
+impl Drop for StopOnPanic<'_> {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            self.control.request_stop();
+            self.publisher_stop.store(true, Ordering::Release);
+        }
+    }
 }
 
 /// The supervisor's iceoryx2 resources, in drop order (the node last).
@@ -494,18 +608,28 @@ fn await_worker(services: &Services, limit_s: f64, control: &LoopControl) {
     }
 }
 
+/// What the publisher thread returns: frames sent and failed, or that it panicked.
+type PublisherEnd = Result<(u64, u64), PublisherPanicked>;
+
+/// The publisher thread panicked (its panic boundary asked the servo to stop).
+#[derive(Debug, Clone, Copy)]
+struct PublisherPanicked;
+
 /// The publisher thread: its own node and ports (ipc ports are !Send), then
-/// [`run_publisher`] until `stop`. Returns once the thread reported its ports ready.
+/// [`run_publisher_with`] until `stop` (panicking after `panic_after` frames when a fault is
+/// injected). A panic in it is caught and asks the servo (`control`) to stop. Returns once the
+/// thread reported its ports ready.
 fn spawn_publisher<'scope>(
     scope: &'scope std::thread::Scope<'scope, '_>,
     mut consumer: Consumer<'scope, FramePair, HANDOFF_CAPACITY>,
     names: ServiceNames,
-    stop: &'scope AtomicBool,
-) -> Result<ScopedJoinHandle<'scope, (u64, u64)>, RunError> {
+    (stop, control): (&'scope AtomicBool, &'scope LoopControl),
+    panic_after: Option<u64>,
+) -> Result<ScopedJoinHandle<'scope, PublisherEnd>, RunError> {
     let (pub_tx, pub_rx) = mpsc::channel::<Result<(), String>>();
     let publisher = std::thread::Builder::new()
         .name("publisher".into())
-        .spawn_scoped(scope, move || -> (u64, u64) {
+        .spawn_scoped(scope, move || -> PublisherEnd {
             let prepared = (|| -> Result<_, String> {
                 let node = NodeBuilder::new()
                     .name(
@@ -521,14 +645,20 @@ fn spawn_publisher<'scope>(
             match prepared {
                 Ok((node, mut sink)) => {
                     let _ = pub_tx.send(Ok(()));
-                    let counts = run_publisher(&mut consumer, &mut sink, stop);
+                    let counts = catch_unwind(AssertUnwindSafe(|| {
+                        run_publisher_with(&mut consumer, &mut sink, stop, panic_after)
+                    }));
+                    if counts.is_err() {
+                        // the servo ramps down as on SIGINT; the supervisor reports it
+                        control.request_stop();
+                    }
                     drop(sink);
                     drop(node);
-                    counts
+                    counts.map_err(|_| PublisherPanicked)
                 }
                 Err(e) => {
                     let _ = pub_tx.send(Err(e));
-                    (0, 0)
+                    Ok((0, 0))
                 }
             }
         })
@@ -556,7 +686,7 @@ fn spawn_servo<'scope, D: HapticDevice + 'static, F: Physics + 'static>(
     control: &'scope LoopControl,
 ) -> Result<
     (
-        ScopedJoinHandle<'scope, Option<LoopEnd>>,
+        ScopedJoinHandle<'scope, Option<GuardedEnd>>,
         mpsc::Receiver<Ready>,
     ),
     RunError,
@@ -568,7 +698,7 @@ fn spawn_servo<'scope, D: HapticDevice + 'static, F: Physics + 'static>(
     let thread_stats = Arc::clone(stats);
     let handle = std::thread::Builder::new()
         .name("servo".into())
-        .spawn_scoped(scope, move || -> Option<LoopEnd> {
+        .spawn_scoped(scope, move || -> Option<GuardedEnd> {
             let granted = setup::apply(&rt_request);
             let prepared = Servo::new(servo_config, device, physics, sink, thread_stats)
                 .map_err(|e| e.to_string())
@@ -586,8 +716,10 @@ fn spawn_servo<'scope, D: HapticDevice + 'static, F: Physics + 'static>(
             let _ = ready_tx.send(Ok(granted));
             drop(ready_tx);
             let mut clock = MonotonicClock;
-            let end = run_loop(&mut servo, &mut clock, control);
-            let _device = servo.stop();
+            // the panic boundary: a panic ramps the force out through the limiter
+            let end = run_guarded(&mut servo, &mut clock, control);
+            // release the device (write zero, forces off, close), guarded too
+            let _ = catch_unwind(AssertUnwindSafe(move || drop(servo.stop())));
             if granted.locked {
                 crate::rt::sys::unlock_memory();
             }
@@ -600,19 +732,29 @@ fn spawn_servo<'scope, D: HapticDevice + 'static, F: Physics + 'static>(
 /// Supervises at the telemetry rate until the servo ends or a stop is requested (signal,
 /// `--duration-s`, the end of a replay without `--duration-s`): telemetry every period, the
 /// statistics logged every second, the scene publisher's connections kept for late joiners.
+///
+/// The watchdog runs here: a servo thread silent for more than `STALL_PERIODS` periods is
+/// reported once per stall (and its resumption), with the `stalled` bit on telemetry.
+/// `panic_at` (fault injection) panics once the servo has ticked that many times.
 fn supervise(
     config: &ServerConfig,
     services: &Services,
     replay: Option<&ReplayEnd>,
-    control: &LoopControl,
-    stats: &ServoStats,
-    servo: &ScopedJoinHandle<'_, Option<LoopEnd>>,
+    (control, stats): (&LoopControl, &ServoStats),
+    (servo, publisher): (
+        &ScopedJoinHandle<'_, Option<GuardedEnd>>,
+        &ScopedJoinHandle<'_, PublisherEnd>,
+    ),
+    panic_at: Option<u64>,
     telemetry: &mut impl FnMut(),
 ) {
     let started = Instant::now();
     let period = Duration::from_secs_f64(config.telemetry_period_s.clamp(0.01, 1.0));
     let mut last_log = Instant::now();
     let mut replay_reported = false;
+    let rate = config.servo.rate_hz;
+    let tick_ns = (1e9 / rate).round() as u64;
+    let mut watchdog = Watchdog::new(STALL_PERIODS * tick_ns);
     loop {
         match services.node.wait(period) {
             Ok(()) => {}
@@ -633,15 +775,48 @@ fn supervise(
             replay_reported = true;
             report_replay_end(r, config.duration_s.is_some(), control);
         }
+        watch(&mut watchdog, stats, tick_ns);
+        if let Some(n) = panic_at
+            && stats.ticks.load(Ordering::Relaxed) >= n
+        {
+            panic!("fault injection: supervisor panic");
+        }
         let _ = services.scene_pub.update_connections();
         telemetry();
         if last_log.elapsed() >= Duration::from_secs(1) {
             last_log = Instant::now();
             log_stats(stats);
         }
-        if servo.is_finished() || control.stop_requested() {
+        if servo.is_finished() || publisher.is_finished() || control.stop_requested() {
             break;
         }
+    }
+}
+
+/// One watchdog check: reports a servo thread silent for too long, and its resumption.
+fn watch(watchdog: &mut Watchdog, stats: &ServoStats, tick_ns: u64) {
+    let now = wire_bridge::clock::monotonic_ns();
+    let last = stats.last_tick_ns.load(Ordering::Relaxed);
+    let ticks = stats.ticks.load(Ordering::Relaxed);
+    match watchdog.check(now, last, ticks) {
+        Some(WatchdogEvent::Stalled { silent_ns }) => {
+            let _ = stats.watchdog_stalls.fetch_add(1, Ordering::Relaxed);
+            let _ = stats
+                .fault_bits
+                .fetch_or(wire_bridge::faults::SERVO_STALLED, Ordering::Relaxed);
+            tracing::warn!(
+                silent_ms = format_args!("{:.1}", silent_ns as f64 * 1e-6),
+                periods = silent_ns / tick_ns.max(1),
+                "watchdog: the servo thread has not ticked (stalled)"
+            );
+        }
+        Some(WatchdogEvent::Resumed { after_ns }) => {
+            tracing::info!(
+                stalled_ms = format_args!("{:.1}", after_ns as f64 * 1e-6),
+                "watchdog: the servo thread ticks again; the first tick is slew-limited per period"
+            );
+        }
+        None => {}
     }
 }
 
@@ -664,29 +839,61 @@ fn report_replay_end(r: &ReplayEnd, has_duration: bool, control: &LoopControl) {
     }
 }
 
-/// Joins the servo thread (it has ramped the force to zero and released the device), then
-/// stops and joins the publisher once it has drained the queue. Returns the loop's end
-/// (`None`: the servo thread ended before its loop).
+/// Asks the servo to stop (the supervisor is done), joins it (it has ramped the force to zero
+/// and released the device), then stops and joins the publisher once it has drained the
+/// queue. Returns the loop's end, or [`RunError::Panicked`] naming the thread that panicked.
 fn stop(
-    servo: ScopedJoinHandle<'_, Option<LoopEnd>>,
-    publisher: ScopedJoinHandle<'_, (u64, u64)>,
+    servo: ScopedJoinHandle<'_, Option<GuardedEnd>>,
+    publisher: ScopedJoinHandle<'_, PublisherEnd>,
     publisher_stop: &AtomicBool,
-) -> Result<Option<LoopEnd>, RunError> {
-    let end = servo.join().map_err(|_| RunError::ServoPanicked)?;
+    control: &LoopControl,
+) -> Result<Ended, RunError> {
+    control.request_stop();
+    let end = servo.join();
     publisher_stop.store(true, Ordering::Release);
-    let (sent, failed) = publisher.join().map_err(|_| RunError::ServoPanicked)?;
-    tracing::info!(sent, failed, "publisher drained");
-    Ok(end)
+    let published = publisher.join();
+    let end = match end {
+        Err(_) => return Err(RunError::ServoPanicked),
+        Ok(None) => Ended::NotStarted,
+        Ok(Some(GuardedEnd::Ended(e))) => Ended::Loop(e),
+        Ok(Some(GuardedEnd::Panicked(p))) => {
+            tracing::error!(
+                ticks = p.ticks,
+                ramp_writes = p.ramp_writes,
+                ramped_to_zero = p.ramped_to_zero,
+                "the servo thread panicked; the force was ramped out and the device released"
+            );
+            return Err(RunError::Panicked {
+                thread: "servo",
+                ramped_to_zero: p.ramped_to_zero,
+            });
+        }
+    };
+    match published {
+        Ok(Ok((sent, failed))) => {
+            tracing::info!(sent, failed, "publisher drained");
+            Ok(end)
+        }
+        Ok(Err(PublisherPanicked)) | Err(_) => {
+            tracing::error!("the publisher thread panicked; the servo ramped the force to zero");
+            Err(RunError::Panicked {
+                thread: "publisher",
+                ramped_to_zero: matches!(end, Ended::Loop(e) if e.ramped_to_zero),
+            })
+        }
+    }
 }
 
 /// The end-of-run summary from the statistics and the loop's end.
 fn summarise(
     stats: &ServoStats,
     rate: f64,
-    end: Option<LoopEnd>,
+    end: Ended,
     refusals: Vec<String>,
 ) -> Result<RunSummary, RunError> {
-    let end = end.ok_or_else(|| RunError::ServoStart("servo thread ended early".into()))?;
+    let Ended::Loop(end) = end else {
+        return Err(RunError::ServoStart("servo thread ended early".into()));
+    };
     let duration = stats.achieved_duration_s();
     Ok(summary(stats, rate, &end, refusals, duration))
 }
@@ -700,6 +907,8 @@ fn log_stats(stats: &ServoStats) {
         lateness_max_us = format_args!("{:.1}", l[3] as f64 * 1e-3),
         overruns = stats.overruns.load(Ordering::Relaxed),
         max_force_n = format_args!("{:.3}", stats.max_force()),
+        fault_ticks = stats.fault_ticks.load(Ordering::Relaxed),
+        faults = %wire_bridge::faults::describe(stats.fault_bits.load(Ordering::Relaxed)),
         "servo"
     );
 }
@@ -722,6 +931,8 @@ fn summary(
         faults: stats.fault_ticks.load(Ordering::Relaxed),
         fault_bits: stats.fault_bits.load(Ordering::Relaxed),
         ramped_to_zero: end.ramped_to_zero,
+        stalls: stats.stalls.load(Ordering::Relaxed),
+        watchdog_stalls: stats.watchdog_stalls.load(Ordering::Relaxed),
         rt_refusals,
         duration_s,
     }

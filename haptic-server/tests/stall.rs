@@ -110,4 +110,9 @@ fn a_stall_of_0_3_s_changes_the_force_by_at_most_slew_times_period_per_tick() {
         "before {before:.3} N, after {after:.3} N"
     );
     assert!(stats.period.snapshot().max >= 300_000_000);
+    // the tick after the stall names it (a timing bit: no fault tick, no ramp-out)
+    assert_eq!(stats.stalls.load(Ordering::Relaxed), 1);
+    let bits = stats.fault_bits.load(Ordering::Relaxed);
+    assert_ne!(bits & wire_bridge::faults::SERVO_STALLED, 0, "{bits:#x}");
+    assert_eq!(stats.fault_ticks.load(Ordering::Relaxed), 0);
 }

@@ -4,15 +4,20 @@
 //! ```text
 //! bits 0-7    device   (the driver's DeviceFault)        0 not_open, 1 non_finite_reading,
 //!                                                        2 out_of_workspace, 3 scheduler_stopped,
-//!                                                        4 not_device_clocked, 5 vendor_error
+//!                                                        4 not_device_clocked, 5 vendor_error,
+//!                                                        6 io_error
 //! bits 8-15   physics  (deform_core's StepFaults)        8 non_finite_input, 9 non_finite_output,
 //!                                                        10 contacts_exceeded, 11 tools_exceeded,
 //!                                                        12 skeleton_failed, 13 output_mismatch
 //! bits 16-23  servo    (the tick itself)                 16 publish_failed, 17 write_failed,
-//!                                                        18 command_rejected
+//!                                                        18 command_rejected, 19 frozen_reading,
+//!                                                        20 position_jump, 21 overrun, 22 stalled,
+//!                                                        23 panicked
 //! ```
 //!
 //! A tick's word is the OR of the three; telemetry carries the OR over its window.
+//! [`SERVO_INFO`] bits (overrun, stalled) report timing, not a fault of the force: they are
+//! named on the wire but do not count as fault ticks and do not ramp the force out.
 use deform_core::model::StepFaults;
 
 /// Device: `read`/`write` before `open` or after `close`.
@@ -27,6 +32,8 @@ pub const DEVICE_SCHEDULER_STOPPED: u32 = 1 << 3;
 pub const DEVICE_NOT_DEVICE_CLOCKED: u32 = 1 << 4;
 /// Device: a vendor error code.
 pub const DEVICE_VENDOR_ERROR: u32 = 1 << 5;
+/// Device: a read or write did not reach the device (bus or driver I/O error).
+pub const DEVICE_IO_ERROR: u32 = 1 << 6;
 
 /// Physics: a tool pose or probe was not finite (that tool was ignored).
 pub const PHYSICS_NON_FINITE_INPUT: u32 = 1 << 8;
@@ -51,15 +58,30 @@ pub const SERVO_PUBLISH_FAILED: u32 = 1 << 16;
 pub const SERVO_WRITE_FAILED: u32 = 1 << 17;
 /// Servo: the limiter rejected a non-finite command.
 pub const SERVO_COMMAND_REJECTED: u32 = 1 << 18;
+/// Servo: the device's reading (its timestamp) did not change for several ticks.
+pub const SERVO_FROZEN_READING: u32 = 1 << 19;
+/// Servo: the position moved faster than the velocity bound between two readings.
+pub const SERVO_POSITION_JUMP: u32 = 1 << 20;
+/// Servo: the tick started more than one period after its deadline (information).
+pub const SERVO_OVERRUN: u32 = 1 << 21;
+/// Servo: the servo thread did not tick for many periods (the tick after a stall, or the
+/// supervisor's watchdog; information).
+pub const SERVO_STALLED: u32 = 1 << 22;
+/// Servo: the servo, publisher or supervisor thread panicked; the force was ramped out.
+pub const SERVO_PANICKED: u32 = 1 << 23;
+
+/// Timing bits: named on the wire, not faults of the force (no ramp-out, no fault tick).
+pub const SERVO_INFO: u32 = SERVO_OVERRUN | SERVO_STALLED;
 
 /// Every defined bit with its name, low bit first.
-pub const NAMES: [(u32, &str); 15] = [
+pub const NAMES: [(u32, &str); 21] = [
     (DEVICE_NOT_OPEN, "device_not_open"),
     (DEVICE_NON_FINITE_READING, "device_non_finite_reading"),
     (DEVICE_OUT_OF_WORKSPACE, "device_out_of_workspace"),
     (DEVICE_SCHEDULER_STOPPED, "device_scheduler_stopped"),
     (DEVICE_NOT_DEVICE_CLOCKED, "device_not_device_clocked"),
     (DEVICE_VENDOR_ERROR, "device_vendor_error"),
+    (DEVICE_IO_ERROR, "device_io_error"),
     (PHYSICS_NON_FINITE_INPUT, "non_finite_input"),
     (PHYSICS_NON_FINITE_OUTPUT, "non_finite_output"),
     (PHYSICS_CONTACTS_EXCEEDED, "contacts_exceeded"),
@@ -69,6 +91,11 @@ pub const NAMES: [(u32, &str); 15] = [
     (SERVO_PUBLISH_FAILED, "publish_failed"),
     (SERVO_WRITE_FAILED, "write_failed"),
     (SERVO_COMMAND_REJECTED, "command_rejected"),
+    (SERVO_FROZEN_READING, "frozen_reading"),
+    (SERVO_POSITION_JUMP, "position_jump"),
+    (SERVO_OVERRUN, "overrun"),
+    (SERVO_STALLED, "stalled"),
+    (SERVO_PANICKED, "panicked"),
 ];
 
 /// The physics bits of one tick's [`StepFaults`]. Allocation-free (servo thread).
@@ -141,9 +168,12 @@ mod tests {
             let byte = bit.trailing_zeros() / 8;
             let expected = if name.starts_with("device_") {
                 0
-            } else if name.starts_with("publish")
-                || name.starts_with("write")
-                || name.starts_with("command")
+            } else if [
+                "publish", "write", "command", "frozen", "position", "overrun", "stalled",
+                "panicked",
+            ]
+            .iter()
+            .any(|p| name.starts_with(p))
             {
                 2
             } else {

@@ -78,6 +78,8 @@ pub fn execute(args: &BaselineArgs) -> Result<RunSummary, RunError> {
         faults: stats.fault_ticks.load(std::sync::atomic::Ordering::Relaxed),
         fault_bits: stats.fault_bits.load(std::sync::atomic::Ordering::Relaxed),
         ramped_to_zero: end.ramped_to_zero,
+        stalls: stats.stalls.load(std::sync::atomic::Ordering::Relaxed),
+        watchdog_stalls: 0,
         rt_refusals: refusals,
         duration_s: stats.achieved_duration_s(),
     };

@@ -33,6 +33,7 @@ pub fn config_from(args: &RunArgs) -> Result<ServerConfig, RunError> {
     if args.rt {
         c.rt = RtRequest::full();
     }
+    c.inject.clone_from(&args.inject_fault);
     let device = match (args.device, &args.recording) {
         (None, Some(_)) => Some(DeviceArg::Replay),
         (d, _) => d,

@@ -179,6 +179,16 @@ impl<D: HapticDevice> ForceLimiter<D> {
         }
     }
 
+    /// Switches the device's force output off at once (failed writes: the motors hold the last
+    /// force the device received); the gain is zero and [`ForceLimiter::enable`] turns it back
+    /// on, ramping in from zero. Allocation-free.
+    pub fn disable_output(&mut self) {
+        self.mode = Mode::Disabled;
+        self.gain = 0.0;
+        self.last_written = ForceCommand::zero();
+        let _ = self.device.enable_forces(false);
+    }
+
     /// Leaves a ramp-out (the fault cleared); the gain ramps back in.
     pub fn resume(&mut self) {
         if self.mode == Mode::RampingOut {

@@ -20,10 +20,12 @@ use crate::math::{Iso3, Point3, Real, Vec3};
 pub mod openhaptics;
 
 pub mod conformance;
+pub mod faulty;
 pub mod limiter;
 pub mod replay;
 pub mod simulated;
 
+pub use faulty::{FaultInjecting, FaultKind, FaultWindow};
 pub use limiter::{ForceLimiter, LimiterParameters, LimiterReport};
 pub use replay::{ReplayDevice, ReplayLoadError};
 pub use simulated::{Script, SimulatedDevice, SimulatedParameters};
@@ -164,6 +166,11 @@ pub enum DeviceFault {
     /// `wait_frame` on a self-clocked device.
     #[error("device is self-clocked")]
     NotDeviceClocked,
+    /// A read or write did not reach the device (a bus or driver I/O error; the
+    /// fault-injecting driver's `read-error` and `write-error`). The reading is discarded; a
+    /// failed write leaves the device with the last force it received.
+    #[error("device I/O error")]
+    Io,
     /// A vendor error code (OpenHaptics `HDErrorInfo.errorCode`).
     #[error("vendor error {code:#06x}")]
     Vendor {
@@ -182,6 +189,7 @@ impl DeviceFault {
             DeviceFault::OutOfWorkspace => w::DEVICE_OUT_OF_WORKSPACE,
             DeviceFault::SchedulerStopped => w::DEVICE_SCHEDULER_STOPPED,
             DeviceFault::NotDeviceClocked => w::DEVICE_NOT_DEVICE_CLOCKED,
+            DeviceFault::Io => w::DEVICE_IO_ERROR,
             DeviceFault::Vendor { .. } => w::DEVICE_VENDOR_ERROR,
         }
     }
@@ -436,6 +444,7 @@ mod tests {
             DeviceFault::OutOfWorkspace,
             DeviceFault::SchedulerStopped,
             DeviceFault::NotDeviceClocked,
+            DeviceFault::Io,
             DeviceFault::Vendor { code: 1 },
         ];
         let mut acc = 0;

@@ -10,7 +10,10 @@
 //!                           MAX_CATCH_UP periods (the missed ticks are not replayed) }
 //! device-clocked loop: wait_frame() replaces the sleep; the frame time is the deadline.
 //! stopping: the limiter ramps the force to zero (at most STOP_TICKS ticks), then the loop ends.
+//! a panic (run_guarded): caught at the loop boundary; the limiter alone ramps the force out,
+//!   one write per period, then the thread releases the device and reports the panic.
 //! ```
+use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 pub mod clock;
@@ -32,6 +35,9 @@ use deform_core::physics::Physics;
 pub const MAX_CATCH_UP: u64 = 50;
 /// Most ticks spent ramping the force out on stop.
 pub const STOP_TICKS: u64 = 10_000;
+/// A gap of more than this many periods between two ticks is a stall (reported on the tick
+/// after it, and by the supervisor's watchdog while it lasts).
+pub const STALL_PERIODS: u64 = MAX_CATCH_UP;
 
 /// How the loop is told to stop: an atomic flag and an optional tick budget.
 #[derive(Debug, Default)]
@@ -111,7 +117,11 @@ where
         if device_clocked {
             match servo.wait_frame(MAX_CATCH_UP * period) {
                 Ok(t) => deadline = t,
-                Err(_) => deadline = clock.now_ns(),
+                Err(f) => {
+                    // a stopped scheduler: the tick runs on the loop's clock and latches
+                    servo.note_fault(f.bit());
+                    deadline = clock.now_ns();
+                }
             }
         } else {
             clock.sleep_until(deadline);
@@ -133,6 +143,62 @@ where
         deadline += period;
         if now > deadline + MAX_CATCH_UP * period {
             deadline = now + period;
+        }
+    }
+}
+
+/// What a panic on the servo thread left.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PanicEnd {
+    /// Ticks run before the panic.
+    pub ticks: u64,
+    /// Writes of the ramp-out after it.
+    pub ramp_writes: u64,
+    /// Whether the force reached zero.
+    pub ramped_to_zero: bool,
+}
+
+/// How [`run_guarded`] ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GuardedEnd {
+    /// The loop ended as asked.
+    Ended(LoopEnd),
+    /// Something on the servo thread panicked; the force was then ramped out.
+    Panicked(PanicEnd),
+}
+
+/// [`run_loop`] with the panic boundary of the servo thread: a panic anywhere in the tick
+/// (driver, physics, sink) is caught here, the fault bit `panicked` is set in the statistics,
+/// and [`Servo::ramp_out_after_panic`] ramps the force to zero through the limiter (itself
+/// guarded: a second panic gives up the ramp). The caller then releases the device
+/// ([`Servo::stop`]). The default panic hook has already printed the panic.
+pub fn run_guarded<D, F, K, C>(
+    servo: &mut Servo<D, F, K>,
+    clock: &mut C,
+    control: &LoopControl,
+) -> GuardedEnd
+where
+    D: HapticDevice,
+    F: Physics,
+    K: TickSink,
+    C: Clock,
+{
+    match catch_unwind(AssertUnwindSafe(|| run_loop(servo, clock, control))) {
+        Ok(end) => GuardedEnd::Ended(end),
+        Err(payload) => {
+            drop(payload);
+            let stats = std::sync::Arc::clone(servo.stats());
+            let _ = stats
+                .fault_bits
+                .fetch_or(wire_bridge::faults::SERVO_PANICKED, Ordering::Relaxed);
+            let (ramp_writes, ramped_to_zero) =
+                catch_unwind(AssertUnwindSafe(|| servo.ramp_out_after_panic(clock)))
+                    .unwrap_or((0, false));
+            GuardedEnd::Panicked(PanicEnd {
+                ticks: stats.ticks.load(Ordering::Relaxed),
+                ramp_writes,
+                ramped_to_zero,
+            })
         }
     }
 }

@@ -142,6 +142,10 @@ pub struct ServoStats {
     pub last_tick_ns: AtomicU64,
     /// Publishes that failed (loan or send error); the tick carries on.
     pub publish_failures: AtomicU64,
+    /// Ticks that came more than `rt::STALL_PERIODS` periods after the previous one.
+    pub stalls: AtomicU64,
+    /// Stalls the supervisor's watchdog noticed while the servo thread was silent.
+    pub watchdog_stalls: AtomicU64,
 }
 
 impl ServoStats {

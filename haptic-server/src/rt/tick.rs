@@ -19,10 +19,18 @@
 //! (the object's frame). Forces are computed in the world and rotated back for the device.
 //! Wire frames carry world-frame values.
 //!
-//! Faults (docs/runtime.md §4): a fault in reading (not open, NaN, out of workspace) or a fatal physics
-//! fault ramps the force to zero through the limiter and is counted; the tick carries on and
-//! the force ramps back in once the fault clears. Nothing non-finite reaches the device or
-//! the wire.
+//! Faults (docs/runtime.md §4, docs/reliability.md): a fault in reading (not open, NaN, out of
+//! workspace, an I/O error), a frozen reading (its timestamp repeated [`FROZEN_TICKS`] times),
+//! a position jump (faster than [`MAX_SPEED_M_PER_S`] between readings), a failed write, a
+//! stopped device scheduler or a fatal physics fault is counted and **latches**: the force
+//! ramps to zero through the limiter, and only once it is zero and the device has been
+//! healthy for [`RECOVERY_TICKS`] ticks does it ramp back in. [`WRITE_FAILS_TO_DISABLE`]
+//! failed writes in a row also switch the device's force output off (a failed write leaves the
+//! motors with the last force); recovery switches it back on and ramps in from zero.
+//! Timing (`overrun`: woke more than a period late; `stalled`: more than
+//! [`STALL_PERIODS`](super::STALL_PERIODS) periods since the previous tick) is named on the
+//! wire but is no fault of the force: the limiter bounds the tick after it to `slew * period`.
+//! Nothing non-finite reaches the device or the wire.
 use std::sync::Arc;
 use std::sync::atomic::Ordering;
 
@@ -42,8 +50,22 @@ use crate::device::{
 use crate::ipc::TickSink;
 use crate::math::{Iso3, Real, Vec3};
 use wire_bridge::faults::{
-    PHYSICS_FATAL, SERVO_COMMAND_REJECTED, SERVO_PUBLISH_FAILED, SERVO_WRITE_FAILED, physics_bits,
+    PHYSICS_FATAL, SERVO_COMMAND_REJECTED, SERVO_FROZEN_READING, SERVO_INFO, SERVO_OVERRUN,
+    SERVO_POSITION_JUMP, SERVO_PUBLISH_FAILED, SERVO_STALLED, SERVO_WRITE_FAILED, physics_bits,
 };
+
+/// Healthy ticks in a row (after the force reached zero) before a latched fault clears.
+pub const RECOVERY_TICKS: u32 = 20;
+/// Readings with the same timestamp in a row that make a frozen reading.
+pub const FROZEN_TICKS: u32 = 5;
+/// Failed writes in a row after which the device's force output is switched off.
+pub const WRITE_FAILS_TO_DISABLE: u32 = 3;
+/// The fastest the end effector may move between two readings \[m/s\] (a hand moves at most a
+/// few m/s); faster is a position jump. A margin of [`JUMP_MARGIN_RESOLUTIONS`] encoder
+/// quanta is added.
+pub const MAX_SPEED_M_PER_S: Real = 5.0;
+/// Encoder quanta added to the jump bound (quantisation and noise).
+pub const JUMP_MARGIN_RESOLUTIONS: Real = 10.0;
 
 /// Servo configuration (everything `new` needs besides device, physics and sink).
 #[derive(Debug, Clone, PartialEq)]
@@ -190,6 +212,23 @@ pub struct Servo<D: HapticDevice, F: Physics, K: TickSink> {
     last_start_ns: Option<u64>,
     /// First tick's time: the scripted tools' clock origin.
     first_tick_ns: Option<u64>,
+    /// A fault is latched: the force ramps out until it is zero and the device healthy again.
+    latched: bool,
+    /// Healthy ticks in a row while latched.
+    healthy_streak: u32,
+    /// The previous reading's timestamp, and how many times in a row it repeated.
+    last_reading_ns: Option<u64>,
+    same_reading: u32,
+    /// The servo time of the previous read.
+    last_read_t: Option<u64>,
+    /// The last finite reading: time \[ns\] and position (device frame).
+    last_position: Option<(u64, Vec3)>,
+    /// Failed writes in a row.
+    write_fails: u32,
+    /// The force output was switched off after failed writes.
+    output_disabled: bool,
+    /// Fault bits noted between ticks (a stopped device scheduler), taken by the next tick.
+    pending: u32,
 }
 
 impl<D: HapticDevice, F: Physics, K: TickSink> core::fmt::Debug for Servo<D, F, K> {
@@ -322,6 +361,15 @@ impl<D: HapticDevice, F: Physics, K: TickSink> Servo<D, F, K> {
             sequence: 0,
             last_start_ns: None,
             first_tick_ns: None,
+            latched: false,
+            healthy_streak: 0,
+            last_reading_ns: None,
+            same_reading: 0,
+            last_read_t: None,
+            last_position: None,
+            write_fails: 0,
+            output_disabled: false,
+            pending: 0,
         })
     }
 
@@ -361,7 +409,58 @@ impl<D: HapticDevice, F: Physics, K: TickSink> Servo<D, F, K> {
         self.velocity.reset();
         self.last_start_ns = None;
         self.first_tick_ns = None;
+        self.latched = false;
+        self.healthy_streak = 0;
+        self.last_reading_ns = None;
+        self.same_reading = 0;
+        self.last_read_t = None;
+        self.last_position = None;
+        self.write_fails = 0;
+        self.output_disabled = false;
+        self.pending = 0;
         Ok(())
+    }
+
+    /// Notes fault bits seen between ticks (the loop's failed `wait_frame`: a stopped device
+    /// scheduler); the next tick reports them and latches.
+    pub fn note_fault(&mut self, bits: u32) {
+        self.pending |= bits;
+    }
+
+    /// Whether a fault is latched (the force is ramping out or held at zero).
+    pub fn fault_latched(&self) -> bool {
+        self.latched
+    }
+
+    /// After a panic on the servo thread: ramps the force out through the limiter, one write
+    /// of the ramp per period (sleeping to absolute deadlines, or on the device's frames),
+    /// until it is zero or [`STOP_TICKS`](super::STOP_TICKS) writes. Returns the writes made
+    /// and whether the force reached zero. Allocation-free; nothing but the limiter is used,
+    /// so a half-finished tick does not matter.
+    pub fn ramp_out_after_panic<C: Clock>(&mut self, clock: &mut C) -> (u64, bool) {
+        self.limiter.ramp_out();
+        let period = self.period_ns;
+        let device_clocked = matches!(self.clocking(), Clocking::DeviceClocked { .. });
+        let mut deadline = clock.now_ns().saturating_add(period);
+        let mut writes = 0u64;
+        while !self.limiter.is_quiet() {
+            if writes >= super::STOP_TICKS {
+                return (writes, false);
+            }
+            if device_clocked {
+                let _ = self.limiter.wait_frame(super::MAX_CATCH_UP * period);
+            } else {
+                clock.sleep_until(deadline);
+            }
+            let t = clock.now_ns();
+            let _ = self.limiter.write(t, &ForceCommand::zero());
+            writes += 1;
+            deadline = deadline.saturating_add(period);
+            if t > deadline.saturating_add(super::MAX_CATCH_UP * period) {
+                deadline = t.saturating_add(period);
+            }
+        }
+        (writes, true)
     }
 
     /// Device-clocked drivers: waits for the next device frame.
@@ -405,8 +504,14 @@ impl<D: HapticDevice, F: Physics, K: TickSink> Servo<D, F, K> {
         let t = clock.now_ns();
         let stats_arc = Arc::clone(&self.stats);
         let stats = &*stats_arc;
-        let (prev_start, t0) = self.clock_in(stats, t, deadline_ns);
+        let (prev_start, t0, timing) = self.clock_in(stats, t, deadline_ns);
         let (pose, mut faults, mut healthy) = self.read(t);
+        faults |= timing | self.pending;
+        if self.pending != 0 || self.write_fails > 0 {
+            // a stopped scheduler, or the previous write did not reach the device
+            healthy = false;
+        }
+        self.pending = 0;
         self.tools_in_world(t, t0, prev_start, pose);
         let mut world_force = Vec3::zeros();
         if pose.is_some() {
@@ -415,7 +520,8 @@ impl<D: HapticDevice, F: Physics, K: TickSink> Servo<D, F, K> {
             faults |= bits;
             healthy &= ok;
         }
-        let (written, bits) = self.limit_and_write(stats, t, stopping || !healthy, world_force);
+        let latched = self.latch(healthy);
+        let (written, bits) = self.limit_and_write(stats, t, stopping || latched, world_force);
         faults |= bits;
         faults |= self.publish(clock, stats, faults, &written);
         count(stats, t, faults);
@@ -425,19 +531,60 @@ impl<D: HapticDevice, F: Physics, K: TickSink> Servo<D, F, K> {
         }
     }
 
-    /// Records the tick's lateness and period; returns the previous tick's start and the
-    /// first tick's time (the scripted tools' clock origin).
-    fn clock_in(&mut self, stats: &ServoStats, t: u64, deadline_ns: u64) -> (Option<u64>, u64) {
-        stats.lateness.record(t.saturating_sub(deadline_ns));
+    /// Latches a fault (`healthy` false) or clears it once the force is zero and the device
+    /// has been healthy for [`RECOVERY_TICKS`] ticks (switching a disabled output back on:
+    /// the gain ramps in from zero). Returns whether the force must ramp out.
+    fn latch(&mut self, healthy: bool) -> bool {
+        if !healthy {
+            self.latched = true;
+            self.healthy_streak = 0;
+            return true;
+        }
+        if self.latched {
+            self.healthy_streak = self.healthy_streak.saturating_add(1);
+            if self.healthy_streak >= RECOVERY_TICKS && self.limiter.is_quiet() {
+                if self.output_disabled {
+                    if self.limiter.enable().is_err() {
+                        self.healthy_streak = 0;
+                        return true;
+                    }
+                    self.output_disabled = false;
+                }
+                self.latched = false;
+            }
+        }
+        self.latched
+    }
+
+    /// Records the tick's lateness and period; returns the previous tick's start, the first
+    /// tick's time (the scripted tools' clock origin) and the timing bits (`overrun`,
+    /// `stalled`).
+    fn clock_in(
+        &mut self,
+        stats: &ServoStats,
+        t: u64,
+        deadline_ns: u64,
+    ) -> (Option<u64>, u64, u32) {
+        let late = t.saturating_sub(deadline_ns);
+        stats.lateness.record(late);
+        let mut timing = 0u32;
+        if late > self.period_ns {
+            timing |= SERVO_OVERRUN;
+        }
         let prev_start = self.last_start_ns;
         if let Some(t0) = prev_start {
-            stats.period.record(t.saturating_sub(t0));
+            let gap = t.saturating_sub(t0);
+            stats.period.record(gap);
+            if gap > super::STALL_PERIODS * self.period_ns {
+                timing |= SERVO_STALLED;
+                let _ = stats.stalls.fetch_add(1, Ordering::Relaxed);
+            }
         } else if stats.ticks.load(Ordering::Relaxed) == 0 {
             stats.first_tick_ns.store(t, Ordering::Relaxed);
         }
         self.last_start_ns = Some(t);
         let t0 = *self.first_tick_ns.get_or_insert(t);
-        (prev_start, t0)
+        (prev_start, t0, timing)
     }
 
     /// Reads the device through the limiter. Returns the tool pose (device frame; `None` when
@@ -449,12 +596,39 @@ impl<D: HapticDevice, F: Physics, K: TickSink> Servo<D, F, K> {
             faults |= f.bit();
             healthy = false;
         }
+        // frozen: the reading's timestamp repeats while the servo's clock moves on (catch-up
+        // ticks at one instant of a mock clock are not frozen readings)
+        let time = self.state.time_ns;
+        if self.last_reading_ns != Some(time) {
+            self.same_reading = 1;
+        } else if self.last_read_t != Some(t) {
+            self.same_reading = self.same_reading.saturating_add(1);
+        }
+        self.last_reading_ns = Some(time);
+        self.last_read_t = Some(t);
+        if self.same_reading >= FROZEN_TICKS {
+            faults |= SERVO_FROZEN_READING;
+            healthy = false;
+        }
         let pose = self.state.device_t_tool;
         let finite = pose.translation.vector.iter().all(|x| x.is_finite())
             && pose.rotation.coords.iter().all(|x| x.is_finite());
         if !finite {
             faults |= DeviceFault::NonFiniteReading.bit();
             healthy = false;
+        } else {
+            let p = pose.translation.vector;
+            if let Some((t_prev, p_prev)) = self.last_position {
+                // over the time between the readings, at least a period (catch-up ticks)
+                let dt = time.saturating_sub(t_prev).max(self.period_ns) as Real * 1e-9;
+                let resolution = self.limiter.device().info().position_resolution_m;
+                let bound = MAX_SPEED_M_PER_S * dt + JUMP_MARGIN_RESOLUTIONS * resolution;
+                if (p - p_prev).norm() > bound {
+                    faults |= SERVO_POSITION_JUMP;
+                    healthy = false;
+                }
+            }
+            self.last_position = Some((time, p));
         }
         (finite.then_some(pose), faults, healthy)
     }
@@ -548,6 +722,7 @@ impl<D: HapticDevice, F: Physics, K: TickSink> Servo<D, F, K> {
         let mut faults = 0u32;
         let written = match self.limiter.write(t, &cmd) {
             Ok(r) => {
+                self.write_fails = 0;
                 if r.rejected {
                     faults |= SERVO_COMMAND_REJECTED;
                 }
@@ -555,6 +730,12 @@ impl<D: HapticDevice, F: Physics, K: TickSink> Servo<D, F, K> {
             }
             Err(f) => {
                 faults |= f.bit() | SERVO_WRITE_FAILED;
+                self.write_fails = self.write_fails.saturating_add(1);
+                if self.write_fails >= WRITE_FAILS_TO_DISABLE && !self.output_disabled {
+                    // the motors hold the last force a failed write left: switch them off
+                    self.limiter.disable_output();
+                    self.output_disabled = true;
+                }
                 ForceCommand::zero()
             }
         };
@@ -634,10 +815,13 @@ impl<D: HapticDevice, F: Physics, K: TickSink> Servo<D, F, K> {
     }
 }
 
-/// Counts the tick: its fault bits (if any), its time, one more tick.
+/// Counts the tick: its fault bits (if any; timing bits alone are no fault tick), its time,
+/// one more tick.
 fn count(stats: &ServoStats, t: u64, faults: u32) {
     if faults != 0 {
-        let _ = stats.fault_ticks.fetch_add(1, Ordering::Relaxed);
+        if faults & !SERVO_INFO != 0 {
+            let _ = stats.fault_ticks.fetch_add(1, Ordering::Relaxed);
+        }
         let _ = stats.fault_bits.fetch_or(faults, Ordering::Relaxed);
     }
     stats.last_tick_ns.store(t, Ordering::Relaxed);
