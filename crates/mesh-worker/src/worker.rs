@@ -150,6 +150,8 @@ pub struct WorkerSummary {
     pub rejected_scenes: u64,
     /// Frames dropped because their interpolated shape was not finite in `f32`.
     pub non_finite_frames: u64,
+    /// Subscriber slots refused (other readers held them all); the worker retried.
+    pub port_refusals: u64,
     /// Files exported.
     pub exported: u64,
     /// Vertices of the current scene (0 if none was loaded).
@@ -236,6 +238,10 @@ struct Worker {
     latency: Histogram<u64>,
     summary: WorkerSummary,
     mesh_sequence: u64,
+    /// A refused subscriber slot was reported (reset when the worker goes live).
+    port_refused_said: bool,
+    /// The scene loaded in `AwaitingScene` whose `go_live` still has to succeed.
+    ready_hash: Option<u64>,
     first_publish: Option<Instant>,
     last_publish: Option<Instant>,
 }
@@ -317,11 +323,14 @@ pub async fn run(
             rejected_frames: 0,
             rejected_scenes: 0,
             non_finite_frames: 0,
+            port_refusals: 0,
             exported: 0,
             vertices: 0,
             max_displacement_m: 0.0,
         },
         mesh_sequence: 0,
+        port_refused_said: false,
+        ready_hash: None,
         first_publish: None,
         last_publish: None,
         p,
@@ -385,6 +394,10 @@ impl Worker {
                         // let go of it so a new server can create it, then try again.
                         self.release("no scene snapshot arrived");
                     }
+                    // the scene is loaded but a subscriber slot was refused: retry each tick
+                    None if self.ready_hash.is_some_and(|h| self.has_scene(h)) => {
+                        self.go_live()?;
+                    }
                     None => {}
                 }
                 Ok(())
@@ -405,9 +418,21 @@ impl Worker {
         match svc.subscriber_builder().create() {
             Ok(sub) => Some(SceneLink { _svc: svc, sub }),
             Err(e) => {
-                tracing::warn!("could not subscribe to the scene topic: {e:?}");
+                self.port_refused("scene", &e);
                 None
             }
+        }
+    }
+
+    /// A subscriber slot was refused (other readers hold them all): counted, said once per
+    /// episode, retried later; never a reason to exit.
+    fn port_refused(&mut self, topic: &str, e: &dyn core::fmt::Debug) {
+        self.summary.port_refusals += 1;
+        if !self.port_refused_said {
+            self.port_refused_said = true;
+            tracing::warn!(
+                "could not subscribe to the {topic} topic ({e:?}): its subscriber slots are taken by other readers; retrying (counted in port_refusals)"
+            );
         }
     }
 
@@ -522,11 +547,17 @@ impl Worker {
                 return Ok(());
             }
         };
-        let anchors = anchors_svc
-            .subscriber_builder()
-            .create()
-            .map_err(|e| port_err("anchors subscriber")(&e))?;
+        let anchors = match anchors_svc.subscriber_builder().create() {
+            Ok(a) => a,
+            Err(e) => {
+                self.port_refused("anchors", &e);
+                self.ready_hash = self.scene.as_ref().map(DeformedScene::scene_hash);
+                return Ok(());
+            }
+        };
         self.ensure_mesh()?;
+        self.port_refused_said = false;
+        self.ready_hash = None;
         let old = core::mem::replace(
             &mut self.link,
             Link::Idle {
@@ -748,6 +779,7 @@ impl Worker {
     /// nodes. Keeps the scene, its weights and the last shape in memory; the `mesh` topic
     /// comes back with the new server.
     fn release(&mut self, why: &str) {
+        self.ready_hash = None;
         self.link = Link::Idle {
             next_try: Instant::now() + RETRY,
         };

@@ -608,3 +608,41 @@ fn a_scene_name_that_is_a_path_is_exported_inside_the_export_dir() {
     assert!(!std::path::Path::new("/escaped").exists());
     let _ = std::fs::remove_dir_all(&base);
 }
+
+/// Readers that subscribe and never read hold every subscriber slot of `anchors`: the worker
+/// does not exit; it says so once, retries, and goes live when a slot frees up.
+#[test]
+fn taken_subscriber_slots_make_the_worker_wait_not_exit() {
+    use shm_protocol::AnchorFrame;
+    let names = names();
+    let snapshot = ring_snapshot(16, 6).unwrap();
+    let rest = snapshot.positions.clone();
+    let _server =
+        SimulatedServer::start(SimulatedServerParameters::new(names.clone(), snapshot)).unwrap();
+    let node = node();
+    let svc = until(
+        Instant::now() + Duration::from_secs(30),
+        "the anchors service",
+        || service::open::<_, AnchorFrame>(&node, &names).ok(),
+    );
+    let mut idle = Vec::new();
+    while let Ok(s) = svc.subscriber_builder().create() {
+        idle.push(s);
+        assert!(idle.len() <= 64, "no subscriber limit");
+    }
+    assert!(!idle.is_empty());
+    let mut worker = spawn_worker(&names, &["--fps", "40", "--stale-ms", "2000"]);
+    wait_for("the refusal", Duration::from_secs(30), || {
+        worker.has("subscriber slots are taken")
+    });
+    worker.assert_running();
+    drop(idle.pop());
+    let frames = collect_mesh(&names, &rest, Duration::from_secs(30), 3);
+    assert_eq!(frames[0].vertices, rest.len());
+    let said = worker.log().matches("subscriber slots are taken").count();
+    worker.signal("-TERM");
+    let (code, json) = worker.finish_json(Duration::from_secs(10));
+    assert_eq!(code, 0);
+    assert_eq!(said, 1, "said once");
+    assert!(json["port_refusals"].as_u64().unwrap() >= 1, "{json}");
+}
