@@ -602,3 +602,26 @@ fn scene_and_mesh_files_that_are_not_regular_or_too_large_exit_2_at_once() {
     }
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// A full disk (`/dev/full`): `record` stops with one line naming the cause, exit 1, and
+/// says that the entries written before are usable.
+#[test]
+fn record_on_a_full_disk_stops_with_one_line() {
+    if !Path::new("/dev/full").exists() {
+        eprintln!("no /dev/full on this machine; nothing to check");
+        return;
+    }
+    let names = names();
+    let snapshot = ring_snapshot(16, 6).unwrap();
+    let _server =
+        SimulatedServer::start(SimulatedServerParameters::new(names.clone(), snapshot)).unwrap();
+    let mut cmd = Command::new(DEFORM);
+    let _ = cmd
+        .args(["record", "--seconds", "30", "-o", "/dev/full"])
+        .args(ns(&names));
+    let exit = Proc::spawn("deform record", cmd).wait(Duration::from_secs(60));
+    assert_eq!(exit.code, 1, "{}", exit.stderr);
+    let last = exit.stderr.lines().last().unwrap_or_default();
+    assert!(last.contains("No space left on device"), "{}", exit.stderr);
+    assert!(last.contains("readers use them"), "{last}");
+}
