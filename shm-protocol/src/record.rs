@@ -1085,6 +1085,10 @@ mod tests {
                 assert_eq!(t.complete_bytes as usize, ends[complete], "cut {cut}");
             }
         }
+        eprintln!(
+            "cut at every one of {} offsets (header {header_len} bytes, entries end at {ends:?})",
+            bytes.len() + 1
+        );
     }
 
     #[test]
