@@ -2,11 +2,11 @@
 //! a versioned bincode file (format: `shm_protocol::record`).
 //!
 //! ```text
-//! install the SIGINT/SIGTERM latch (iceoryx2-bb-posix's handler), say "recording ..."
+//! install the SIGINT/SIGTERM/SIGQUIT latch (iceoryx2-bb-posix's handler), say "recording ..."
 //! until --seconds have passed (or, without --seconds, forever):
 //!   drain every topic (invalid samples are skipped and counted, TopicReader)
 //!   write each sample as one entry; flush at least every 100 ms
-//!   SIGINT/SIGTERM? stop
+//!   SIGINT/SIGTERM/SIGQUIT? stop
 //! flush; print the summary
 //! ```
 //!
@@ -17,7 +17,7 @@ use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
-use iceoryx2_bb_posix::signal::SignalHandler;
+use iceoryx2_bb_posix::signal::{NonFatalFetchableSignal, SignalHandler};
 use serde_json::json;
 use shm_protocol::Topic;
 use shm_protocol::record::{RecordEntry, RecordHeader, RecordWriter};
@@ -25,6 +25,19 @@ use shm_protocol::record::{RecordEntry, RecordHeader, RecordWriter};
 use super::InputError;
 use super::shm::{self, TopicReader};
 use crate::cli::RecordArgs;
+
+/// Whether SIGINT, SIGTERM or SIGQUIT arrived since the last call (other captured signals,
+/// e.g. SIGTSTP, are ignored).
+fn stop_requested() -> bool {
+    matches!(
+        SignalHandler::last_signal(),
+        Some(
+            NonFatalFetchableSignal::Interrupt
+                | NonFatalFetchableSignal::Terminate
+                | NonFatalFetchableSignal::TerminalQuit
+        )
+    )
+}
 
 /// Buffered entries reach the file at least this often.
 const FLUSH_EVERY: Duration = Duration::from_millis(100);
@@ -71,8 +84,9 @@ pub fn run(args: &RecordArgs) -> Result<()> {
         &RecordHeader::new(names.prefix(), names.scene(), started),
     )
     .with_context(|| format!("creating {}", args.output.display()))?;
-    // From here on SIGINT and SIGTERM only set a flag that the loop polls.
-    let _ = SignalHandler::termination_requested();
+    // From here on SIGINT, SIGTERM and SIGQUIT (with iceoryx2's other fetchable signals) only
+    // set a flag that the loop polls (`stop_requested`).
+    let _ = SignalHandler::last_signal();
     let recording: Vec<&str> = readers.iter().map(|(t, _)| t.as_str()).collect();
     let begin = Instant::now();
     let end = args.seconds.map(|s| begin + Duration::from_secs_f64(s));
@@ -96,7 +110,7 @@ pub fn run(args: &RecordArgs) -> Result<()> {
         )
     };
     while end.is_none_or(|e| Instant::now() < e) {
-        if SignalHandler::termination_requested() {
+        if stop_requested() {
             signalled = true;
             break;
         }
