@@ -18,8 +18,9 @@
 //! below the last one, or a switch to another scene each count as a server restart.
 //!
 //! A second scene on the topic (another hash; a restarted server, a replay, or a stray
-//! publisher) is rebuilt *beside* the current one and adopted only when the anchor frames
-//! carry its hash. Until then the current scene and the frames that match it stay in use, so
+//! publisher) is rebuilt *beside* the current one (on the blocking pool, one build at a
+//! time, so the frames keep coming meanwhile) and adopted only when the anchor frames carry
+//! its hash. Until then the current scene and the frames that match it stay in use, so
 //! a snapshot nobody drives never makes the worker reject the real frames. The two scenes
 //! swap roles whenever the frames switch; frames of any third hash are rejected (counted).
 //!
@@ -220,6 +221,13 @@ struct SceneLink {
     sub: Subscriber<S, [u8], SceneHeader>,
 }
 
+/// A scene rebuilt on the blocking pool while the worker is live.
+struct Build {
+    hash: u64,
+    started: Instant,
+    task: tokio::task::JoinHandle<Result<DeformedScene, crate::SceneRebuildError>>,
+}
+
 struct MeshLink {
     _svc: PortFactory<S, [f32], MeshHeader>,
     publisher: Publisher<S, [f32], MeshHeader>,
@@ -233,6 +241,9 @@ struct Worker {
     scene: Option<DeformedScene>,
     /// A second scene seen on the topic, adopted when the frames carry its hash (module docs).
     candidate: Option<DeformedScene>,
+    /// The candidate being rebuilt while live, and the newest snapshot waiting for its turn.
+    building: Option<Build>,
+    queued: Option<(SceneSnapshot, u64)>,
     frame: AnchorFrame,
     export_buf: Vec<f32>,
     latency: Histogram<u64>,
@@ -304,6 +315,8 @@ pub async fn run(
         mesh: None,
         scene: None,
         candidate: None,
+        building: None,
+        queued: None,
         frame: AnchorFrame::default(),
         export_buf: Vec::new(),
         latency: Histogram::new_with_bounds(1, 60_000_000, 3)
@@ -491,6 +504,15 @@ impl Worker {
         let started = Instant::now();
         let built =
             tokio::task::spawn_blocking(move || DeformedScene::new(&snapshot, hash, None)).await;
+        self.loaded(built, hash, started);
+    }
+
+    fn loaded(
+        &mut self,
+        built: Result<Result<DeformedScene, crate::SceneRebuildError>, tokio::task::JoinError>,
+        hash: u64,
+        started: Instant,
+    ) {
         match built {
             Ok(Ok(scene)) => {
                 tracing::info!(
@@ -512,6 +534,41 @@ impl Worker {
             }
             Ok(Err(e)) => tracing::error!("could not rebuild the scene: {e}"),
             Err(e) => tracing::error!("scene rebuild task failed: {e}"),
+        }
+    }
+
+    /// While live, a new snapshot is rebuilt on the blocking pool without holding up the
+    /// frames; one build at a time, the newest snapshot waiting (older waiting ones are
+    /// dropped), so a publisher that keeps sending new scenes costs one build at a time.
+    fn build_in_background(&mut self, snapshot: SceneSnapshot, hash: u64) {
+        if self.has_scene(hash) || self.building.as_ref().is_some_and(|b| b.hash == hash) {
+            return;
+        }
+        if self.building.is_some() {
+            self.queued = Some((snapshot, hash));
+            return;
+        }
+        tracing::info!("new scene snapshot {hash:#018x}: rebuilding beside the current one");
+        self.building = Some(Build {
+            hash,
+            started: Instant::now(),
+            task: tokio::task::spawn_blocking(move || DeformedScene::new(&snapshot, hash, None)),
+        });
+    }
+
+    /// Takes a finished background build (module docs) and starts the queued one.
+    async fn poll_build(&mut self) {
+        if !self.building.as_ref().is_some_and(|b| b.task.is_finished()) {
+            return;
+        }
+        if let Some(b) = self.building.take() {
+            let built = b.task.await;
+            if !self.has_scene(b.hash) {
+                self.loaded(built, b.hash, b.started);
+            }
+        }
+        if let Some((snapshot, hash)) = self.queued.take() {
+            self.build_in_background(snapshot, hash);
         }
     }
 
@@ -616,12 +673,10 @@ impl Worker {
             }
             _ => None,
         };
-        if let Some((snapshot, hash)) = update
-            && !self.has_scene(hash)
-        {
-            tracing::info!("new scene snapshot {hash:#018x}: rebuilding beside the current one");
-            self.load(snapshot, hash).await;
+        if let Some((snapshot, hash)) = update {
+            self.build_in_background(snapshot, hash);
         }
+        self.poll_build().await;
         let Some(scene_hash) = self.scene.as_ref().map(DeformedScene::scene_hash) else {
             return Ok(());
         };

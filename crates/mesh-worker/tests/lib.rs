@@ -532,18 +532,25 @@ fn a_second_scene_mid_stream_does_not_stop_the_real_frames() {
         .allocation_strategy(AllocationStrategy::PowerOfTwo)
         .create()
         .unwrap();
+    let send = |snapshot: &shm_protocol::SceneSnapshot| {
+        let (blob, hash) = snapshot.encode().unwrap();
+        let mut s = stray.loan_slice_uninit(blob.len()).unwrap();
+        *s.user_header_mut() = SceneHeader {
+            header: Header::for_payload::<SceneHeader>(hash),
+            blob_len: blob.len() as u64,
+        };
+        s.write_from_slice(&blob).send().unwrap();
+    };
     let second = ring_snapshot(24, 8).unwrap();
     assert_ne!(second.positions.len(), rest.len());
-    let (blob, hash) = second.encode().unwrap();
-    let mut s = stray.loan_slice_uninit(blob.len()).unwrap();
-    *s.user_header_mut() = SceneHeader {
-        header: Header::for_payload::<SceneHeader>(hash),
-        blob_len: blob.len() as u64,
-    };
-    s.write_from_slice(&blob).send().unwrap();
+    send(&second);
     wait_for("the second scene", Duration::from_secs(30), || {
         worker.has("a second scene")
     });
+    // a publisher that keeps sending new scenes: rebuilt one at a time in the background
+    for major in 10..20 {
+        send(&ring_snapshot(major, 6).unwrap());
+    }
     let after = monotonic_ns();
     let frames =
         test_support::collect_mesh(&node, &names, &rest, 20, Duration::from_secs(30), after);
@@ -555,7 +562,8 @@ fn a_second_scene_mid_stream_does_not_stop_the_real_frames() {
     let (code, json) = worker.finish_json(Duration::from_secs(10));
     assert_eq!(code, 0);
     assert_eq!(json["rejected_frames"], 0, "{json}");
-    assert_eq!(json["scenes_loaded"], 2, "{json}");
+    let loaded = json["scenes_loaded"].as_u64().unwrap();
+    assert!((2..=12).contains(&loaded), "{json}");
     assert_eq!(json["restarts"], 0, "{json}");
     assert_eq!(json["vertices"].as_u64().unwrap() as usize, rest.len());
 }
