@@ -258,8 +258,8 @@ pub struct StatsArgs {
     /// Give up when no first sample arrives within this long [s].
     #[arg(long, default_value_t = 5.0, value_parser = seconds)]
     pub timeout_s: f64,
-    /// Poll interval of the subscriber [us].
-    #[arg(long, default_value_t = 100)]
+    /// Poll interval of the subscriber [us], at most 1000000.
+    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(0..=1_000_000))]
     pub poll_us: u64,
     /// Print one JSON object.
     #[arg(long)]

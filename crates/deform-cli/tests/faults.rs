@@ -524,6 +524,10 @@ fn absurd_seconds_rate_and_speed_flags_exit_2_with_one_line() {
         (&["record", "-o", "x", "--seconds", "0"], "--seconds"),
         (&["stats", "anchors", "--seconds", "NaN"], "--seconds"),
         (&["stats", "anchors", "--timeout-s", "1e300"], "--timeout-s"),
+        (
+            &["stats", "anchors", "--poll-us", "18446744073709551615"],
+            "--poll-us",
+        ),
         (&["echo", "anchors", "--timeout-s", "1e300"], "--timeout-s"),
         (
             &["scene", "run", "s.toml", "--seconds", "1e300"],
