@@ -72,18 +72,18 @@ pub fn parse_rate_hz(s: &str) -> Result<f64, String> {
     }
 }
 
-/// A graphics rate in `(0, 1000]` Hz.
+/// A graphics rate in `[0.001, 10000]` Hz (mesh-worker's `--fps` range).
 ///
 /// # Errors
 ///
 /// A sentence with the valid range.
 pub fn parse_fps(s: &str) -> Result<f64, String> {
     let v = number(s)?;
-    if v > 0.0 && v <= 1000.0 {
+    if (0.001..=10_000.0).contains(&v) {
         Ok(v)
     } else {
         Err(format!(
-            "{} Hz is out of range; use more than 0 and at most 1000 Hz",
+            "{} Hz is out of range; use 0.001 to 10000 Hz",
             s.trim()
         ))
     }
@@ -128,7 +128,7 @@ pub struct LaunchArgs {
     /// so launch can read its summary).
     #[command(flatten)]
     pub run: RunArgs,
-    /// The worker's graphics rate in Hz, more than 0 and at most 1000.
+    /// The worker's graphics rate in Hz, 0.001 to 10000.
     #[arg(long, default_value_t = 60.0, value_parser = parse_fps)]
     pub fps: f64,
     /// The worker declares the server stale after this many milliseconds without an anchor

@@ -383,6 +383,7 @@ fn serve<D: HapticDevice + 'static, F: Physics + 'static>(
     publish_scene(&services.scene_pub, &blob, scene_hash)?;
     tracing::info!(prefix = %names.prefix(), scene = %names.scene(), "services created");
 
+    install_panic_hook();
     let stats = Arc::new(ServoStats::default());
     let control = LoopControl::new(0);
     if let Some(limit) = config.await_worker_s {
@@ -481,6 +482,24 @@ fn serve<D: HapticDevice + 'static, F: Physics + 'static>(
     })?;
     drop(services);
     summarise(&stats, rate, end, refusals)
+}
+
+/// Installs (once per process) a panic hook that reports a panic on the servo thread in one
+/// line, without a backtrace, so the ramp-out starts at once (a backtrace with
+/// `RUST_BACKTRACE=1` takes milliseconds to symbolise while the force is still on); other
+/// threads keep the default hook.
+pub fn install_panic_hook() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let default = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if std::thread::current().name() == Some("servo") {
+                eprintln!("the servo thread panicked: {info}; ramping the force out");
+            } else {
+                default(info);
+            }
+        }));
+    });
 }
 
 /// How the servo thread ended.
@@ -775,7 +794,9 @@ fn supervise(
             replay_reported = true;
             report_replay_end(r, config.duration_s.is_some(), control);
         }
-        watch(&mut watchdog, stats, tick_ns);
+        if !servo.is_finished() {
+            watch(&mut watchdog, stats, tick_ns);
+        }
         if let Some(n) = panic_at
             && stats.ticks.load(Ordering::Relaxed) >= n
         {

@@ -1,0 +1,76 @@
+//! Every duration and rate flag is validated by clap (issue 12: `--await-worker-s 1e300` was a
+//! `Duration::from_secs_f64` panic, exit 101): a bad value is exit code 2 and one line naming
+//! the flag and the valid range; `--inject-fault` is parsed the same way.
+use std::process::Command;
+
+fn run(args: &[&str]) -> (Option<i32>, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_haptic-server"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn out_of_range_and_non_finite_flags_are_clap_errors_not_panics() {
+    let cases: &[(&[&str], &str, &str)] = &[
+        (
+            &["run", "--await-worker-s", "1e300"],
+            "--await-worker-s",
+            "0 to 1e6 s",
+        ),
+        (
+            &["run", "--await-worker-s=-1"],
+            "--await-worker-s",
+            "0 to 1e6 s",
+        ),
+        (
+            &["run", "--duration-s", "NaN"],
+            "--duration-s",
+            "not finite",
+        ),
+        (
+            &["run", "--duration-s", "inf"],
+            "--duration-s",
+            "not finite",
+        ),
+        (&["run", "--duration-s", "0"], "--duration-s", "more than 0"),
+        (&["run", "--rate-hz", "1e300"], "--rate-hz", "1 to 10000 Hz"),
+        (
+            &["baseline", "--duration-s", "1e300"],
+            "--duration-s",
+            "at most 1e6 s",
+        ),
+        (
+            &["baseline", "--rate-hz", "0.5"],
+            "--rate-hz",
+            "1 to 10000 Hz",
+        ),
+        (&["launch", "--fps", "1e-300"], "--fps", "0.001 to 10000 Hz"),
+        (&["launch", "--fps", "1e300"], "--fps", "0.001 to 10000 Hz"),
+        (
+            &["run", "--inject-fault", "melt@1..2"],
+            "--inject-fault",
+            "unknown fault kind",
+        ),
+        (
+            &["run", "--inject-fault", "nan@9..3"],
+            "--inject-fault",
+            "END must be greater",
+        ),
+        (
+            &["run", "--inject-fault", "nan"],
+            "--inject-fault",
+            "KIND@START..END",
+        ),
+    ];
+    for (args, flag, why) in cases {
+        let (code, err) = run(args);
+        assert_eq!(code, Some(2), "{args:?}: {err}");
+        assert!(err.contains(flag) && err.contains(why), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+}
