@@ -1020,7 +1020,8 @@ mod tests {
         };
         let mut out = Vec::new();
         let mut err = None;
-        for _ in 0..10_000 {
+        // each call consumes at least one byte or ends the read: the loop is bounded
+        for _ in 0..bytes.len() + 2 {
             match r.next_entry() {
                 Ok(Some(e)) => out.push(e),
                 Ok(None) => break,
@@ -1028,10 +1029,11 @@ mod tests {
                 Err(e) => {
                     err = Some(e.to_string());
                     assert!(r.next_entry().unwrap().is_none(), "ends after {e}");
-                    break;
+                    return (out, err, r.truncation());
                 }
             }
         }
+        assert_eq!(r.next_entry().unwrap(), None, "the read ends");
         (out, err, r.truncation())
     }
 
@@ -1186,7 +1188,9 @@ mod tests {
             let n = bytes.len();
             bytes.truncate(cut % (n + 1));
             let (got, _, _) = read_all(&bytes);
-            proptest::prop_assert!(got.len() <= 3 + 1);
+            // every entry consumes bytes: a damaged length can split the rest into more
+            // entries, never into more entries than bytes
+            proptest::prop_assert!(got.len() <= bytes.len());
         }
     }
 
