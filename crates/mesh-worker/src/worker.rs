@@ -25,7 +25,7 @@
 //! swap roles whenever the frames switch; frames of any third hash are rejected (counted).
 //!
 //! What the worker reads is checked before use (issue 12): a scene sample of another
-//! protocol or layout, over [`MAX_SCENE_BLOB_BYTES`](shm_protocol::MAX_SCENE_BLOB_BYTES), with a
+//! protocol or layout, over `MAX_SCENE_BLOB_BYTES`, with a
 //! `blob_len` that disagrees with its payload or a blob that does not decode within its own
 //! length is skipped, counted (`rejected_scenes`) and logged once; a frame whose interpolated
 //! shape is not finite in `f32` (huge or non-finite displacements) is dropped, the in-memory
