@@ -629,3 +629,34 @@ fn record_on_a_full_disk_stops_with_one_line() {
     assert!(last.contains("No space left on device"), "{}", exit.stderr);
     assert!(last.contains("readers use them"), "{last}");
 }
+
+/// Every subscriber slot taken by readers that never read: `echo` says so in one line with
+/// the fix, exit 2 (the server, the worker and these readers are undisturbed).
+#[test]
+fn taken_subscriber_slots_are_one_line_with_the_fix() {
+    let names = names();
+    let snapshot = ring_snapshot(16, 6).unwrap();
+    let server =
+        SimulatedServer::start(SimulatedServerParameters::new(names.clone(), snapshot)).unwrap();
+    let node = test_support::node();
+    let svc = service::open::<_, AnchorFrame>(&node, &names).unwrap();
+    let mut idle = Vec::new();
+    while let Ok(s) = svc.subscriber_builder().create() {
+        idle.push(s);
+        assert!(idle.len() <= 64, "no subscriber limit");
+    }
+    let mut args = vec!["echo", "anchors", "--count", "1"];
+    args.extend(ns(&names));
+    let o = run(DEFORM, &args);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(err.contains("every subscriber slot"), "{err}");
+    let ticks = server.ticks();
+    wait_for("the server to go on", Duration::from_secs(30), || {
+        server.ticks() > ticks + 10
+    });
+    drop(idle.pop());
+    let o = run(DEFORM, &args);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+}

@@ -351,8 +351,16 @@ impl TopicReader {
     ) -> Result<Self> {
         use shm_protocol::service as svc;
         let err = |e| open_error(e, names);
-        let sub_err = |e: &dyn core::fmt::Debug| {
-            anyhow::anyhow!("could not subscribe to {}: {e:?}", names.name(topic))
+        let sub_err = |e: &iceoryx2::port::subscriber::SubscriberCreateError| -> anyhow::Error {
+            use iceoryx2::port::subscriber::SubscriberCreateError as E;
+            match e {
+                E::ExceedsMaxSupportedSubscribers => InputError(format!(
+                    "every subscriber slot of {} is taken by other readers; stop an idle one (`deform topics` shows the counts) and try again",
+                    names.name(topic)
+                ))
+                .into(),
+                e => anyhow::anyhow!("could not subscribe to {}: {e:?}", names.name(topic)),
+            }
         };
         let port = match topic {
             Topic::Anchors => {
