@@ -362,6 +362,61 @@ mod tests {
         }
     }
 
+    /// Any anchor frame off the wire (counts beyond the capacities, NaN, infinities, 1e300,
+    /// degenerate contact regions): interpolation never panics, and a shape that passes
+    /// `shape_is_finite` is finite in `f32` (what the worker publishes).
+    mod hostile_frames {
+        use super::*;
+        use proptest::prelude::*;
+
+        fn value() -> impl Strategy<Value = f64> {
+            prop_oneof![
+                Just(f64::NAN),
+                Just(f64::INFINITY),
+                Just(f64::NEG_INFINITY),
+                Just(1e300),
+                Just(-1e300),
+                Just(0.0),
+                Just(f64::MIN_POSITIVE),
+                -0.01..0.01f64,
+            ]
+        }
+
+        fn triple() -> impl Strategy<Value = [f64; 3]> {
+            [value(), value(), value()]
+        }
+
+        proptest! {
+            #![proptest_config(ProptestConfig::with_cases(64))]
+            #[test]
+            fn any_frame_interpolates_without_panic(
+                anchor_count in any::<u32>(),
+                contact_count in any::<u32>(),
+                disp in proptest::collection::vec(triple(), 4),
+                regions in proptest::collection::vec((triple(), triple(), value(), value()), 1..4),
+            ) {
+                let s = ring_snapshot(12, 6).unwrap();
+                let mut scene = DeformedScene::new(&s, 0, None).unwrap();
+                let mut f = AnchorFrame { anchor_count, contact_count, ..AnchorFrame::default() };
+                for (j, d) in disp.iter().enumerate() {
+                    f.displacement[j] = *d;
+                }
+                for (k, (p, n, depth, radius)) in regions.iter().enumerate() {
+                    f.contacts[k].point = *p;
+                    f.contacts[k].normal = *n;
+                    f.contacts[k].depth = *depth;
+                    f.contacts[k].radius = *radius;
+                }
+                scene.apply(&f);
+                if scene.shape_is_finite() {
+                    let mut out = vec![0.0f32; 3 * scene.vertex_count()];
+                    scene.write_positions(&mut out);
+                    prop_assert!(out.iter().all(|x| x.is_finite()));
+                }
+            }
+        }
+    }
+
     #[test]
     fn missing_frame_entries_count_as_zero() {
         let s = ring_snapshot(16, 6).unwrap();
