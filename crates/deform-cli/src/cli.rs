@@ -80,7 +80,10 @@ pub enum Command {
         long_about = "Subscribe to the topics of one scene and write every sample with its \
     receive time to FILE (format: shm_protocol::record, a versioned bincode header then one entry per \
     sample). Topics that do not exist are skipped with a note. A progress line goes to stderr every \
-    second.\n\n\
+    second. Without --seconds it records until Ctrl-C (SIGINT), SIGTERM or SIGQUIT, which end it \
+    between two entries, so the file is complete; entries reach the file at least every 100 ms, so a \
+    SIGKILL loses at most that (readers use every complete entry of a cut file). Samples of another \
+    protocol or layout are skipped, counted and reported once.\n\n\
     Example: deform record --seconds 2 -o session.bskrec --scene ring"
     )]
     Record(RecordArgs),
