@@ -74,3 +74,50 @@ fn out_of_range_and_non_finite_flags_are_clap_errors_not_panics() {
         assert!(!err.contains("panicked"), "{args:?}: {err}");
     }
 }
+
+/// `haptic-server run --inject-fault` as a process: a NaN window early in the default scene's run
+/// is counted, named in the summary's fault bits and in the log, the force is back to zero at
+/// the end, and the run ends normally (exit 0); a panic ends it with exit 1, never a hang.
+#[test]
+fn inject_fault_from_the_command_line_is_named_and_survived() {
+    let prefix = format!("test-cli-inject-{}", std::process::id());
+    let out = Command::new(env!("CARGO_BIN_EXE_haptic-server"))
+        .args(["run", "--prefix", &prefix, "--duration-s", "2.5", "--json"])
+        .args(["--inject-fault", "nan@300..500"])
+        .env("RUST_LOG", "info")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let v: serde_json::Value = serde_json::from_str(stdout.lines().last().unwrap()).unwrap();
+    let bits = v["fault_bits"].as_u64().unwrap() as u32;
+    assert_ne!(
+        bits & wire_bridge::faults::DEVICE_NON_FINITE_READING,
+        0,
+        "{v}"
+    );
+    assert!(v["faults"].as_u64().unwrap() >= 200, "{v}");
+    assert_eq!(v["ramped_to_zero"].as_bool(), Some(true));
+    assert!(
+        err.contains("nan@300..500"),
+        "the schedule is logged: {err}"
+    );
+    assert!(
+        err.contains("device_non_finite_reading"),
+        "the fault is named in the log: {err}"
+    );
+
+    let prefix = format!("test-cli-panic-{}", std::process::id());
+    let out = Command::new(env!("CARGO_BIN_EXE_haptic-server"))
+        .args(["run", "--prefix", &prefix, "--duration-s", "20"])
+        .args(["--inject-fault", "panic@500"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("the servo thread panicked") && err.contains("ramped to zero"),
+        "{err}"
+    );
+}

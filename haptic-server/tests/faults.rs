@@ -247,6 +247,34 @@ fn assert_slew_bounded(r: &Run) {
     }
 }
 
+/// One row of docs/reliability.md's fault matrix (scripts/reliability.sh collects them with
+/// `--nocapture`).
+fn matrix(kind: &str, zero: &str, recovered: &str, test: &str) {
+    println!("FAULT-MATRIX|{kind}|{zero}|{recovered}|tests/faults.rs::{test}");
+}
+
+/// Ticks after the window until the motors get a force again (then the 0.5 s ramp-in).
+fn back_after(r: &Run) -> usize {
+    (END..r.after.len())
+        .find(|&k| r.after[k].norm() > 0.0)
+        .expect("the force never came back")
+        - END
+}
+
+fn recovered_row(r: &Run) -> String {
+    format!(
+        "yes: force back {} ticks after the window, as fault-free at the next hold",
+        back_after(r)
+    )
+}
+
+fn max_step(r: &Run) -> f64 {
+    r.after
+        .windows(2)
+        .map(|w| (w[1] - w[0]).norm())
+        .fold(0.0, f64::max)
+}
+
 fn window(kind: &str) -> String {
     format!("{kind}@{START}..{END}")
 }
@@ -264,19 +292,31 @@ fn baseline_has_no_fault_and_presses() {
 fn nan_position_ramps_to_zero_is_named_and_recovers() {
     let r = run(&[&window("nan")]);
     assert_eq!(r.injected, (END - START) as u64);
-    assert_zero_within(&r, RAMP_TICKS);
+    let k0 = assert_zero_within(&r, RAMP_TICKS);
     assert_named(&r, bits::DEVICE_NON_FINITE_READING, START);
     assert_recovered(&r);
     assert_finite(&r);
+    matrix(
+        &format!("`{}`", window("nan")),
+        &format!("{}", k0 - START),
+        &recovered_row(&r),
+        "nan_position_ramps_to_zero_is_named_and_recovers",
+    );
 }
 
 #[test]
 fn infinite_position_ramps_to_zero_is_named_and_recovers() {
     let r = run(&[&window("inf")]);
-    assert_zero_within(&r, RAMP_TICKS);
+    let k0 = assert_zero_within(&r, RAMP_TICKS);
     assert_named(&r, bits::DEVICE_NON_FINITE_READING, START);
     assert_recovered(&r);
     assert_finite(&r);
+    matrix(
+        &format!("`{}`", window("inf")),
+        &format!("{}", k0 - START),
+        &recovered_row(&r),
+        "infinite_position_ramps_to_zero_is_named_and_recovers",
+    );
 }
 
 #[test]
@@ -285,7 +325,7 @@ fn frozen_reading_ramps_to_zero_is_named_and_recovers() {
     // detected at the FROZEN_TICKS-th identical reading in a row (the last fresh one, tick
     // START - 1, is the first of them), then the ramp-out
     let detect = FROZEN_TICKS as usize - 2;
-    assert_zero_within(&r, detect + RAMP_TICKS);
+    let k0 = assert_zero_within(&r, detect + RAMP_TICKS);
     assert_eq!(
         r.frames[START + detect - 1].1.faults & bits::SERVO_FROZEN_READING,
         0,
@@ -294,27 +334,45 @@ fn frozen_reading_ramps_to_zero_is_named_and_recovers() {
     assert_named(&r, bits::SERVO_FROZEN_READING, START + detect);
     assert_recovered(&r);
     assert_finite(&r);
+    matrix(
+        &format!("`{}`", window("frozen")),
+        &format!("{}", k0 - START),
+        &recovered_row(&r),
+        "frozen_reading_ramps_to_zero_is_named_and_recovers",
+    );
 }
 
 #[test]
 fn position_jump_ramps_to_zero_is_named_and_recovers() {
     let r = run(&[&window("jump")]);
-    assert_zero_within(&r, RAMP_TICKS);
+    let k0 = assert_zero_within(&r, RAMP_TICKS);
     assert_named(&r, bits::SERVO_POSITION_JUMP, START);
     // and the jump back at the end of the window
     assert_named(&r, bits::SERVO_POSITION_JUMP, END);
     assert_recovered(&r);
     assert_finite(&r);
+    matrix(
+        &format!("`{}`", window("jump")),
+        &format!("{}", k0 - START),
+        &recovered_row(&r),
+        "position_jump_ramps_to_zero_is_named_and_recovers",
+    );
 }
 
 #[test]
 fn read_error_ramps_to_zero_is_named_and_recovers() {
     let r = run(&[&window("read-error")]);
-    assert_zero_within(&r, RAMP_TICKS);
+    let k0 = assert_zero_within(&r, RAMP_TICKS);
     assert_named(&r, bits::DEVICE_IO_ERROR, START);
     assert_eq!(r.frames[START].1.faults & bits::SERVO_WRITE_FAILED, 0);
     assert_recovered(&r);
     assert_finite(&r);
+    matrix(
+        &format!("`{}`", window("read-error")),
+        &format!("{}", k0 - START),
+        &recovered_row(&r),
+        "read_error_ramps_to_zero_is_named_and_recovers",
+    );
 }
 
 #[test]
@@ -335,6 +393,12 @@ fn write_error_switches_the_output_off_is_named_and_recovers() {
     assert_eq!(r.frames[END + 100].1.forces_enabled, 1, "output back on");
     assert_recovered(&r);
     assert_finite(&r);
+    matrix(
+        &format!("`{}`", window("write-error")),
+        &format!("{} (output switched off)", k0 - START),
+        &recovered_row(&r),
+        "write_error_switches_the_output_off_is_named_and_recovers",
+    );
 }
 
 #[test]
@@ -354,6 +418,15 @@ fn deadline_miss_burst_is_named_and_slew_limited_per_tick() {
         );
     }
     assert_finite(&r);
+    matrix(
+        &format!("`{}`", window("deadline-miss")),
+        &format!(
+            "not ramped (timing): at most {:.3} N per tick",
+            max_step(&r)
+        ),
+        &format!("yes: no bit from tick {} on", END + 100),
+        "deadline_miss_burst_is_named_and_slew_limited_per_tick",
+    );
 }
 
 #[test]
@@ -365,6 +438,15 @@ fn stall_of_0_3_s_is_named_and_the_next_tick_is_slew_limited() {
     assert_slew_bounded(&r);
     assert_eq!(r.stats.fault_ticks.load(Ordering::Relaxed), 0);
     assert_finite(&r);
+    matrix(
+        &format!("`stall@{START}`"),
+        &format!(
+            "not ramped (timing): at most {:.3} N per tick",
+            max_step(&r)
+        ),
+        "yes: the run goes on",
+        "stall_of_0_3_s_is_named_and_the_next_tick_is_slew_limited",
+    );
 }
 
 #[test]
@@ -401,6 +483,12 @@ fn panic_on_the_servo_thread_ramps_to_zero_through_the_limiter() {
         0
     );
     assert_finite(&r);
+    matrix(
+        &format!("`panic@{START}`"),
+        &format!("{} ramp-out writes", p.ramp_writes),
+        "no: clean stop (device released, run ends with an error)",
+        "panic_on_the_servo_thread_ramps_to_zero_through_the_limiter",
+    );
 }
 
 /// A recovery needs the force at zero and RECOVERY_TICKS healthy ticks: a fault that flickers
@@ -422,4 +510,10 @@ fn a_flickering_fault_keeps_the_force_at_zero() {
         "the force came back between flickers"
     );
     assert_finite(&r);
+    matrix(
+        &format!("`{}`", "nan every 10 ticks x 20"),
+        &format!("{}", k0 - START),
+        "held at zero until 20 healthy ticks",
+        "a_flickering_fault_keeps_the_force_at_zero",
+    );
 }

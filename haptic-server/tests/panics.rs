@@ -147,6 +147,10 @@ fn a_servo_thread_panic_ramps_to_zero_and_ends_the_run_with_an_error() {
         assert!(w[1] <= w[0] + 1e-12, "the ramp-out rose: {w:?}");
     }
     assert!(ramp.len() <= 52, "ramp-out of {} writes", ramp.len());
+    println!(
+        "FAULT-MATRIX|`panic@1500` (whole server)|{} ramp-out writes|no: clean stop, `RunError::Panicked {{ thread: \"servo\" }}`, exit 1|tests/panics.rs::a_servo_thread_panic_ramps_to_zero_and_ends_the_run_with_an_error",
+        ramp.len() - 2
+    );
 }
 
 #[test]
@@ -160,6 +164,9 @@ fn a_publisher_panic_stops_the_servo_cleanly_and_ends_the_run_with_an_error() {
         other => panic!("expected the publisher's panic, got {other:?}"),
     }
     assert_ramped_down(&log);
+    println!(
+        "FAULT-MATRIX|`panic-publisher@1500`|the normal stop's ramp-out (50 ms)|no: clean stop, `RunError::Panicked {{ thread: \"publisher\" }}`, exit 1|tests/panics.rs::a_publisher_panic_stops_the_servo_cleanly_and_ends_the_run_with_an_error"
+    );
 }
 
 #[test]
@@ -173,6 +180,9 @@ fn a_supervisor_panic_stops_the_servo_cleanly_and_ends_the_run_with_an_error() {
         other => panic!("expected the supervisor's panic, got {other:?}"),
     }
     assert_ramped_down(&log);
+    println!(
+        "FAULT-MATRIX|`panic-supervisor@1500`|the normal stop's ramp-out (50 ms)|no: clean stop, `RunError::Panicked {{ thread: \"supervisor\" }}`, exit 1|tests/panics.rs::a_supervisor_panic_stops_the_servo_cleanly_and_ends_the_run_with_an_error"
+    );
 }
 
 #[test]
@@ -192,4 +202,8 @@ fn the_watchdog_reports_a_stalled_servo_thread_and_the_run_goes_on() {
     let f = log.forces();
     assert!(f.iter().all(|x| x.is_finite()));
     assert_eq!(*f.last().unwrap(), 0.0);
+    println!(
+        "FAULT-MATRIX|`stall@300` (whole server, real 0.3 s sleep)|not ramped (timing); the watchdog reported {} stall(s)|yes: the run goes on|tests/panics.rs::the_watchdog_reports_a_stalled_servo_thread_and_the_run_goes_on",
+        summary.watchdog_stalls
+    );
 }

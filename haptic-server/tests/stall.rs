@@ -115,4 +115,7 @@ fn a_stall_of_0_3_s_changes_the_force_by_at_most_slew_times_period_per_tick() {
     let bits = stats.fault_bits.load(Ordering::Relaxed);
     assert_ne!(bits & wire_bridge::faults::SERVO_STALLED, 0, "{bits:#x}");
     assert_eq!(stats.fault_ticks.load(Ordering::Relaxed), 0);
+    println!(
+        "FAULT-MATRIX|0.3 s stall at 5 kHz (mock clock oversleeps)|not ramped (timing): at most {jump:.3} N per tick (was 5.569 N)|yes|tests/stall.rs::a_stall_of_0_3_s_changes_the_force_by_at_most_slew_times_period_per_tick"
+    );
 }
