@@ -18,7 +18,7 @@ use system_tests::server_bin;
 use test_support::{Proc, node, unique_prefix, until};
 
 /// The recorded press of the default ring's top (probe radius 10 mm, ring top z = 140 mm):
-/// 200 ticks 10 mm above, press to 0.3 mm into the ring over 400 ticks, hold 400, release
+/// 200 ticks 10 mm above, press to 3 mm into the ring over 400 ticks, hold 400, release
 /// over 400, 100 at rest; a small x jitter so the positions' low bits are not round numbers.
 fn recorded_frames() -> Vec<DeviceFrame> {
     let n = 1500;
@@ -31,13 +31,13 @@ fn recorded_frames() -> Vec<DeviceFrame> {
                 1000..1400 => 1.0 - (k - 1000) as f64 / 400.0,
                 _ => 0.0,
             };
-            let z = 0.160 - s * 0.0103;
+            let z = 0.160 - s * 0.0130;
             let x = 1e-6 * (0.37 * k as f64).sin();
             DeviceFrame {
                 tool_count: 1,
                 position: [x, 0.0, z],
                 orientation: [0.0, 0.0, 0.0, 1.0],
-                velocity: [3.7e-4 * (0.37 * k as f64).cos(), 0.0, -0.0103 * s],
+                velocity: [3.7e-4 * (0.37 * k as f64).cos(), 0.0, -0.0130 * s],
                 tool_positions: [[x, 0.0, z]; shm_protocol::MAX_TOOLS],
                 ..DeviceFrame::default()
             }
@@ -144,7 +144,7 @@ fn replay_driver_plays_the_recording_bit_for_bit_and_the_force_follows() {
         assert!(n.is_finite() && n <= 8.5, "tick {k}: force {f:?}");
     }
     // the force follows the replayed motion: none while 10 mm above, pushed up (+z) while
-    // 0.3 mm into the ring
+    // 3 mm into the ring (about 2.2 N in the default tier: the ring is compliant)
     let in_range = |a: u64, b: u64| {
         received
             .iter()
@@ -155,7 +155,7 @@ fn replay_driver_plays_the_recording_bit_for_bit_and_the_force_follows() {
     for r in in_range(700, 1000) {
         assert!(
             r.commanded_force[2] > 1.0,
-            "holding 0.3 mm in: force {:?}",
+            "holding 3 mm in: force {:?}",
             r.commanded_force
         );
     }

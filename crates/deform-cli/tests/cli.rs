@@ -525,8 +525,17 @@ fn scene_check_prints_only_the_called_for_stages() {
         .iter()
         .map(|s| s.as_str().unwrap().to_string())
         .collect();
+    // the default tier on a solid: its load path, none of the paper's beams
     assert!(
-        stages.iter().any(|s| s.contains("straight beams only")),
+        stages.iter().any(|s| s == "model tier: skeleton"),
+        "{stages:?}"
+    );
+    assert!(
+        stages.iter().any(|s| s.contains("solid load paths")),
+        "{stages:?}"
+    );
+    assert!(
+        !stages.iter().any(|s| s.contains("beams only")),
         "{stages:?}"
     );
     assert!(

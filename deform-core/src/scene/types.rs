@@ -517,7 +517,7 @@ pub enum AnchorMotion {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ModelSpec {
-    /// The model tier (default `paper`): `paper` is the beam-skeleton model as the paper
+    /// The model tier (default `skeleton`): `paper` is the beam-skeleton model as the paper
     /// prints it; `skeleton` the beam skeleton made physical (load paths to the support in
     /// series with the local contact, no precomputation); `precomputed` the object's linear
     /// elastic response from the project's finite-element model, precomputed once per scene
@@ -559,10 +559,11 @@ fn d_precompute_level() -> u32 {
 #[serde(rename_all = "snake_case")]
 pub enum ModelKind {
     /// The beam-skeleton model as the paper prints it (local contact law, beams to anchors).
-    #[default]
     Paper,
     /// The beam skeleton made physical: the local contact in series with the global
-    /// compliance of the object's load paths to its support (`deform_core::physical`).
+    /// compliance of the object's load paths to its support (`deform_core::physical`). The
+    /// default.
+    #[default]
     Skeleton,
     /// The precomputed linear-elastic surface response (`deform_core::precomputed`).
     Precomputed,

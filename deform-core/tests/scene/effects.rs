@@ -2,7 +2,7 @@
 //! removes the work it stands for - shown by what is built (beams by kind, force laws, the
 //! interpolator's falloff, capacities) and by what runs (the force stages' counters; see
 //! `pipeline.rs` beside this file for contact_damping, friction and torque).
-use super::{run_ticks as run, shipped as load, workspace};
+use super::{run_ticks as run, shipped_paper as load, workspace};
 use deform_core::force::ForceLaw;
 use deform_core::interp::Falloff;
 use deform_core::math::{Real, Vec3};

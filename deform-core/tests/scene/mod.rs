@@ -2,7 +2,7 @@
 //! fails with its own message at its own place, and nothing panics.
 use std::path::{Path, PathBuf};
 
-use deform_core::scene::{Scene, SceneProblem};
+use deform_core::scene::{MotionSpec, Scene, SceneProblem};
 
 pub(crate) fn workspace() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
@@ -11,6 +11,15 @@ pub(crate) fn workspace() -> PathBuf {
 /// The shipped scene `scenes/<name>.toml`.
 pub(crate) fn shipped(name: &str) -> Scene {
     Scene::load(workspace().join("scenes").join(format!("{name}.toml"))).unwrap()
+}
+
+/// The shipped scene `name` in the `paper` tier: the beam effects (`straight_beams`,
+/// `circular_beams`, `tangential_load`, the contact-force law, the anchors' interpolation in
+/// the model) belong to the paper's beam skeleton.
+pub(crate) fn shipped_paper(name: &str) -> Scene {
+    let mut scene = shipped(name);
+    scene.model.kind = deform_core::scene::ModelKind::Paper;
+    scene
 }
 
 /// `scene` played headless for `ticks` ticks of 2 ms.
@@ -159,6 +168,12 @@ fn a_missing_file_is_an_io_error_naming_the_path() {
 fn motions_are_continuous_and_repeat() {
     let s = Scene::load(workspace().join("scenes/ring.toml")).unwrap();
     let m = s.device.motion.unwrap();
+    let MotionSpec::PressHoldRelease {
+        travel_m, press_s, ..
+    } = m
+    else {
+        panic!("ring.toml presses and holds");
+    };
     let p0 = m.position(0.0);
     // continuity: no jump larger than the press speed allows over 1 ms steps, over two cycles
     let mut prev = p0;
@@ -166,7 +181,10 @@ fn motions_are_continuous_and_repeat() {
         let p = m.position(i as f64 * 1e-3);
         let d =
             ((p[0] - prev[0]).powi(2) + (p[1] - prev[1]).powi(2) + (p[2] - prev[2]).powi(2)).sqrt();
-        assert!(d <= 0.0024 / 1.0 * 1e-3 + 1e-12, "jump {d} at step {i}");
+        assert!(
+            d <= travel_m / press_s * 1e-3 + 1e-12,
+            "jump {d} at step {i}"
+        );
         prev = p;
     }
     // the cycle is 3.5 s: it repeats

@@ -1,9 +1,9 @@
 //! The effect pipeline contains exactly the effects a scene calls for: stage counters.
-use super::{run_ticks as run, shipped as load};
+use super::{run_ticks as run, shipped as load, shipped_paper};
 
 #[test]
 fn convex_base_model_runs_no_circular_beam_and_no_optional_stage() {
-    let scene = load("ellipsoid");
+    let scene = shipped_paper("ellipsoid");
     let r = run(&scene, 1000);
     assert_eq!(r.pipeline().stage_names(), ["beam_skeleton_model"]);
     assert_eq!(r.pipeline().stage_counts(), [("beam_skeleton_model", 1000)]);
@@ -15,7 +15,7 @@ fn convex_base_model_runs_no_circular_beam_and_no_optional_stage() {
 
 #[test]
 fn ring_builds_circular_beams() {
-    let r = run(&load("ring"), 1000);
+    let r = run(&shipped_paper("ring"), 1000);
     assert!(r.model().beams_built().circular > 0);
 }
 

@@ -118,6 +118,19 @@ fn check(file: &Path, json: bool) -> Result<()> {
                 }
             ),
         ]);
+    } else if let deform_core::tiers::SceneModel::Skeleton(m) = model {
+        let p = m.parameters();
+        servo.extend([
+            format!(
+                "contact force: Hertz in series with the global compliance of the {} load paths to the support (calibration factor {:.2})",
+                p.structure.name(),
+                p.calibration.of(&p.structure)
+            ),
+            format!(
+                "anchor motion: the {} load paths' displacement field, rebuilt per region",
+                p.structure.name()
+            ),
+        ]);
     } else {
         servo.extend([
             "contact force: Hertz in series with the precomputed global compliance".to_string(),
