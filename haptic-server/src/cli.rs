@@ -211,8 +211,9 @@ pub struct RunArgs {
     pub await_worker_s: Option<f64>,
     /// Inject a fault (repeatable; docs/reliability.md): KIND@START..END on ticks START <=
     /// k < END counted from the first tick, or KIND@START for one tick. Kinds: nan, inf,
-    /// frozen, jump, read-error, write-error, deadline-miss, stall (the device, through the
-    /// fault-injecting driver that wraps every driver), panic (the servo thread),
+    /// frozen, jump, read-error, write-error, deadline-miss, stall, scheduler-stop (the device,
+    /// through the fault-injecting driver that wraps every driver; scheduler-stop only acts on
+    /// device-clocked drivers), panic (the servo thread),
     /// panic-publisher (after START frames), panic-supervisor (once START ticks ran).
     #[arg(long = "inject-fault", value_name = "KIND@START..END", value_parser = parse_fault)]
     pub inject_fault: Vec<FaultWindow>,

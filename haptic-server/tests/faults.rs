@@ -54,20 +54,31 @@ impl TickSink for Frames {
 /// The motors: logs, at the start of every tick (its read), the force the simulated device
 /// holds, so `felt[k + 1]` is the force after tick k. Outside the injector, so it sees every
 /// tick.
-struct Motors {
-    inner: FaultInjecting<SimulatedDevice>,
+/// The force a device's motors hold now.
+trait Held {
+    fn held(&self) -> Vec3;
+}
+
+impl Held for SimulatedDevice {
+    fn held(&self) -> Vec3 {
+        self.last_force()
+    }
+}
+
+struct Motors<D: HapticDevice> {
+    inner: FaultInjecting<D>,
     felt: Vec<Vec3>,
     /// The force held after every write call (ticks, then a panic's ramp-out writes).
     writes: Vec<Vec3>,
 }
 
-impl Motors {
+impl<D: HapticDevice + Held> Motors<D> {
     fn now(&self) -> Vec3 {
-        self.inner.inner().last_force()
+        self.inner.inner().held()
     }
 }
 
-impl HapticDevice for Motors {
+impl<D: HapticDevice + Held> HapticDevice for Motors<D> {
     fn info(&self) -> &DeviceInfo {
         self.inner.info()
     }
@@ -94,8 +105,58 @@ impl HapticDevice for Motors {
         self.writes.push(f);
         r
     }
+    fn wait_frame(&mut self, timeout_ns: u64) -> Result<u64, DeviceFault> {
+        self.inner.wait_frame(timeout_ns)
+    }
     fn close(&mut self) {
         self.inner.close();
+    }
+}
+
+/// The simulated PHANTOM, device-clocked: its "scheduler" frames come every period of the mock
+/// clock (`wait_frame` moves the mock time to the next period boundary), as OpenHaptics' do.
+struct Clocked {
+    sim: SimulatedDevice,
+    info: DeviceInfo,
+    now: Arc<std::sync::atomic::AtomicU64>,
+}
+
+impl Held for Clocked {
+    fn held(&self) -> Vec3 {
+        self.sim.last_force()
+    }
+}
+
+impl HapticDevice for Clocked {
+    fn info(&self) -> &DeviceInfo {
+        &self.info
+    }
+    fn open(&mut self) -> Result<(), DeviceOpenError> {
+        self.sim.open()
+    }
+    fn calibrate(&mut self) -> Result<(), DeviceCalibrateError> {
+        self.sim.calibrate()
+    }
+    fn enable_forces(&mut self, on: bool) -> Result<(), DeviceFault> {
+        self.sim.enable_forces(on)
+    }
+    fn forces_enabled(&self) -> bool {
+        self.sim.forces_enabled()
+    }
+    fn read(&mut self, t_ns: u64, state: &mut DeviceState) -> Result<(), DeviceFault> {
+        self.sim.read(t_ns, state)
+    }
+    fn write(&mut self, command: &ForceCommand) -> Result<(), DeviceFault> {
+        self.sim.write(command)
+    }
+    fn wait_frame(&mut self, _timeout_ns: u64) -> Result<u64, DeviceFault> {
+        let now = self.now.load(Ordering::Relaxed);
+        let next = (now / PERIOD_NS + 1) * PERIOD_NS;
+        self.now.store(next, Ordering::Relaxed);
+        Ok(next)
+    }
+    fn close(&mut self) {
+        self.sim.close();
     }
 }
 
@@ -118,13 +179,25 @@ fn ring_config() -> ServoConfig {
 }
 
 fn run(schedule: &[&str]) -> Run {
+    run_on(schedule, TICKS, |_| {
+        SimulatedDevice::new(SimulatedParameters::default()).unwrap()
+    })
+}
+
+/// Runs `ticks` ticks of the ring on the device `make` builds (given the mock clock), wrapped
+/// in the injector with `schedule` and the motors' log.
+fn run_on<D: HapticDevice + Held>(
+    schedule: &[&str],
+    ticks: u64,
+    make: impl FnOnce(&MockClock) -> D,
+) -> Run {
     let schedule: Vec<FaultWindow> = schedule.iter().map(|s| s.parse().unwrap()).collect();
     let mut clock = MockClock::new(1_000_000_000);
-    let sim = SimulatedDevice::new(SimulatedParameters::default()).unwrap();
+    let inner = make(&clock);
     let device = Motors {
-        inner: FaultInjecting::new(sim, &schedule, PERIOD_NS, Delay::Mock(clock.handle())),
-        felt: Vec::with_capacity(TICKS as usize + 100),
-        writes: Vec::with_capacity(TICKS as usize + 100),
+        inner: FaultInjecting::new(inner, &schedule, PERIOD_NS, Delay::Mock(clock.handle())),
+        felt: Vec::with_capacity(ticks as usize + 100),
+        writes: Vec::with_capacity(ticks as usize + 100),
     };
     let object = ring(&RingParameters::default()).unwrap();
     let model = BeamSkeletonModel::new(object, &ModelParameters::default()).unwrap();
@@ -138,7 +211,7 @@ fn run(schedule: &[&str]) -> Run {
     )
     .unwrap();
     servo.start().unwrap();
-    let end = run_guarded(&mut servo, &mut clock, &LoopControl::new(TICKS));
+    let end = run_guarded(&mut servo, &mut clock, &LoopControl::new(ticks));
     let (mut motors, sink) = servo.stop_into_parts();
     let last = motors.now();
     motors.felt.push(last);
@@ -515,5 +588,61 @@ fn a_flickering_fault_keeps_the_force_at_zero() {
         &format!("{}", k0 - START),
         "held at zero until 20 healthy ticks",
         "a_flickering_fault_keeps_the_force_at_zero",
+    );
+}
+
+/// A device-clocked driver whose scheduler stops (`wait_frame` times out for 10 frames): the
+/// force ramps to zero, `device_scheduler_stopped` is named, and the force comes back once the
+/// frames do.
+#[test]
+fn a_stopped_device_scheduler_ramps_to_zero_is_named_and_recovers() {
+    let end = START + 10;
+    let r = run_on(
+        &[&format!("scheduler-stop@{START}..{end}")],
+        3000,
+        |clock| {
+            let mut info = haptic_server::device::DeviceInfo::phantom_premium_1_5_6dof();
+            info.clocking = haptic_server::device::Clocking::DeviceClocked { rate_hz: 1000.0 };
+            Clocked {
+                sim: SimulatedDevice::new(SimulatedParameters {
+                    info: info.clone(),
+                    ..SimulatedParameters::default()
+                })
+                .unwrap(),
+                info,
+                now: clock.handle(),
+            }
+        },
+    );
+    assert_eq!(r.injected, 10);
+    let k0 = assert_zero_within(&r, RAMP_TICKS);
+    assert_named(&r, bits::DEVICE_SCHEDULER_STOPPED, START);
+    assert_eq!(r.frames[end].1.faults & bits::DEVICE_SCHEDULER_STOPPED, 0);
+    // each timed-out wait took 50 periods: the press has moved on; the force comes back at a
+    // later hold (the cycle is 1.5 s)
+    // (the window is shorter than the ramp-out: the force reaches zero at k0 > end)
+    let back = (k0..r.after.len())
+        .find(|&k| r.after[k].norm() > 0.0)
+        .expect("the force never came back");
+    // recovery needs the force at zero and RECOVERY_TICKS healthy ticks since the fault
+    assert!(
+        back > k0 && back >= end + RECOVERY_TICKS as usize,
+        "back at {back}"
+    );
+    let later = r.after[back..].iter().map(|f| f.norm()).fold(0.0, f64::max);
+    assert!(later > 3.0, "pressing again after the recovery: {later} N");
+    for k in back + 100..r.frames.len() {
+        let w = r.frames[k].1.faults & !bits::SERVO_INFO;
+        assert_eq!(w, 0, "tick {k}: still {}", bits::describe(w));
+    }
+    assert_finite(&r);
+    matrix(
+        &format!("`scheduler-stop@{START}..{end}` (device-clocked)"),
+        &format!("{}", k0 - START),
+        &format!(
+            "yes: force back {} ticks after it reached zero (window of 10 ticks)",
+            back - k0
+        ),
+        "a_stopped_device_scheduler_ramps_to_zero_is_named_and_recovers",
     );
 }

@@ -14,6 +14,8 @@
 //!            stall          the read blocks STALL_NS once per tick of the window
 //!                           (kill -STOP / -CONT, a debugger, a preempted VM)
 //!            panic          the read panics (a bug in a driver or the tick)
+//! wait k     scheduler-stop wait_frame (device-clocked drivers) times out: it takes
+//!                           `timeout_ns` and fails with DeviceFault::SchedulerStopped
 //! write k    write-error    Err(DeviceFault::Io), the inner device not written (it keeps
 //!                           the last force it got, as a real amplifier does)
 //! ```
@@ -59,6 +61,8 @@ pub enum FaultKind {
     Stall,
     /// The read panics (servo thread).
     Panic,
+    /// `wait_frame` times out (device-clocked drivers: a stopped device scheduler).
+    SchedulerStop,
     /// The publisher thread panics (handled by the supervisor).
     PanicPublisher,
     /// The supervisor panics (handled by the supervisor).
@@ -67,7 +71,7 @@ pub enum FaultKind {
 
 impl FaultKind {
     /// Every kind, in the order of the module docs.
-    pub const ALL: [FaultKind; 11] = [
+    pub const ALL: [FaultKind; 12] = [
         FaultKind::Nan,
         FaultKind::Inf,
         FaultKind::Frozen,
@@ -77,6 +81,7 @@ impl FaultKind {
         FaultKind::DeadlineMiss,
         FaultKind::Stall,
         FaultKind::Panic,
+        FaultKind::SchedulerStop,
         FaultKind::PanicPublisher,
         FaultKind::PanicSupervisor,
     ];
@@ -93,6 +98,7 @@ impl FaultKind {
             FaultKind::DeadlineMiss => "deadline-miss",
             FaultKind::Stall => "stall",
             FaultKind::Panic => "panic",
+            FaultKind::SchedulerStop => "scheduler-stop",
             FaultKind::PanicPublisher => "panic-publisher",
             FaultKind::PanicSupervisor => "panic-supervisor",
         }
@@ -130,7 +136,7 @@ pub enum FaultSpecError {
     Syntax,
     /// Unknown kind. Fix: one of the listed kinds.
     #[error(
-        "unknown fault kind {0:?}; use nan, inf, frozen, jump, read-error, write-error, deadline-miss, stall, panic, panic-publisher or panic-supervisor"
+        "unknown fault kind {0:?}; use nan, inf, frozen, jump, read-error, write-error, deadline-miss, stall, panic, scheduler-stop, panic-publisher or panic-supervisor"
     )]
     Kind(String),
     /// A tick is not a whole number. Fix: ticks are counted from 0.
@@ -341,6 +347,12 @@ impl<D: HapticDevice> HapticDevice for FaultInjecting<D> {
     }
 
     fn wait_frame(&mut self, timeout_ns: u64) -> Result<u64, DeviceFault> {
+        // the wait before the read of tick `reads`
+        if self.active(self.reads, FaultKind::SchedulerStop) {
+            self.injected_ticks += 1;
+            self.delay_ns(timeout_ns, false);
+            return Err(DeviceFault::SchedulerStopped);
+        }
         self.inner.wait_frame(timeout_ns)
     }
 
