@@ -774,6 +774,7 @@ fn supervise(
     let rate = config.servo.rate_hz;
     let tick_ns = (1e9 / rate).round() as u64;
     let mut watchdog = Watchdog::new(STALL_PERIODS * tick_ns);
+    let mut faults = FaultLog::default();
     loop {
         match services.node.wait(period) {
             Ok(()) => {}
@@ -797,6 +798,7 @@ fn supervise(
         if !servo.is_finished() {
             watch(&mut watchdog, stats, tick_ns);
         }
+        faults.log(stats);
         if let Some(n) = panic_at
             && stats.ticks.load(Ordering::Relaxed) >= n
         {
@@ -810,6 +812,40 @@ fn supervise(
         }
         if servo.is_finished() || publisher.is_finished() || control.stop_requested() {
             break;
+        }
+    }
+}
+
+/// The log of the servo's faults, at the supervisor's poll rate: each fault kind the first time
+/// it is seen, and every latch (force ramping to zero) and clear (force ramping back in).
+#[derive(Debug, Default)]
+struct FaultLog {
+    seen: u32,
+    latched: bool,
+}
+
+impl FaultLog {
+    fn log(&mut self, stats: &ServoStats) {
+        use wire_bridge::faults::{SERVO_INFO, describe};
+        // latched first: its Release store follows the tick's fault bits
+        let latched = stats.latched.load(Ordering::Acquire);
+        let bits = stats.fault_bits.load(Ordering::Relaxed);
+        let new = bits & !self.seen;
+        self.seen |= new;
+        if new & !SERVO_INFO != 0 {
+            tracing::warn!(faults = %describe(new & !SERVO_INFO), "fault first seen");
+        }
+        if new & SERVO_INFO != 0 {
+            tracing::info!(timing = %describe(new & SERVO_INFO), "timing first seen");
+        }
+        if latched != self.latched {
+            self.latched = latched;
+            let now = wire_bridge::faults::describe(stats.last_faults.load(Ordering::Relaxed));
+            if latched {
+                tracing::warn!(faults = %now, "fault latched: the force ramps to zero");
+            } else {
+                tracing::info!("fault cleared: the force ramps back in");
+            }
         }
     }
 }

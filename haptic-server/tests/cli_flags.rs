@@ -107,6 +107,11 @@ fn inject_fault_from_the_command_line_is_named_and_survived() {
         err.contains("device_non_finite_reading"),
         "the fault is named in the log: {err}"
     );
+    assert!(
+        err.contains("fault latched: the force ramps to zero")
+            && err.contains("fault cleared: the force ramps back in"),
+        "the latch and the recovery are logged: {err}"
+    );
 
     let prefix = format!("test-cli-panic-{}", std::process::id());
     let out = Command::new(env!("CARGO_BIN_EXE_haptic-server"))

@@ -243,3 +243,86 @@ fn servo_loop_with_scripted_fingers_makes_no_heap_allocation_while_regions_form(
         end.ticks
     );
 }
+
+/// The fault paths allocate nothing either: the default ring through the fault-injecting
+/// driver with a window of every device fault kind (NaN, infinity, frozen, jump, read error,
+/// write error - which switches the output off and back on -, a deadline-miss burst and a
+/// 0.3 s stall, both on the mock clock; `scheduler-stop` needs a device-clocked driver) inside
+/// the armed 6000 ticks: latching, ramping out,
+/// recovering and ramping back in, all counted.
+#[test]
+fn servo_loop_makes_no_heap_allocation_through_every_device_fault() {
+    use haptic_server::device::faulty::{Delay, FaultInjecting, FaultWindow};
+    let config = ServerConfig::default_scene();
+    let stage = config.physics().unwrap();
+    let DeviceChoice::Simulated(p) = &config.device else {
+        panic!("the default scene uses the simulated device");
+    };
+    let schedule: Vec<FaultWindow> = [
+        "nan@1600..1700",
+        "inf@2000..2100",
+        "frozen@2400..2500",
+        "jump@2800..2900",
+        "read-error@3200..3300",
+        "write-error@3600..3700",
+        "deadline-miss@4000..4100",
+        "stall@4500",
+    ]
+    .iter()
+    .map(|s| s.parse().unwrap())
+    .collect();
+    let mut clock = MockClock::new(1_000_000_000);
+    let device = FaultInjecting::new(
+        SimulatedDevice::new(p.clone()).unwrap(),
+        &schedule,
+        1_000_000,
+        Delay::Mock(clock.handle()),
+    );
+    let stats = Arc::new(ServoStats::default());
+    let mut servo = Servo::new(
+        config.servo.clone(),
+        device,
+        stage,
+        haptic_server::ipc::DiscardSink,
+        Arc::clone(&stats),
+    )
+    .unwrap();
+    servo.start().unwrap();
+    let _ = run_loop(&mut servo, &mut clock, &LoopControl::new(1500));
+    let control = LoopControl::new(6000);
+    ARMED.with(|a| a.set(true));
+    let end = run_loop(&mut servo, &mut clock, &control);
+    ARMED.with(|a| a.set(false));
+    let allocs = ALLOCS.with(Cell::get);
+    let bytes = BYTES.with(Cell::get);
+    let device = servo.stop();
+    assert!(end.ticks >= 6000 && end.ramped_to_zero);
+    assert!(
+        device.injected_ticks() >= 700,
+        "{}",
+        device.injected_ticks()
+    );
+    let bits = stats.fault_bits.load(Ordering::Relaxed);
+    for bit in [
+        wire_bridge::faults::DEVICE_NON_FINITE_READING,
+        wire_bridge::faults::SERVO_FROZEN_READING,
+        wire_bridge::faults::SERVO_POSITION_JUMP,
+        wire_bridge::faults::DEVICE_IO_ERROR,
+        wire_bridge::faults::SERVO_WRITE_FAILED,
+        wire_bridge::faults::SERVO_OVERRUN,
+        wire_bridge::faults::SERVO_STALLED,
+    ] {
+        assert_ne!(
+            bits & bit,
+            0,
+            "{} never happened",
+            wire_bridge::faults::describe(bit)
+        );
+    }
+    assert_eq!(
+        (allocs, bytes),
+        (0, 0),
+        "heap allocations on the servo thread during {} faulty ticks",
+        end.ticks
+    );
+}

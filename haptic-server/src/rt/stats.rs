@@ -146,6 +146,10 @@ pub struct ServoStats {
     pub stalls: AtomicU64,
     /// Stalls the supervisor's watchdog noticed while the servo thread was silent.
     pub watchdog_stalls: AtomicU64,
+    /// The newest tick's fault bits.
+    pub last_faults: AtomicU32,
+    /// Whether a fault is latched (the force ramping out or held at zero) after the newest tick.
+    pub latched: std::sync::atomic::AtomicBool,
 }
 
 impl ServoStats {

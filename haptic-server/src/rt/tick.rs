@@ -525,6 +525,8 @@ impl<D: HapticDevice, F: Physics, K: TickSink> Servo<D, F, K> {
         faults |= bits;
         faults |= self.publish(clock, stats, faults, &written);
         count(stats, t, faults);
+        stats.last_faults.store(faults, Ordering::Relaxed);
+        stats.latched.store(self.latched, Ordering::Release);
         TickReport {
             force: written.force,
             faults,
