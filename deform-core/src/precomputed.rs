@@ -205,6 +205,11 @@ impl PrecomputedModel {
         &self.tables
     }
 
+    /// Forgets every contact region.
+    pub fn reset(&mut self) {
+        self.tracker.clear();
+    }
+
     /// `G(A_j, v)` \[m/N\].
     fn response(&self, j: usize, v: usize) -> Mat3 {
         Mat3::from_row_slice(&self.tables.anchor_response[j * self.tables.vertices + v])

@@ -68,6 +68,15 @@ impl SceneModel {
         }
     }
 
+    /// Forgets every contact region and the state it held (every tier).
+    pub fn reset(&mut self) {
+        match self {
+            Self::Paper(m) => m.reset(),
+            Self::Skeleton(m) => m.reset(),
+            Self::Precomputed(m) => m.reset(),
+        }
+    }
+
     /// Beams built so far by kind (none in a tier without beams).
     #[must_use]
     pub fn beams_built(&self) -> BeamsBuilt {

@@ -113,7 +113,7 @@ pub enum Command {
         long_about = "For each scene's object, at the point the scene's device presses (and with a 30-degree \
     oblique load), compare the beam-skeleton model in every configuration (anchors 4-64, straight vs \
     circular beams, exact vs thin curved beams, tangential load, anchor rule, rebuild tolerance, \
-    interpolation k, falloff and contact distance, contact law) with the finite-element reference \
+    interpolation k, falloff and contact distance, contact law) and the other model tiers (`tier=skeleton`, `tier=precomputed`: docs/tiers.md) with the finite-element reference \
     (crates/fem, Richardson over --levels mesh levels): the felt force of the probe sphere at 0.2, 0.5, 1, \
     2 mm and at the depth of the PHANTOM's 8.5 N (ratio model/FEM); the anchor displacement per newton \
     (magnitude ratio, direction cosine) and the whole-surface field (area-weighted relative L2, max) at \

@@ -123,7 +123,7 @@ fn json_has_every_row_and_key_the_report_needs() {
     }
     // every row: object x case x configuration, with every key the tables and plots read
     let rows = v["rows"].as_array().unwrap();
-    let configs = ["baseline", "curved=thin", "law=linear"];
+    let configs = ["baseline", "tier=skeleton", "curved=thin", "law=linear"];
     for case in ["normal", "oblique"] {
         for config in configs {
             let n = rows
@@ -134,6 +134,29 @@ fn json_has_every_row_and_key_the_report_needs() {
         }
     }
     assert_eq!(rows.len(), 2 * configs.len());
+    // the skeleton tier against the paper tier, both against the same coarse two-level FEM of
+    // the ellipsoid (too coarse for the tier's 20 % goal, which deform-core's tests check
+    // against the converged reference): closer to the FEM in force at every depth, anchors in
+    // the FEM's directions
+    let worst = |config: &str, case: &str| {
+        let r = rows
+            .iter()
+            .find(|r| r["config"] == config && r["case"] == case)
+            .unwrap();
+        let w = r["felt"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| (num(p, "ratio") - 1.0).abs())
+            .fold(0.0, f64::max);
+        (w, num(&r["global"], "cos_min"))
+    };
+    for case in ["normal", "oblique"] {
+        let (skeleton, cos) = worst("tier=skeleton", case);
+        let (paper, _) = worst("baseline", case);
+        assert!(skeleton < 0.5 && skeleton < paper, "{case}: {skeleton} vs paper {paper}");
+        assert!(cos >= 0.9, "{case}: cos {cos}");
+    }
     let depths = v["depths_m"].as_array().unwrap().len();
     for r in rows {
         for key in [
@@ -163,6 +186,7 @@ fn json_has_every_row_and_key_the_report_needs() {
             "contact_distance",
             "force_law",
             "precision",
+            "tier",
         ] {
             assert!(!r["knobs"][key].is_null(), "knobs lack `{key}`");
         }

@@ -372,6 +372,12 @@ impl PhysicalSkeletonModel {
         self.builds
     }
 
+    /// Forgets every contact region (the next contact builds afresh).
+    pub fn reset(&mut self) {
+        self.tracker.clear();
+        self.slots.iter_mut().for_each(|s| s.id = u32::MAX);
+    }
+
     /// The global compliance `C` \[m/N\] and the anchor responses `G_j` \[m/N\] at the surface
     /// point `point` with outward normal `normal`, contact radius `radius` and surface mean
     /// curvature `curvature` \[1/m\] (module docs). Writes `anchors.len()` matrices.

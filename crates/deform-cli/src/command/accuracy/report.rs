@@ -217,11 +217,148 @@ fn object_summary(report: &Report, o: &ObjectReport) -> Option<String> {
     ))
 }
 
+/// The goals of one tier (docs/tiers.md): felt force within `force` at 0.2-2 mm, compared
+/// anchors with cosine >= `cos` and magnitude within `magnitude`, surface relative L2 <= `l2`.
+struct Goal {
+    force: f64,
+    cos: f64,
+    magnitude: f64,
+    l2: f64,
+}
+
+fn goal(tier: &str) -> Option<Goal> {
+    match tier {
+        "skeleton" => Some(Goal {
+            force: 0.20,
+            cos: 0.95,
+            magnitude: 0.25,
+            l2: 0.30,
+        }),
+        "precomputed" => Some(Goal {
+            force: 0.05,
+            cos: 0.99,
+            magnitude: 0.05,
+            l2: 0.05,
+        }),
+        _ => None,
+    }
+}
+
+/// The tiers against their goals: one row per object, load case and tier (the paper tier's
+/// baseline for comparison), with what is met and by how much what is not.
+fn tier_table(report: &Report) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "## The tiers against their goals
+"
+    );
+    let _ = writeln!(
+        s,
+        "`[model] kind` of docs/tiers.md, each with the scene's own parameters (the paper tier is the baseline row). Goals: `skeleton` felt force within 20 % at 0.2-2 mm, compared anchors with cosine >= 0.95 and magnitude within 25 %, surface L2 <= 0.30, tick <= 1.2x the paper tier's; `precomputed` within 5 %, cosine >= 0.99, magnitude within 5 %, L2 <= 0.05, tick <= 5 us, precompute <= 60 s. The surface field is the worker's interpolation from the anchors and the dent in every tier.\n"
+    );
+    let _ = writeln!(
+        s,
+        "| object | load | tier | worst force error | anchors compared | magnitude min-max | cos min | surface L2 | tick | precompute | goals missed |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|");
+    for o in &report.objects {
+        for case in ["normal", "oblique"] {
+            let rows: Vec<_> = report
+                .rows
+                .iter()
+                .filter(|r| {
+                    r.object == o.name
+                        && r.case == case
+                        && (r.config == "baseline" || r.sweep == "tier")
+                })
+                .collect();
+            let paper_tick = rows
+                .iter()
+                .find(|r| r.config == "baseline")
+                .map(|r| r.time.tick_median_s);
+            for r in rows {
+                let tier = if r.config == "baseline" {
+                    "paper"
+                } else {
+                    r.knobs.tier.as_ref()
+                };
+                let force = r
+                    .felt
+                    .iter()
+                    .map(|p| (p.ratio - 1.0).abs())
+                    .fold(0.0, f64::max);
+                let gl = &r.global;
+                let mut missed = Vec::new();
+                if let Some(goal) = goal(tier) {
+                    if !(force <= goal.force) {
+                        missed.push(format!("force {}", g(force)));
+                    }
+                    if gl.compared > 0 && !(gl.cos_min >= goal.cos) {
+                        missed.push(format!("cos {}", g(gl.cos_min)));
+                    }
+                    let mag = (gl.ratio_min - 1.0).abs().max((gl.ratio_max - 1.0).abs());
+                    if gl.compared > 0 && !(mag <= goal.magnitude) {
+                        missed.push(format!("magnitude {}", g(mag)));
+                    }
+                    if !(gl.surface_rel_l2 <= goal.l2) {
+                        missed.push(format!("L2 {}", g(gl.surface_rel_l2)));
+                    }
+                    match (tier, paper_tick) {
+                        ("skeleton", Some(p)) if r.time.tick_median_s > 1.2 * p => {
+                            missed.push(format!("tick {}x", g(r.time.tick_median_s / p)));
+                        }
+                        ("precomputed", _) if r.time.tick_median_s > 5e-6 => {
+                            missed.push("tick".into());
+                        }
+                        ("precomputed", _) if r.time.precompute_s > 60.0 => {
+                            missed.push("precompute".into());
+                        }
+                        _ => {}
+                    }
+                }
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {} | {} | {} | {} - {} | {} | {} | {} | {} | {} |",
+                    o.name,
+                    case,
+                    tier,
+                    g(force),
+                    gl.compared,
+                    g(gl.ratio_min),
+                    g(gl.ratio_max),
+                    g(gl.cos_min),
+                    g(gl.surface_rel_l2),
+                    us(r.time.tick_median_s),
+                    if r.time.precompute_s > 0.5 {
+                        format!("{:.1} s", r.time.precompute_s)
+                    } else {
+                        us(r.time.precompute_s)
+                    },
+                    if goal(tier).is_none() {
+                        "(baseline)".to_string()
+                    } else if missed.is_empty() {
+                        "none".to_string()
+                    } else {
+                        missed.join(", ")
+                    }
+                );
+            }
+        }
+    }
+    s.push('\n');
+    s
+}
+
 /// The markdown body of docs/accuracy.md (tables, plots, where the model is wrong). Plot links
 /// are `prefix/NAME.png`.
 pub fn markdown(report: &Report, prefix: &str) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "## Where the model is wrong, by what factor, and why\n");
+    s.push_str(&tier_table(report));
+    let _ = writeln!(
+        s,
+        "## Where the paper tier is wrong, by what factor, and why\n"
+    );
     for o in &report.objects {
         if let Some(line) = object_summary(report, o) {
             let _ = writeln!(s, "{line}");

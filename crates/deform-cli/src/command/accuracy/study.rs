@@ -34,9 +34,10 @@ use deform_core::interp::{ContactDistance, Falloff, SurfaceInterpolator};
 use deform_core::math::{Iso3, Point3, Vec3};
 use deform_core::mesh::ElasticObject;
 use deform_core::model::{AnchorChoice, BeamSkeletonModel, ModelParameters};
-use deform_core::physics::TickOutput;
-use deform_core::scene::{MotionSpec, Scene, ToolShape};
+use deform_core::physics::{Physics, TickOutput};
+use deform_core::scene::{ModelKind, MotionSpec, Scene, ToolShape};
 use deform_core::skeleton::AnchorRule;
+use deform_core::tiers::SceneModel;
 use serde::{Deserialize, Serialize};
 
 /// A string of the report: borrowed when computed, owned when read back from JSON.
@@ -404,6 +405,14 @@ pub struct Knobs {
     pub force_law: Text,
     /// Always `f64`.
     pub precision: Text,
+    /// The model tier (`paper`, `skeleton`, `precomputed`); the knobs above are the paper
+    /// tier's and do not change the others.
+    #[serde(default = "paper_tier")]
+    pub tier: Text,
+}
+
+fn paper_tier() -> Text {
+    "paper".into()
 }
 
 /// The felt force at one depth.
@@ -548,6 +557,9 @@ struct Config {
     sweep: &'static str,
     anchors_requested: Option<usize>,
     params: ModelParameters,
+    /// The model tier: `Paper` for the knob sweeps (the paper's beam skeleton), the other tiers
+    /// with the scene's own parameters.
+    tier: ModelKind,
 }
 
 fn configs(scene: &Scene, object: &ElasticObject, quick: bool) -> Vec<Config> {
@@ -560,9 +572,18 @@ fn configs(scene: &Scene, object: &ElasticObject, quick: bool) -> Vec<Config> {
             sweep,
             anchors_requested,
             params,
+            tier: ModelKind::Paper,
         }
     };
+    let tier = |kind: ModelKind, name: &str| Config {
+        name: format!("tier={name}"),
+        sweep: "tier",
+        anchors_requested: None,
+        params: base.clone(),
+        tier: kind,
+    };
     let mut v = vec![mk("baseline".into(), "baseline", None, &|_| {})];
+    v.push(tier(ModelKind::Skeleton, "skeleton"));
     let thin = |p: &mut ModelParameters| p.skeleton.curved_model = CurvedModel::Thin;
     let linear = |p: &mut ModelParameters| {
         p.force_law = match p.force_law {
@@ -683,6 +704,7 @@ fn configs(scene: &Scene, object: &ElasticObject, quick: bool) -> Vec<Config> {
         None,
         &linear,
     ));
+    v.push(tier(ModelKind::Precomputed, "precomputed"));
     v
 }
 
@@ -717,6 +739,11 @@ fn knobs(c: &Config, anchors: usize) -> Knobs {
             ForceLawKind::Linear => "linear".into(),
         },
         precision: "f64".into(),
+        tier: match c.tier {
+            ModelKind::Paper => "paper".into(),
+            ModelKind::Skeleton => "skeleton".into(),
+            ModelKind::Precomputed => "precomputed".into(),
+        },
     }
 }
 
@@ -915,6 +942,7 @@ fn tool_at(c: Vec3, radius: f64) -> ToolState {
 }
 
 fn run_model(
+    scene: &Scene,
     object: &ElasticObject,
     cfg: &Config,
     case: &Case,
@@ -922,14 +950,13 @@ fn run_model(
     opts: &Options,
 ) -> Result<ModelRun> {
     let t0 = Instant::now();
-    let mut model = BeamSkeletonModel::new(object.clone(), &cfg.params)
-        .with_context(|| format!("configuration `{}`", cfg.name))?;
+    let mut model = build_tier(scene, object, cfg)?;
     let mut interp = SurfaceInterpolator::new(model.object(), model.anchors(), &cfg.params.interp)
         .with_context(|| format!("configuration `{}`: interpolation", cfg.name))?;
     let precompute_s = t0.elapsed().as_secs_f64();
     let mut out = TickOutput::for_physics(&model, 1);
     let mut faults = false;
-    let mut press = |model: &mut BeamSkeletonModel, out: &mut TickOutput, d: f64| {
+    let mut press = |model: &mut SceneModel, out: &mut TickOutput, d: f64| {
         model.reset();
         model.step(&[tool_at(case.centre(radius, d), radius)], out);
         faults |= out.faults.any();
@@ -1001,7 +1028,9 @@ fn run_model(
     let after = model.beams_built();
     let anchors = model.anchors().as_slice();
     Ok(ModelRun {
-        depth_range: model.depth_range(),
+        depth_range: model
+            .skeleton_model()
+            .map_or(0.0, BeamSkeletonModel::depth_range),
         felt,
         max_depth,
         force_on_object,
@@ -1032,6 +1061,44 @@ fn run_model(
             after.circular - built.circular,
         ],
         faults,
+    })
+}
+
+/// The configuration's model: the paper's beam skeleton with its knobs, or another tier with the
+/// scene's parameters (the precomputed tier's tables computed here, at the scene's level, and
+/// counted in `precompute_s`).
+fn build_tier(scene: &Scene, object: &ElasticObject, cfg: &Config) -> Result<SceneModel> {
+    let context = || format!("configuration `{}`", cfg.name);
+    Ok(match cfg.tier {
+        ModelKind::Paper => SceneModel::Paper(
+            BeamSkeletonModel::new(object.clone(), &cfg.params).with_context(context)?,
+        ),
+        ModelKind::Skeleton | ModelKind::Precomputed => {
+            let mut scene = scene.clone();
+            scene.model.kind = cfg.tier;
+            let tables = if cfg.tier == ModelKind::Precomputed {
+                let anchors = scene.anchor_set(object).with_context(context)?;
+                let opts = fem::precompute::PrecomputeOptions {
+                    level: scene.model.precompute_level as usize,
+                    ..Default::default()
+                };
+                let (tables, _) = fem::precompute::response_tables(
+                    &scene,
+                    object,
+                    &anchors,
+                    &opts,
+                    &mut |_, _| {},
+                )
+                .map_err(fem_error)
+                .with_context(context)?;
+                Some(tables)
+            } else {
+                None
+            };
+            scene
+                .build_model(object.clone(), tables)
+                .with_context(context)?
+        }
     })
 }
 
@@ -1164,7 +1231,7 @@ pub fn study_object(
     for case in &cases {
         let mut per = Vec::new();
         for cfg in &cfgs {
-            per.push(run_model(&object, cfg, case, radius, opts)?);
+            per.push(run_model(scene, &object, cfg, case, radius, opts)?);
         }
         runs.push(per);
     }
