@@ -290,18 +290,20 @@ fn tier_table(report: &Report) -> String {
                     .fold(0.0, f64::max);
                 let gl = &r.global;
                 let mut missed = Vec::new();
+                // NaN never meets a goal
+                let within = |x: f64, limit: f64| x <= limit;
                 if let Some(goal) = goal(tier) {
-                    if !(force <= goal.force) {
+                    if !within(force, goal.force) {
                         missed.push(format!("force {}", g(force)));
                     }
-                    if gl.compared > 0 && !(gl.cos_min >= goal.cos) {
+                    if gl.compared > 0 && !within(-gl.cos_min, -goal.cos) {
                         missed.push(format!("cos {}", g(gl.cos_min)));
                     }
                     let mag = (gl.ratio_min - 1.0).abs().max((gl.ratio_max - 1.0).abs());
-                    if gl.compared > 0 && !(mag <= goal.magnitude) {
+                    if gl.compared > 0 && !within(mag, goal.magnitude) {
                         missed.push(format!("magnitude {}", g(mag)));
                     }
-                    if !(gl.surface_rel_l2 <= goal.l2) {
+                    if !within(gl.surface_rel_l2, goal.l2) {
                         missed.push(format!("L2 {}", g(gl.surface_rel_l2)));
                     }
                     match (tier, paper_tick) {
