@@ -154,7 +154,10 @@ fn json_has_every_row_and_key_the_report_needs() {
     for case in ["normal", "oblique"] {
         let (skeleton, cos) = worst("tier=skeleton", case);
         let (paper, _) = worst("baseline", case);
-        assert!(skeleton < 0.5 && skeleton < paper, "{case}: {skeleton} vs paper {paper}");
+        assert!(
+            skeleton < 0.5 && skeleton < paper,
+            "{case}: {skeleton} vs paper {paper}"
+        );
         assert!(cos >= 0.9, "{case}: cos {cos}");
     }
     let depths = v["depths_m"].as_array().unwrap().len();
