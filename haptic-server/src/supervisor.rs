@@ -148,6 +148,8 @@ pub struct RunSummary {
     pub fault_bits: u32,
     /// Whether the force ramped to zero before the device was released.
     pub ramped_to_zero: bool,
+    /// Largest change of the force written between two ticks \[N\] (at most `slew * period`).
+    pub max_force_step_n: f64,
     /// Ticks that came more than `STALL_PERIODS` periods after the previous one.
     pub stalls: u64,
     /// Stalls the supervisor's watchdog reported while the servo thread was silent.
@@ -988,6 +990,7 @@ fn summary(
         faults: stats.fault_ticks.load(Ordering::Relaxed),
         fault_bits: stats.fault_bits.load(Ordering::Relaxed),
         ramped_to_zero: end.ramped_to_zero,
+        max_force_step_n: stats.max_force_step(),
         stalls: stats.stalls.load(Ordering::Relaxed),
         watchdog_stalls: stats.watchdog_stalls.load(Ordering::Relaxed),
         rt_refusals,

@@ -78,6 +78,7 @@ pub fn execute(args: &BaselineArgs) -> Result<RunSummary, RunError> {
         faults: stats.fault_ticks.load(std::sync::atomic::Ordering::Relaxed),
         fault_bits: stats.fault_bits.load(std::sync::atomic::Ordering::Relaxed),
         ramped_to_zero: end.ramped_to_zero,
+        max_force_step_n: stats.max_force_step(),
         stalls: stats.stalls.load(std::sync::atomic::Ordering::Relaxed),
         watchdog_stalls: 0,
         rt_refusals: refusals,

@@ -146,6 +146,8 @@ pub struct ServoStats {
     pub stalls: AtomicU64,
     /// Stalls the supervisor's watchdog noticed while the servo thread was silent.
     pub watchdog_stalls: AtomicU64,
+    /// Largest change of the written force between two ticks \[N\], as `f64::to_bits`.
+    pub max_force_step_bits: AtomicU64,
     /// The newest tick's fault bits.
     pub last_faults: AtomicU32,
     /// Whether a fault is latched (the force ramping out or held at zero) after the newest tick.
@@ -160,6 +162,21 @@ impl ServoStats {
                 .max_force_bits
                 .fetch_max(n.to_bits(), Ordering::Relaxed);
         }
+    }
+
+    /// Records the change of the written force since the previous tick \[N\].
+    pub fn record_force_step(&self, n: f64) {
+        if n.is_finite() && n >= 0.0 {
+            let _ = self
+                .max_force_step_bits
+                .fetch_max(n.to_bits(), Ordering::Relaxed);
+        }
+    }
+
+    /// Largest change of the written force between two ticks \[N\] (the slew limit bounds it by
+    /// `slew * period`).
+    pub fn max_force_step(&self) -> f64 {
+        f64::from_bits(self.max_force_step_bits.load(Ordering::Relaxed))
     }
 
     /// Largest force magnitude written \[N\].

@@ -722,6 +722,7 @@ impl<D: HapticDevice, F: Physics, K: TickSink> Servo<D, F, K> {
             torque: device_r_world * world_torque,
         };
         let mut faults = 0u32;
+        let before = self.limiter.last_written().force;
         let written = match self.limiter.write(t, &cmd) {
             Ok(r) => {
                 self.write_fails = 0;
@@ -742,6 +743,10 @@ impl<D: HapticDevice, F: Physics, K: TickSink> Servo<D, F, K> {
             }
         };
         stats.record_force(written.force.norm());
+        if !self.output_disabled {
+            // the step the motors saw (a failed write changes nothing on them)
+            stats.record_force_step((self.limiter.last_written().force - before).norm());
+        }
         (written, faults)
     }
 
