@@ -1,7 +1,11 @@
 #!/usr/bin/env bash
-# Reproduce the paper's figures from the shipped scenes: pictures of the deformed mesh at
-# several moments and the per-anchor force against time (Fig. 8 for the half shell), into
-# docs/figures/ (shown in docs/experiments.md). Headless: no device, no GPU, no shared memory.
+# The figures of docs/experiments.md from the shipped scenes, into docs/figures/. Headless: no
+# device, no GPU, no shared memory. Each scene twice:
+#   NAME-*.png        the scene as shipped (the default `skeleton` tier), true shapes (x1), and
+#                     each anchor's displacement against time (NAME-anchor-motion.png/.csv);
+#   NAME-paper-*.png  the paper's model (`--tier paper`) at the paper's shallow press (0.2-0.4 mm,
+#                     where its local law reaches 6-8 N), shapes x40, and each anchor's force
+#                     against time (NAME-paper-anchor-forces.png/.csv: the paper's Fig. 8).
 #
 #   bash scripts/figures.sh            # all scenes
 #   bash scripts/figures.sh ring       # one scene
@@ -14,15 +18,20 @@ deform=target/release/deform
 scenes=("$@")
 [ ${#scenes[@]} -gt 0 ] || scenes=(half-ellipse-shell ring holed-cylinder-grasp ellipsoid ring-two-contacts)
 for s in "${scenes[@]}"; do
+    # view and moments; the paper tier's press travel [m]
     case "$s" in
-        half-ellipse-shell)    args=(--times 0,1.35,2.5 --forces-seconds 4.5 --elevation-deg 30) ;;
-        ring)                  args=(--times 0,0.9,1.5 --forces-seconds 3.5 --azimuth-deg -90 --elevation-deg 5) ;;
-        holed-cylinder-grasp)  args=(--times 0.8,1.4,2.5 --forces-seconds 5 --elevation-deg 35) ;;
-        ellipsoid)             args=(--times 0,0.95,1.5 --forces-seconds 3.5 --elevation-deg 30) ;;
-        ring-two-contacts)     args=(--times 0.9,1.5,2.5 --forces-seconds 5 --azimuth-deg -90 --elevation-deg 5) ;;
-        *)                     args=() ;;
+        half-ellipse-shell)    args=(--times 0,1.35,2.5 --forces-seconds 4.5 --elevation-deg 30); paper=0.0024 ;;
+        ring)                  args=(--times 0,0.9,1.5 --forces-seconds 3.5 --azimuth-deg -90 --elevation-deg 5); paper=0.0024 ;;
+        holed-cylinder-grasp)  args=(--times 0.8,1.4,2.5 --forces-seconds 5 --elevation-deg 35); paper=0.00235 ;;
+        ellipsoid)             args=(--times 0,0.95,1.5 --forces-seconds 3.5 --elevation-deg 30); paper=0.0022 ;;
+        ring-two-contacts)     args=(--times 0.9,1.5,2.5 --forces-seconds 5 --azimuth-deg -90 --elevation-deg 5); paper=0.0024 ;;
+        *)                     args=(); paper="" ;;
     esac
     echo "figures: $s" >&2
-    "$deform" scene figures "scenes/$s.toml" --out-dir "$out" --magnify 40 "${args[@]}"
+    "$deform" scene figures "scenes/$s.toml" --out-dir "$out" --magnify 1 "${args[@]}"
+    if [ -n "$paper" ]; then
+        "$deform" scene figures "scenes/$s.toml" --out-dir "$out" --magnify 40 --tier paper \
+            --travel-m "$paper" "${args[@]}"
+    fi
 done
 echo "figures: done, see $out/ and docs/experiments.md" >&2

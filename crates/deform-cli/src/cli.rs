@@ -393,7 +393,7 @@ pub enum SceneCommand {
         json: bool,
     },
     /// Play a scene headless (every tool follows its script; no device, no shared memory) and
-    /// print CSV on stdout: time, each tool's force, each anchor's force magnitude [N].
+    /// print CSV on stdout: time, each tool's force, each anchor's force magnitude [N] (the `paper` tier) or displacement magnitude [mm] (the other tiers).
     Run {
         /// The scene file.
         file: std::path::PathBuf,
@@ -405,8 +405,9 @@ pub enum SceneCommand {
         rows_per_s: f64,
     },
     /// Render the scene headless to PNG pictures: the deformed mesh at chosen moments
-    /// (displacements magnified so they can be seen, coloured by their true magnitude) and
-    /// the per-anchor force against time (the data of the paper's Fig. 8), plus its CSV.
+    /// (displacements magnified by --magnify, coloured by their true magnitude) and, against
+    /// time, the per-anchor force (the `paper` tier: the data of the paper's Fig. 8) or the
+    /// per-anchor displacement (the tiers whose load paths end at the support), plus its CSV.
     Figures {
         /// The scene file.
         file: std::path::PathBuf,
@@ -428,7 +429,24 @@ pub enum SceneCommand {
         /// Scene time of the force-against-time plot [s].
         #[arg(long, default_value_t = 4.0, value_parser = scene_seconds)]
         forces_seconds: f64,
+        /// Model tier to render instead of the scene's `[model] kind` (`paper`, `skeleton`,
+        /// `precomputed`); the file names then carry it (`NAME-TIER-...`).
+        #[arg(long, value_parser = ["paper", "skeleton", "precomputed"])]
+        tier: Option<String>,
+        /// Press travel of every scripted press (the device's and the tools') instead of the
+        /// scene's `travel_m` [m] (the paper tier reaches the PHANTOM's 8.5 N within 0.5 mm).
+        #[arg(long, value_parser = travel)]
+        travel_m: Option<f64>,
     },
+}
+
+fn travel(s: &str) -> Result<f64, String> {
+    let x = number(s)?;
+    if x > 0.0 && x <= 1.0 {
+        Ok(x)
+    } else {
+        Err(format!("{x} m is outside (0, 1] m"))
+    }
 }
 
 /// `deform beam`: one circular (curved) cantilever, clamped at theta = span, loaded at theta = 0.

@@ -614,3 +614,70 @@ fn scene_run_prints_a_force_table() {
     let peak = rows.iter().map(|r| r[1]).fold(0.0, f64::max);
     assert!(peak > 1.0 && peak < 8.5, "{peak}");
 }
+
+/// The columns of a figures CSV, by name: (header, rows).
+fn csv_columns(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut lines = text.lines();
+    let header = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn scene_figures_show_anchor_motion_in_the_default_tier_and_anchor_forces_in_the_paper_tier() {
+    let dir = std::env::temp_dir().join(format!("deform-figures-{}", std::process::id()));
+    let out_dir = dir.to_str().unwrap();
+    let ring = workspace_file("scenes/ring.toml");
+    let common = [
+        "scene",
+        "figures",
+        ring.as_str(),
+        "--out-dir",
+        out_dir,
+        "--times",
+        "1.5",
+        "--forces-seconds",
+        "1.5",
+    ];
+    let out = run(DEFORM, &common);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(dir.join("ring-t1.50s.png").is_file());
+    // the default tier: every anchor moves during the press (millimetres, the ring is
+    // compliant), the probe feels a few newtons
+    let (header, rows) = csv_columns(&dir.join("ring-anchor-motion.csv"));
+    let last = rows.last().unwrap();
+    assert!((2.0..8.5).contains(&last[1]), "{header:?}: {last:?}");
+    assert!(
+        last[2..].iter().all(|u| *u > 0.1),
+        "anchor motion [mm]: {last:?}"
+    );
+    // the paper tier at its shallow press: the beams carry the force to the anchors, none more
+    // than the contact force (their vectors sum to it: deform-core's tests)
+    let mut paper = common.to_vec();
+    paper.extend(["--tier", "paper", "--travel-m", "0.0024"]);
+    let out = run(DEFORM, &paper);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(dir.join("ring-paper-t1.50s.png").is_file());
+    let (_, rows) = csv_columns(&dir.join("ring-paper-anchor-forces.csv"));
+    let last = rows.last().unwrap();
+    assert!(last[1] > 5.0, "the paper's law at 0.4 mm: {last:?}");
+    let largest = last[2..].iter().fold(0.0, |a: f64, b| a.max(*b));
+    assert!(largest > 0.0 && largest < last[1], "{last:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

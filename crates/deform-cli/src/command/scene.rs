@@ -26,6 +26,8 @@ pub fn run(cmd: &SceneCommand) -> Result<()> {
             azimuth_deg,
             elevation_deg,
             forces_seconds,
+            tier,
+            travel_m,
         } => figures(
             file,
             out_dir,
@@ -36,12 +38,48 @@ pub fn run(cmd: &SceneCommand) -> Result<()> {
                 elevation_deg: *elevation_deg,
             },
             *forces_seconds,
+            Overrides {
+                tier: tier.as_deref(),
+                travel_m: *travel_m,
+            },
         ),
     }
 }
 
+/// What `deform scene figures` may change in a scene before it runs.
+#[derive(Debug, Clone, Copy, Default)]
+struct Overrides<'a> {
+    tier: Option<&'a str>,
+    travel_m: Option<f64>,
+}
+
+impl Overrides<'_> {
+    fn apply(&self, scene: &mut Scene) {
+        use deform_core::scene::{ModelKind, MotionSpec};
+        match self.tier {
+            Some("paper") => scene.model.kind = ModelKind::Paper,
+            Some("skeleton") => scene.model.kind = ModelKind::Skeleton,
+            Some("precomputed") => scene.model.kind = ModelKind::Precomputed,
+            _ => {}
+        }
+        let Some(t) = self.travel_m else { return };
+        let motions = std::iter::once(scene.device.motion.as_mut())
+            .chain(scene.tools.iter_mut().map(|tool| tool.motion.as_mut()));
+        for motion in motions {
+            if let Some(MotionSpec::PressHoldRelease { travel_m, .. }) = motion {
+                *travel_m = t;
+            }
+        }
+    }
+}
+
 fn load(file: &Path) -> Result<(Scene, HeadlessRun)> {
-    let scene = Scene::load(file).map_err(|e| InputError(e.to_string()))?;
+    load_with(file, Overrides::default())
+}
+
+fn load_with(file: &Path, overrides: Overrides<'_>) -> Result<(Scene, HeadlessRun)> {
+    let mut scene = Scene::load(file).map_err(|e| InputError(e.to_string()))?;
+    overrides.apply(&mut scene);
     let dir = file.parent().unwrap_or(Path::new("."));
     // The precomputed tier's tables: from the cache, or computed once (progress on stderr).
     let tables = fem::precompute::scene_tables(
@@ -255,7 +293,16 @@ fn play(file: &Path, seconds: f64, rows_per_s: f64) -> Result<()> {
     for tool in &scene.tools {
         header.push(format!("{}_force_n", tool.name));
     }
-    header.extend((0..n_anchors).map(|j| format!("anchor{j}_n")));
+    // the paper tier's beams carry a force to each anchor; the other tiers' load paths end at
+    // the support, so their columns are each anchor's displacement
+    let forces = run.model().skeleton_model().is_some();
+    header.extend((0..n_anchors).map(|j| {
+        if forces {
+            format!("anchor{j}_n")
+        } else {
+            format!("anchor{j}_mm")
+        }
+    }));
     writeln!(w, "{}", header.join(","))?;
     let started = std::time::Instant::now();
     let mut said = false;
@@ -265,11 +312,19 @@ fn play(file: &Path, seconds: f64, rows_per_s: f64) -> Result<()> {
             let out = run.output();
             let mut row = vec![format!("{:.6}", run.time())];
             row.extend(out.tool_forces.iter().map(|f| format!("{:.6e}", f.norm())));
-            row.extend(
-                out.anchor_forces
-                    .iter()
-                    .map(|f| format!("{:.6e}", f.norm())),
-            );
+            if forces {
+                row.extend(
+                    out.anchor_forces
+                        .iter()
+                        .map(|f| format!("{:.6e}", f.norm())),
+                );
+            } else {
+                row.extend(
+                    out.anchor_displacements
+                        .iter()
+                        .map(|u| format!("{:.6e}", u.norm() * 1e3)),
+                );
+            }
             writeln!(w, "{}", row.join(","))?;
         }
         if !said && started.elapsed().as_secs_f64() > 1.0 {
@@ -288,6 +343,7 @@ fn figures(
     magnify: f64,
     view: View,
     forces_seconds: f64,
+    overrides: Overrides<'_>,
 ) -> Result<()> {
     if times.iter().any(|t| !(t.is_finite() && *t >= 0.0)) {
         return Err(InputError("--times: every moment must be a number >= 0 s".into()).into());
@@ -303,7 +359,11 @@ fn figures(
     }
     std::fs::create_dir_all(out_dir)
         .map_err(|e| InputError(format!("{}: {e}", out_dir.display())))?;
-    let (scene, mut run) = load(file)?;
+    let (scene, mut run) = load_with(file, overrides)?;
+    let name = match overrides.tier {
+        Some(tier) => format!("{}-{tier}", scene.name),
+        None => scene.name.clone(),
+    };
     let dt = 1.0 / scene.rates.servo_hz;
     let rest: Vec<deform_core::math::Point3> = run.model().object().mesh().positions().to_vec();
     let triangles = run.model().object().mesh().triangles().to_vec();
@@ -333,7 +393,7 @@ fn figures(
     for (t, d, force) in &frames {
         let deformed: Vec<_> = rest.iter().zip(d).map(|(p, u)| p + magnify * u).collect();
         let values: Vec<f64> = d.iter().map(|u| u.norm()).collect();
-        let path = out_dir.join(format!("{}-t{:.2}s.png", scene.name, t));
+        let path = out_dir.join(format!("{name}-t{t:.2}s.png"));
         render::mesh_png(
             &path,
             &deformed,
@@ -341,16 +401,16 @@ fn figures(
             &values,
             vmax,
             &format!(
-                "{} at t = {t:.2} s: |F| = {force:.2} N, max |u| = {:.3} mm (shape x{magnify})",
-                scene.name,
+                "{name} at t = {t:.2} s: |F| = {force:.2} N, max |u| = {:.3} mm (shape x{magnify})",
                 values.iter().fold(0.0f64, |a, b| a.max(*b)) * 1e3
             ),
             view,
         )?;
         eprintln!("deform: wrote {}", path.display());
     }
-    // Per-anchor force against time, from the start.
-    let (_, mut run) = load(file)?;
+    // Per-anchor force (paper tier) or displacement (the others) against time, from the start.
+    let (_, mut run) = load_with(file, overrides)?;
+    let forces = run.model().skeleton_model().is_some();
     let anchors = run.model().anchors().as_slice().to_vec();
     let steps = (forces_seconds / dt).round() as usize;
     let every = ((0.01 / dt).round() as usize).max(1);
@@ -365,8 +425,14 @@ fn figures(
             for (k, f) in out.tool_forces.iter().enumerate() {
                 tool[k].push(f.norm());
             }
-            for (j, f) in out.anchor_forces.iter().enumerate() {
-                per_anchor[j].push(f.norm());
+            if forces {
+                for (j, f) in out.anchor_forces.iter().enumerate() {
+                    per_anchor[j].push(f.norm());
+                }
+            } else {
+                for (j, u) in out.anchor_displacements.iter().enumerate() {
+                    per_anchor[j].push(u.norm() * 1e3);
+                }
             }
         }
     }
@@ -395,19 +461,23 @@ fn figures(
             .enumerate()
             .map(|(j, v)| (label(j), v.clone())),
     );
-    let path = out_dir.join(format!("{}-anchor-forces.png", scene.name));
-    render::lines_png(
-        &path,
-        &format!(
-            "{}: force at each anchor |F_j| and contact force",
-            scene.name
-        ),
-        "force [N]",
-        &time,
-        &series,
-    )?;
+    let (file_part, title, unit) = if forces {
+        (
+            "anchor-forces",
+            format!("{name}: force at each anchor |F_j| and contact force"),
+            "force [N]",
+        )
+    } else {
+        (
+            "anchor-motion",
+            format!("{name}: displacement of each anchor |U_j| [mm] and contact force [N]"),
+            "contact force [N], anchor displacement [mm]",
+        )
+    };
+    let path = out_dir.join(format!("{name}-{file_part}.png"));
+    render::lines_png(&path, &title, unit, &time, &series)?;
     eprintln!("deform: wrote {}", path.display());
-    let csv = out_dir.join(format!("{}-anchor-forces.csv", scene.name));
+    let csv = out_dir.join(format!("{name}-{file_part}.csv"));
     let mut text = String::from("time_s");
     for (name, _) in &series {
         text.push(',');
