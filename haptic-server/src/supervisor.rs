@@ -513,6 +513,18 @@ enum Ended {
     Loop(LoopEnd),
 }
 
+/// `node.wait(period)`, except that an interrupted sleep with no SIGINT or SIGTERM behind it is
+/// no termination request. iceoryx2 reports every interrupted `nanosleep` as
+/// `NodeWaitFailure::Interrupt`; after `kill -STOP` / `kill -CONT` (a debugger, a preempted VM)
+/// that ended the server about every other time. A zero wait then asks iceoryx2's signal
+/// handler whether SIGINT or SIGTERM really arrived (`TerminationRequest`) or not (`Ok`).
+fn wait_for_signals(node: &Node<ipc::Service>, period: Duration) -> Result<(), NodeWaitFailure> {
+    match node.wait(period) {
+        Err(NodeWaitFailure::Interrupt) => node.wait(Duration::ZERO),
+        other => other,
+    }
+}
+
 /// The first tick of a scheduled fault of `kind`.
 fn first_tick_of(schedule: &[FaultWindow], kind: FaultKind) -> Option<u64> {
     schedule
@@ -618,7 +630,7 @@ fn await_worker(services: &Services, limit_s: f64, control: &LoopControl) {
             );
             break;
         }
-        match services.node.wait(Duration::from_millis(10)) {
+        match wait_for_signals(&services.node, Duration::from_millis(10)) {
             Ok(()) => {}
             Err(_) => {
                 tracing::info!("termination requested while waiting for the worker");
@@ -778,7 +790,7 @@ fn supervise(
     let mut watchdog = Watchdog::new(STALL_PERIODS * tick_ns);
     let mut faults = FaultLog::default();
     loop {
-        match services.node.wait(period) {
+        match wait_for_signals(&services.node, period) {
             Ok(()) => {}
             Err(NodeWaitFailure::Interrupt) | Err(NodeWaitFailure::TerminationRequest) => {
                 tracing::info!("termination requested; ramping force to zero");

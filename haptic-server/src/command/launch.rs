@@ -390,6 +390,9 @@ pub fn execute(args: &LaunchArgs) -> Result<LaunchSummary, LaunchError> {
     loop {
         match node.wait(Duration::from_millis(20)) {
             Ok(()) => {}
+            // an interrupted sleep with no SIGINT/SIGTERM recorded behind it (kill -STOP /
+            // -CONT) is no request to stop (supervisor::wait_for_signals)
+            Err(NodeWaitFailure::Interrupt) if node.wait(Duration::ZERO).is_ok() => {}
             Err(NodeWaitFailure::Interrupt) => {
                 tracing::info!("SIGINT: forwarding to both");
                 server.asked_to_stop = true;
