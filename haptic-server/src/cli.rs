@@ -65,10 +65,7 @@ pub fn parse_rate_hz(s: &str) -> Result<f64, String> {
     if (1.0..=10_000.0).contains(&v) {
         Ok(v)
     } else {
-        Err(format!(
-            "{} Hz is out of range; use 1 to 10000 Hz",
-            s.trim()
-        ))
+        Err(format!("{} Hz is out of range; use 1..=10000 Hz", s.trim()))
     }
 }
 

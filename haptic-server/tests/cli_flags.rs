@@ -38,7 +38,7 @@ fn out_of_range_and_non_finite_flags_are_clap_errors_not_panics() {
             "not finite",
         ),
         (&["run", "--duration-s", "0"], "--duration-s", "more than 0"),
-        (&["run", "--rate-hz", "1e300"], "--rate-hz", "1 to 10000 Hz"),
+        (&["run", "--rate-hz", "1e300"], "--rate-hz", "1..=10000 Hz"),
         (
             &["baseline", "--duration-s", "1e300"],
             "--duration-s",
@@ -47,7 +47,7 @@ fn out_of_range_and_non_finite_flags_are_clap_errors_not_panics() {
         (
             &["baseline", "--rate-hz", "0.5"],
             "--rate-hz",
-            "1 to 10000 Hz",
+            "1..=10000 Hz",
         ),
         (&["launch", "--fps", "1e-300"], "--fps", "0.001 to 10000 Hz"),
         (&["launch", "--fps", "1e300"], "--fps", "0.001 to 10000 Hz"),
