@@ -111,7 +111,8 @@ fn precomputed_tier_steps_allocate_nothing() {
 }
 
 /// The skeleton tier's step allocates nothing either, on each of its structures (ring, shell,
-/// solid), with region creation, response rebuilds while the probe slides, and release.
+/// solid), with region creation, response rebuilds while the probe slides, release, and a second
+/// region held throughout (the coupled solve of several regions).
 #[test]
 fn skeleton_tier_steps_allocate_nothing() {
     use deform_core::anchors::{AnchorParameters, AnchorSet};
@@ -144,14 +145,15 @@ fn skeleton_tier_steps_allocate_nothing() {
         };
         let mut model = PhysicalSkeletonModel::new(ring.clone(), anchors, params).unwrap();
         let mut out = TickOutput::for_physics(&model, 2);
-        let far = ToolState {
-            world_t_tool: Iso3::translation(0.0, 0.0, 1.0),
+        // a second probe held 1 mm into the ring's outer side: two regions, the coupled solve
+        let side = ToolState {
+            world_t_tool: Iso3::translation(0.079, 0.0, 0.070),
             ..tool_at(0)
         };
         let mut max_force: f64 = 0.0;
         counting_alloc::arm();
         for i in 0..10_000 {
-            model.step(&[tool_at(i), far], &mut out);
+            model.step(&[tool_at(i), side], &mut out);
             max_force = max_force.max(out.tool_forces[0].norm());
         }
         counting_alloc::disarm();

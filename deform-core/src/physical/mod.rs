@@ -43,6 +43,22 @@
 //!   displacement at depth L; the punch's compliance), anchors at distance rho moving along the
 //!   force by `(1 - nu^2)/(pi E) (1/rho - 1/L) + (1 - nu^2) / (2 E a_s)`.
 //!
+//! # Several contacts
+//!
+//! Linear elasticity couples the contacts: a load at P_m moves the surface at P_k by
+//! `c_km F_m` along n_k (`c_km = n_k . G_m(P_k) n_m`, the same load-path response evaluated at
+//! the other contact point: pressing the top of a ring pushes its sides out, towards a probe
+//! there). Each region's depth is shared accordingly,
+//!
+//! ```text
+//! delta_k = d_H(|F_k|) + c_kk |F_k| + sum_{m != k} c_km |F_m|
+//! ```
+//!
+//! solved by Newton in the local depths from last tick's forces (at most [`COUPLED_STEPS`]
+//! steps; one region is the scalar series solve). The cross compliances are recomputed only when one of the two
+//! regions is (re)built. The anchors superpose exactly. Solving each region alone, as the
+//! precomputed tier does, underestimates the ring's two-contact forces by 20-35 % (docs/tiers.md).
+//!
 //! Out-of-plane loads on a ring (a press on the side of the tube) see no global compliance: the
 //! ring's out-of-plane bending and torsion are not modelled [our choice; documented in
 //! docs/tiers.md].
@@ -73,6 +89,45 @@ use crate::precomputed::{hertz_radius, series_force};
 use path::{Arc, BeamSection};
 use shell::PointLoadedShell;
 use std::f64::consts::{PI, TAU};
+
+/// Most Newton steps of the coupled force solve of several regions per tick (module docs,
+/// "Several contacts"); it stops earlier when every depth residual is below 1e-14 m.
+pub const COUPLED_STEPS: usize = 30;
+
+/// Gaussian elimination with partial pivoting of the augmented `n x (n + 1)` row-major system in
+/// `m`, in place: afterwards column `n` holds the solution. `false` when singular.
+fn gauss_solve(m: &mut [Real], n: usize) -> bool {
+    let w = n + 1;
+    for col in 0..n {
+        let pivot = (col..n)
+            .max_by(|&a, &b| m[a * w + col].abs().total_cmp(&m[b * w + col].abs()))
+            .unwrap_or(col);
+        let magnitude = m[pivot * w + col].abs();
+        if magnitude.is_nan() || magnitude <= 1e-300 {
+            return false;
+        }
+        if pivot != col {
+            for j in 0..w {
+                m.swap(pivot * w + j, col * w + j);
+            }
+        }
+        for row in 0..n {
+            if row == col {
+                continue;
+            }
+            let factor = m[row * w + col] / m[col * w + col];
+            if factor != 0.0 {
+                for j in col..w {
+                    m[row * w + j] -= factor * m[col * w + j];
+                }
+            }
+        }
+    }
+    for row in 0..n {
+        m[row * w + n] /= m[row * w + row];
+    }
+    true
+}
 
 /// The geometry of a ring: an upright torus.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -248,9 +303,13 @@ impl RingFrame {
 #[derive(Debug, Clone)]
 struct Responses {
     id: u32,
+    /// The build that wrote this slot (unique over the model's life).
+    generation: u64,
     built_point: Point3,
     compliance: Mat3,
     anchors: Vec<Mat3>,
+    /// The region's felt force magnitude last tick \[N\] (the coupled solve's warm start).
+    last_force: Real,
 }
 
 /// The `skeleton` tier's physics (module docs).
@@ -266,6 +325,17 @@ pub struct PhysicalSkeletonModel {
     ring: Option<RingFrame>,
     slots: Vec<Responses>,
     builds: u64,
+    /// `cross[a K + b]`: the global normal compliance at slot a's point for a unit load at slot
+    /// b's point \[m/N\] (module docs, "Several contacts"); `cross_key` the generations it was
+    /// computed for.
+    cross: Vec<Real>,
+    cross_key: Vec<(u64, u64)>,
+    // per-region scratch of one tick, in the tracker's order
+    magnitude: Vec<Real>,
+    self_compliance: Vec<Real>,
+    hertz: Vec<Real>,
+    local: Vec<Real>,
+    jacobian: Vec<Real>,
 }
 
 impl PhysicalSkeletonModel {
@@ -329,6 +399,8 @@ impl PhysicalSkeletonModel {
         let slots = (0..p.max_contacts)
             .map(|_| Responses {
                 id: u32::MAX,
+                generation: 0,
+                last_force: 0.0,
                 built_point: Point3::origin(),
                 compliance: Mat3::zeros(),
                 anchors: vec![Mat3::zeros(); anchors.len()], // rt-ok: sized once in new
@@ -345,6 +417,13 @@ impl PhysicalSkeletonModel {
             ring,
             slots,
             builds: 0,
+            cross: vec![0.0; p.max_contacts * p.max_contacts], // rt-ok: sized once in new
+            cross_key: vec![(0, 0); p.max_contacts * p.max_contacts], // rt-ok: sized once in new
+            magnitude: vec![0.0; p.max_contacts],              // rt-ok: sized once in new
+            self_compliance: vec![0.0; p.max_contacts],        // rt-ok: sized once in new
+            hertz: vec![0.0; p.max_contacts],                  // rt-ok: sized once in new
+            local: vec![0.0; p.max_contacts],                  // rt-ok: sized once in new
+            jacobian: vec![0.0; p.max_contacts * (p.max_contacts + 1)], // rt-ok: sized once in new
         })
     }
 
@@ -389,19 +468,36 @@ impl PhysicalSkeletonModel {
         curvature: Real,
         anchors: &mut [Mat3],
     ) -> Mat3 {
+        let targets = self
+            .anchors
+            .as_slice()
+            .iter()
+            .map(|a| (a.position, a.normal.into_inner()));
+        self.responses_to(point, normal, radius, curvature, targets, anchors)
+    }
+
+    /// As [`responses_at`](Self::responses_at), for any surface points `targets` (position,
+    /// outward normal) instead of the anchors: writes one response per target into `out`.
+    fn responses_to(
+        &self,
+        point: &Point3,
+        normal: &UnitVec3,
+        radius: Real,
+        curvature: Real,
+        targets: impl Iterator<Item = (Point3, Vec3)>,
+        anchors: &mut [Mat3],
+    ) -> Mat3 {
         let (e, nu) = (self.params.youngs_modulus, self.params.poisson_ratio);
         let cal = self.params.calibration;
         let n = normal.into_inner();
         anchors.iter_mut().for_each(|g| *g = Mat3::zeros());
         match (self.params.structure, &self.ring) {
-            (Structure::Ring(_), Some(frame)) => {
-                ring_responses(frame, &self.anchors, point, anchors)
-                    .map(|c| {
-                        anchors.iter_mut().for_each(|g| *g *= cal.ring);
-                        c * cal.ring
-                    })
-                    .unwrap_or_else(Mat3::zeros)
-            }
+            (Structure::Ring(_), Some(frame)) => ring_responses(frame, targets, point, anchors)
+                .map(|c| {
+                    anchors.iter_mut().for_each(|g| *g *= cal.ring);
+                    c * cal.ring
+                })
+                .unwrap_or_else(Mat3::zeros),
             (Structure::Shell { wall }, _) => {
                 let outer = 1.0 / curvature.abs().max(1.0 / self.object.bbox_diagonal());
                 let mid = if curvature >= 0.0 {
@@ -411,10 +507,14 @@ impl PhysicalSkeletonModel {
                 };
                 let s = PointLoadedShell::new(mid.max(wall), wall, e, nu);
                 let c = s.compliance * cal.shell;
-                for (g, a) in anchors.iter_mut().zip(self.anchors.as_slice()) {
-                    let side = if a.normal.dot(&n) >= 0.0 { 1.0 } else { -1.0 };
-                    let w = c * s.profile((a.position - point).norm()) * side;
-                    *g = a.normal.into_inner() * n.transpose() * w;
+                for (g, (position, target_normal)) in anchors.iter_mut().zip(targets) {
+                    let side = if target_normal.dot(&n) >= 0.0 {
+                        1.0
+                    } else {
+                        -1.0
+                    };
+                    let w = c * s.profile((position - point).norm()) * side;
+                    *g = target_normal * n.transpose() * w;
                 }
                 n * n.transpose() * c
             }
@@ -429,8 +529,8 @@ impl PhysicalSkeletonModel {
                 let k = cal.solid / (PI * e);
                 // the body's rigid motion on its support patch: a flat punch of radius a_s
                 let punch = cal.solid * (1.0 - nu * nu) / (2.0 * e * self.support_radius);
-                for (g, a) in anchors.iter_mut().zip(self.anchors.as_slice()) {
-                    let rho = (a.position - point).norm().max(radius);
+                for (g, (position, _)) in anchors.iter_mut().zip(targets) {
+                    let rho = (position - point).norm().max(radius);
                     let w = k * (1.0 - nu * nu) * (1.0 / rho - 1.0 / depth).max(0.0);
                     *g = Mat3::identity() * (w + punch);
                 }
@@ -457,12 +557,116 @@ impl PhysicalSkeletonModel {
             curvature,
             &mut anchors,
         );
+        self.builds += 1;
         let slot = &mut self.slots[region.slot as usize];
+        if slot.id != region.id {
+            slot.last_force = 0.0;
+        }
         slot.anchors = anchors;
         slot.compliance = c;
         slot.built_point = region.point;
         slot.id = region.id;
-        self.builds += 1;
+        slot.generation = self.builds;
+    }
+
+    /// The cross compliances between the regions of this tick, recomputed for a pair when
+    /// either of its regions was (re)built since.
+    fn update_cross(&mut self) {
+        let k = self.params.max_contacts;
+        let regions = self.tracker.regions();
+        for (ra, a) in regions.iter().enumerate() {
+            for (rb, b) in regions.iter().enumerate() {
+                if ra == rb {
+                    continue;
+                }
+                let (sa, sb) = (a.slot as usize, b.slot as usize);
+                let key = (self.slots[sa].generation, self.slots[sb].generation);
+                if self.cross_key[sa * k + sb] == key {
+                    continue;
+                }
+                let mut g = [Mat3::zeros()];
+                let _ = self.responses_to(
+                    &b.point,
+                    &b.normal,
+                    b.radius,
+                    mean_curvature_at(&self.object, b),
+                    std::iter::once((a.point, a.normal.into_inner())),
+                    &mut g,
+                );
+                let (na, nb) = (a.normal.into_inner(), b.normal.into_inner());
+                self.cross[sa * k + sb] = na.dot(&(g[0] * nb));
+                self.cross_key[sa * k + sb] = key;
+            }
+        }
+    }
+
+    /// The felt force magnitudes of this tick's regions into `self.magnitude`: every region's
+    /// depth shared between its Hertz contact, its own global compliance and the other
+    /// regions' loads (module docs, "Several contacts"). One region: the monotone scalar series
+    /// solve. Several: Newton in the local depths `x_k` (`|F_k| = kappa_k x_k^(3/2)`, so the
+    /// Jacobian `I + C diag(1.5 kappa x^(1/2))` is finite at zero force) from last tick's
+    /// forces, at most [`COUPLED_STEPS`] steps, each a dense solve in preallocated scratch.
+    fn coupled_forces(&mut self) {
+        let k = self.params.max_contacts;
+        let regions = self.tracker.regions();
+        let n = regions.len();
+        for (r, region) in regions.iter().enumerate() {
+            let slot = &self.slots[region.slot as usize];
+            let nr = region.normal.into_inner();
+            self.self_compliance[r] = nr.dot(&(slot.compliance * nr)).max(0.0);
+            let r_e = hertz_radius(&self.object, region);
+            // kappa of F = kappa x^(3/2)
+            self.hertz[r] = 4.0 / 3.0 * self.e_star * r_e.sqrt();
+            self.magnitude[r] = if n == 1 {
+                series_force(self.e_star, region.depth, self.self_compliance[r], r_e)
+            } else {
+                slot.last_force
+            };
+        }
+        if n < 2 {
+            return;
+        }
+        // x from the warm-start forces
+        for r in 0..n {
+            self.local[r] = (self.magnitude[r] / self.hertz[r]).max(0.0).powf(2.0 / 3.0);
+        }
+        let c = |a: usize, b: usize| {
+            if a == b {
+                self.self_compliance[a]
+            } else {
+                self.cross[regions[a].slot as usize * k + regions[b].slot as usize]
+            }
+        };
+        for _ in 0..COUPLED_STEPS {
+            // residual g and Jacobian J, as the augmented n x (n + 1) system J dx = g
+            let w = n + 1;
+            let mut worst: Real = 0.0;
+            for (a, region) in regions.iter().enumerate() {
+                let mut g = self.local[a] - region.depth;
+                for b in 0..n {
+                    let xb = self.local[b];
+                    g += c(a, b) * self.hertz[b] * xb * xb.sqrt();
+                    self.jacobian[a * w + b] =
+                        Real::from(u8::from(a == b)) + c(a, b) * 1.5 * self.hertz[b] * xb.sqrt();
+                }
+                self.jacobian[a * w + n] = g;
+                worst = worst.max(g.abs());
+            }
+            if worst.is_nan() || worst <= 1e-14 {
+                break;
+            }
+            if !gauss_solve(&mut self.jacobian[..n * w], n) {
+                break;
+            }
+            for a in 0..n {
+                self.local[a] = (self.local[a] - self.jacobian[a * w + n]).max(0.0);
+            }
+        }
+        for r in 0..n {
+            let x = self.local[r];
+            let f = self.hertz[r] * x * x.sqrt();
+            self.magnitude[r] = if f.is_finite() { f } else { 0.0 };
+        }
     }
 }
 
@@ -527,7 +731,7 @@ fn ring_frame(
 /// P lies on the clamp.
 fn ring_responses(
     frame: &RingFrame,
-    anchors: &AnchorSet,
+    targets: impl Iterator<Item = (Point3, Vec3)>,
     point: &Point3,
     out: &mut [Mat3],
 ) -> Option<Mat3> {
@@ -541,9 +745,9 @@ fn ring_responses(
     let force_in =
         nalgebra::Matrix3x2::from_columns(&[c.column(0), c.column(1)]) * basis.transpose();
     let axis = frame.ring.axis.into_inner();
-    for (g, a) in out.iter_mut().zip(anchors.as_slice()) {
-        let psi_j = frame.angle(&a.position);
-        let offset = a.position - frame.point(psi_j);
+    for (g, (position, _)) in out.iter_mut().zip(targets) {
+        let psi_j = frame.angle(&position);
+        let offset = position - frame.point(psi_j);
         let Some((b, t)) = beams
             .iter()
             .enumerate()
@@ -588,12 +792,13 @@ impl Physics for PhysicalSkeletonModel {
         out.faults.contacts_exceeded = events.dropped > 0;
         for r in 0..self.tracker.regions().len() {
             self.build_if_needed(r);
-            let region = &self.tracker.regions()[r];
-            let slot = &self.slots[region.slot as usize];
-            let n = region.normal.into_inner();
-            let c = n.dot(&(slot.compliance * n)).max(0.0);
-            let r_e = hertz_radius(&self.object, region);
-            let force = -n * series_force(self.e_star, region.depth, c, r_e);
+        }
+        self.update_cross();
+        self.coupled_forces();
+        for (r, region) in self.tracker.regions().iter().enumerate() {
+            let slot = &mut self.slots[region.slot as usize];
+            slot.last_force = self.magnitude[r];
+            let force = -region.normal.into_inner() * self.magnitude[r];
             for (u, g) in out.anchor_displacements.iter_mut().zip(&slot.anchors) {
                 *u += g * force;
             }

@@ -117,7 +117,7 @@ fn a_ring_pressed_at_the_top_bulges_at_its_sides() {
 }
 
 #[test]
-fn anchor_motion_is_linear_in_the_force_and_regions_superpose() {
+fn two_contacts_couple_through_the_ring_and_the_anchors_superpose() {
     let mut model = skeleton_tier("ring-two-contacts.toml");
     let mut out = TickOutput::for_physics(&model, 2);
     // on the outer equator of the tube at +-45 degrees from the top (centre (0, 0, 70) mm,
@@ -139,12 +139,31 @@ fn anchor_motion_is_linear_in_the_force_and_regions_superpose() {
     let (ur, fr) = run(&mut model, &mut out, away, right);
     let (both, fb) = run(&mut model, &mut out, left, right);
     assert!(fl[0].norm() > 0.0 && fr[1].norm() > 0.0);
-    assert!((fb[0] - fl[0]).norm() < 1e-12 && (fb[1] - fr[1]).norm() < 1e-12);
+    // the two presses are mirror images: equal forces alone and together
+    assert!((fl[0].norm() - fr[1].norm()).abs() < 1e-9 * fl[0].norm());
+    // (together to 1e-3: the tessellation's diagonals break the mirror slightly, and the strong
+    // coupling of two shoulders 90 degrees apart amplifies it)
+    assert!(
+        (fb[0].norm() - fb[1].norm()).abs() < 1e-3 * fb[0].norm(),
+        "{} vs {}",
+        fb[0].norm(),
+        fb[1].norm()
+    );
+    // pressing one shoulder of the ring pushes the other one out, towards its probe: together
+    // each probe feels more than alone (the finite-element model's cross compliance has the
+    // same sign: crates/fem/examples/two_loads.rs)
+    assert!(fb[0].norm() > 1.01 * fl[0].norm(), "{} vs {}", fb[0], fl[0]);
+    // the coupled solve meets every region's series relation: the same forces again next tick
+    model.step(&[left, right], &mut out);
+    assert!((out.tool_forces[0] - fb[0]).norm() < 1e-9 * fb[0].norm());
+    // the anchors superpose: each region's response scaled by its own (coupled) force
+    let (sl, sr) = (fb[0].norm() / fl[0].norm(), fb[1].norm() / fr[1].norm());
     for j in 0..both.len() {
-        let sum = ul[j] + ur[j];
+        let sum = ul[j] * sl + ur[j] * sr;
         assert!(
-            (both[j] - sum).norm() <= 1e-12 * sum.norm().max(1e-9),
-            "anchor {j}"
+            (both[j] - sum).norm() <= 1e-9 * sum.norm().max(1e-9),
+            "anchor {j}: {} vs {sum}",
+            both[j]
         );
     }
     // mirror symmetry of the two presses about x = 0: the anchors' x motions cancel in sum
