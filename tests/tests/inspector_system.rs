@@ -78,6 +78,14 @@ fn topics_echo_and_stats_read_the_running_server() {
         rest.len()
     );
     assert_eq!(scene["sample"]["anchors"].as_u64().unwrap() as usize, na);
+    // the snapshot names the model tier the server runs (the built-in scene's default)
+    let tier = scene["sample"]["parameters"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p[0] == "model_tier")
+        .map(|p| p[1].as_str().unwrap().to_string());
+    assert_eq!(tier.as_deref(), Some("skeleton"), "{}", scene["sample"]);
 
     let mut args = vec!["echo", "telemetry", "--count", "1", "--json"];
     args.extend(ns);
