@@ -112,7 +112,10 @@ fn a_stall_of_0_3_s_changes_the_force_by_at_most_slew_times_period_per_tick() {
     assert!(stats.period.snapshot().max >= 300_000_000);
     // the servo's own record of the largest step (on the summary and telemetry) agrees
     let step = stats.max_force_step();
-    assert!((step - jump).abs() < 1e-9, "stats {step} N, frames {jump} N");
+    assert!(
+        (step - jump).abs() < 1e-9,
+        "stats {step} N, frames {jump} N"
+    );
     // the tick after the stall names it (a timing bit: no fault tick, no ramp-out)
     assert_eq!(stats.stalls.load(Ordering::Relaxed), 1);
     let bits = stats.fault_bits.load(Ordering::Relaxed);
