@@ -109,7 +109,7 @@ fn run(name: &str, faults: &[&str], duration_s: f64) -> (Result<RunSummary, RunE
     (result, log)
 }
 
-/// After the last write that was still rising, the writes fall monotonically to zero.
+/// The probe pressed, nothing was non-finite, and the last writes fall monotonically to zero.
 fn assert_ramped_down(log: &Log) {
     let f = log.forces();
     assert!(f.len() > 100, "{} writes", f.len());
@@ -121,6 +121,13 @@ fn assert_ramped_down(log: &Log) {
         f.len()
     );
     assert_eq!(*f.last().unwrap(), 0.0, "zero at the end");
+    // the ramp-out (at most 50 writes of the 50 ms ramp) and the release's zero fall
+    // monotonically (from whatever the press gave at that moment: the phase of the real-time
+    // script at tick 1500 depends on how fast this machine ticks)
+    let tail = &f[f.len() - 51..];
+    for w in tail.windows(2) {
+        assert!(w[1] <= w[0] + 1e-12, "the ramp-out rose: {w:?}");
+    }
     assert!(
         log.closed.load(Ordering::Acquire),
         "the device was released"
