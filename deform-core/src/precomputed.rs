@@ -259,17 +259,17 @@ impl Physics for PrecomputedModel {
     }
 
     fn step(&mut self, tools: &[ToolState], out: &mut TickOutput) {
-        let Some(tools) = out.begin(tools, self.anchors.len(), self.params.max_tools) else {
+        let (anchors, max_tools) = (self.anchors.len(), self.params.max_tools);
+        if !begin_beamless(
+            out,
+            &mut self.tracker,
+            &self.object,
+            tools,
+            anchors,
+            max_tools,
+        ) {
             return;
-        };
-        out.anchor_displacements
-            .iter_mut()
-            .for_each(|u| *u = Vec3::zeros());
-        out.anchor_forces
-            .iter_mut()
-            .for_each(|f| *f = Vec3::zeros());
-        let events = self.tracker.update(&self.object, tools);
-        out.faults.contacts_exceeded = events.dropped > 0;
+        }
         for region in self.tracker.regions() {
             let w = region.face_weights;
             let vs = region.face_vertices.map(|v| v as usize);
@@ -292,6 +292,31 @@ impl Physics for PrecomputedModel {
         }
         contain_non_finite(out);
     }
+}
+
+/// Starts a tick of a tier without beams: [`TickOutput::begin`], the anchor arrays zeroed, the
+/// contact regions of `tools` tracked (`contacts_exceeded` set when some were dropped). `false`
+/// when the output does not fit this physics (nothing else written).
+pub(crate) fn begin_beamless(
+    out: &mut TickOutput,
+    tracker: &mut ContactTracker,
+    object: &ElasticObject,
+    tools: &[ToolState],
+    anchors: usize,
+    max_tools: usize,
+) -> bool {
+    let Some(tools) = out.begin(tools, anchors, max_tools) else {
+        return false;
+    };
+    out.anchor_displacements
+        .iter_mut()
+        .for_each(|u| *u = Vec3::zeros());
+    out.anchor_forces
+        .iter_mut()
+        .for_each(|f| *f = Vec3::zeros());
+    let events = tracker.update(object, tools);
+    out.faults.contacts_exceeded = events.dropped > 0;
+    true
 }
 
 /// The effective radius `R_e` of the Hertz contact of `region` \[m\]: `1/R_e = kappa_probe +

@@ -779,17 +779,17 @@ impl Physics for PhysicalSkeletonModel {
     }
 
     fn step(&mut self, tools: &[ToolState], out: &mut TickOutput) {
-        let Some(tools) = out.begin(tools, self.anchors.len(), self.params.max_tools) else {
+        let (anchors, max_tools) = (self.anchors.len(), self.params.max_tools);
+        if !crate::precomputed::begin_beamless(
+            out,
+            &mut self.tracker,
+            &self.object,
+            tools,
+            anchors,
+            max_tools,
+        ) {
             return;
-        };
-        out.anchor_displacements
-            .iter_mut()
-            .for_each(|u| *u = Vec3::zeros());
-        out.anchor_forces
-            .iter_mut()
-            .for_each(|f| *f = Vec3::zeros());
-        let events = self.tracker.update(&self.object, tools);
-        out.faults.contacts_exceeded = events.dropped > 0;
+        }
         for r in 0..self.tracker.regions().len() {
             self.build_if_needed(r);
         }
