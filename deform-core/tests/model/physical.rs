@@ -188,3 +188,72 @@ fn two_contacts_couple_through_the_ring_and_the_anchors_superpose() {
             .all(|v| v.iter().all(|x| x.is_finite()))
     );
 }
+
+/// The anchors' displacement per newton against the committed converged finite-element values
+/// of the accuracy study (docs/accuracy/accuracy.json, the `baseline` rows of the normal load
+/// case: the FEM under a patch load along -n at the press point, read at the scene's anchors;
+/// the compared anchors are those the FEM moves by at least 10 % of its largest). The skeleton
+/// tier has the same anchors as the baseline (the scene's).
+#[test]
+fn the_anchors_move_as_the_converged_fem_does() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/accuracy/accuracy.json");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let study: serde_json::Value = serde_json::from_str(&text).unwrap();
+    // (object, scene file, magnitude tolerance): the goal is 25 %; the solid sits at its
+    // edge (docs/tiers.md) and the tube's free-rim ovalization is not modelled (not asserted)
+    let cases = [
+        ("ring", "ring.toml", 0.25),
+        ("thick-ring", "study/thick-ring.toml", 0.25),
+        ("half-ellipse-shell", "half-ellipse-shell.toml", 0.25),
+        ("ellipsoid", "ellipsoid.toml", 0.30),
+    ];
+    for (object, file, tolerance) in cases {
+        let row = study["rows"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["object"] == object && r["case"] == "normal" && r["config"] == "baseline")
+            .unwrap_or_else(|| panic!("{object}: no baseline row"));
+        let reference = FEM_FELT_FORCE.iter().find(|e| e.scene == file).unwrap();
+        let mut model = skeleton_tier(file);
+        let mut out = TickOutput::for_physics(&model, model.max_tools());
+        let mut tools = vec![
+            ToolState {
+                world_t_tool: Iso3::translation(0.0, 0.0, 10.0),
+                ..press(reference.at, reference.normal, reference.probe_radius, 0.0)
+            };
+            model.max_tools()
+        ];
+        tools[0] = press(
+            reference.at,
+            reference.normal,
+            reference.probe_radius,
+            1.0e-3,
+        );
+        model.step(&tools, &mut out);
+        let f = out.tool_forces[0].norm();
+        let mut compared = 0;
+        for a in row["global"]["anchors"].as_array().unwrap() {
+            let j = a["index"].as_u64().unwrap() as usize;
+            let rest: Vec<Real> = serde_json::from_value(a["rest"].clone()).unwrap();
+            let anchor = model.anchors().as_slice()[j].position;
+            assert!((anchor - Point3::new(rest[0], rest[1], rest[2])).norm() < 1e-9);
+            if !a["compared"].as_bool().unwrap() {
+                continue;
+            }
+            compared += 1;
+            let fem: Vec<Real> = serde_json::from_value(a["fem_u_per_n"].clone()).unwrap();
+            let fem = Vec3::new(fem[0], fem[1], fem[2]);
+            let tier = out.anchor_displacements[j] / f;
+            let cos = tier.dot(&fem) / (tier.norm() * fem.norm());
+            let ratio = tier.norm() / fem.norm();
+            println!("{object} anchor {j}: |u| tier/FEM {ratio:.3}, cos {cos:.4}");
+            assert!(cos >= 0.95, "{object} anchor {j}: cos {cos}");
+            assert!(
+                (ratio - 1.0).abs() <= tolerance,
+                "{object} anchor {j}: ratio {ratio}"
+            );
+        }
+        assert!(compared >= 2, "{object}: {compared} anchors compared");
+    }
+}
