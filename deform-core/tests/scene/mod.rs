@@ -260,3 +260,4 @@ fn every_shipped_scene_runs_headless() {
 }
 mod effects;
 mod pipeline;
+mod scene_format;
