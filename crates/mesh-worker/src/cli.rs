@@ -177,6 +177,18 @@ pub fn run_to_end(p: WorkerParameters) -> anyhow::Result<crate::WorkerSummary> {
     })
 }
 
+/// The exit code of a failed run (docs/cli.md): 2 when the parameters are bad
+/// ([`WorkerRunError::BadParameter`](crate::WorkerRunError::BadParameter)), 1 for every
+/// runtime failure (the iceoryx2 node, the mesh topic, a port, an export write, the runtime or
+/// the signal handlers).
+#[must_use]
+pub fn exit_code(e: &anyhow::Error) -> u8 {
+    match e.downcast_ref::<crate::WorkerRunError>() {
+        Some(crate::WorkerRunError::BadParameter(_)) => 2,
+        _ => 1,
+    }
+}
+
 /// Prints the summary: a text block on stderr and, with `json`, one JSON object on stdout.
 pub fn print_summary(s: &crate::WorkerSummary, json: bool) {
     eprintln!(
@@ -202,5 +214,29 @@ pub fn print_summary(s: &crate::WorkerSummary, json: bool) {
             "frames {}\nskipped {}\nfps {:.2}\nlatency_p50_us {}\nlatency_p99_us {}\nlatency_max_us {}",
             s.frames, s.skipped, s.fps, s.latency_p50_us, s.latency_p99_us, s.latency_max_us
         );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::exit_code;
+    use crate::WorkerRunError;
+
+    #[test]
+    fn bad_parameters_exit_2_and_runtime_failures_exit_1() {
+        let bad = anyhow::Error::from(WorkerRunError::BadParameter("--fps 0".into()));
+        assert_eq!(exit_code(&bad), 2);
+        assert_eq!(exit_code(&bad.context("starting the worker")), 2);
+        for runtime in [
+            WorkerRunError::Node("no /dev/shm".into()),
+            WorkerRunError::Port {
+                what: "mesh publisher",
+                cause: "too many".into(),
+            },
+        ] {
+            assert_eq!(exit_code(&anyhow::Error::from(runtime)), 1);
+        }
+        let io = std::io::Error::other("signal handler");
+        assert_eq!(exit_code(&anyhow::Error::from(io)), 1);
     }
 }

@@ -27,11 +27,7 @@ fn main() -> ExitCode {
         }
         Err(e) => {
             eprintln!("mesh-worker: {e:#}");
-            ExitCode::from(if e.is::<mesh_worker::WorkerRunError>() {
-                2
-            } else {
-                1
-            })
+            ExitCode::from(mesh_worker::cli::exit_code(&e))
         }
     }
 }
