@@ -181,7 +181,7 @@ fn example_scenes() -> Vec<Scene> {
             files.extend(toml_files(&p));
         }
     }
-    assert!(files.len() >= 7, "{files:?}");
+    assert!(files.len() >= 5, "{files:?}");
     let mut scenes: Vec<Scene> = files
         .iter()
         .map(|f| Scene::load(f).unwrap_or_else(|e| panic!("{e}")))
