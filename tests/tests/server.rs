@@ -45,13 +45,20 @@ fn server_publishes_every_tick_deforms_under_the_press_and_keeps_force_bounded()
     let anchors = until(start_deadline, "the anchors service", || {
         service::open::<_, AnchorFrame>(&node, &names).ok()
     });
-    let device = service::open::<_, DeviceFrame>(&node, &names).unwrap();
-    let telemetry = service::open::<_, TelemetryFrame>(&node, &names).unwrap();
+    // the server creates its services one after the other: wait for each
+    let device = until(start_deadline, "the device service", || {
+        service::open::<_, DeviceFrame>(&node, &names).ok()
+    });
+    let telemetry = until(start_deadline, "the telemetry service", || {
+        service::open::<_, TelemetryFrame>(&node, &names).ok()
+    });
     let a_sub = anchors.subscriber_builder().create().unwrap();
     let d_sub = device.subscriber_builder().create().unwrap();
     let t_sub = telemetry.subscriber_builder().create().unwrap();
     // a late joiner reconstructs the scene from the scene topic's history
-    let scene = service::open_scene(&node, &names).unwrap();
+    let scene = until(start_deadline, "the scene service", || {
+        service::open_scene(&node, &names).ok()
+    });
     let s_sub = scene.subscriber_builder().create().unwrap();
 
     let mut seqs = Vec::new();

@@ -407,6 +407,14 @@ impl Worker {
                         // let go of it so a new server can create it, then try again.
                         self.release("no scene snapshot arrived");
                     }
+                    // The service of a server that has just stopped cleanly (no publisher
+                    // left): let go at once rather than after the stale time, or a server
+                    // restarted meanwhile would find it still held and its new scene unseen.
+                    None if now - since > 2 * RETRY
+                        && scene._svc.dynamic_config().number_of_publishers() == 0 =>
+                    {
+                        self.release("the scene topic has no publisher");
+                    }
                     // the scene is loaded but a subscriber slot was refused: retry each tick
                     None if self.ready_hash.is_some_and(|h| self.has_scene(h)) => {
                         self.go_live()?;
