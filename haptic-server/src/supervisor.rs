@@ -569,11 +569,12 @@ fn create_services(names: &ServiceNames, blob_len: usize) -> Result<Services, Ru
         .create::<ipc::Service>()
         .map_err(ipc_err)?;
     let _ = node.wait(Duration::ZERO);
-    let anchors = service::create::<_, AnchorFrame>(&node, names)?;
+    // `anchors` last: a reader that finds it finds every other topic of the server too
     let device = service::create::<_, DeviceFrame>(&node, names)?;
     let telemetry = service::create::<_, TelemetryFrame>(&node, names)?;
     let scene = service::create_scene(&node, names)?;
     let mesh = service::create_mesh(&node, names)?;
+    let anchors = service::create::<_, AnchorFrame>(&node, names)?;
     let telemetry_pub = telemetry.publisher_builder().create().map_err(ipc_err)?;
     let scene_pub = scene
         .publisher_builder()

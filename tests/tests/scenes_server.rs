@@ -75,7 +75,10 @@ fn grasp_regions_form_one_after_another_in_the_server() {
         assert!(server.is_running(), "the server exited before serving");
         service::open::<_, AnchorFrame>(&node, &names).ok()
     });
-    let device = service::open::<_, DeviceFrame>(&node, &names).unwrap();
+    // the server creates its services one after the other: wait for this one too
+    let device = until(deadline, "the device service", || {
+        service::open::<_, DeviceFrame>(&node, &names).ok()
+    });
     let a_sub = anchors.subscriber_builder().create().unwrap();
     let d_sub = device.subscriber_builder().create().unwrap();
 

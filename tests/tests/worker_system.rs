@@ -88,7 +88,11 @@ fn killing_the_worker_leaves_the_server_undisturbed_and_a_new_worker_resumes() {
     let server = spawn_server(&prefix, &["--duration-s", "14"]);
     let node = node();
     let rest = rest_positions(&node, &names);
-    let telemetry = service::open::<_, TelemetryFrame>(&node, &names).unwrap();
+    let telemetry = until(
+        Instant::now() + Duration::from_secs(60),
+        "the telemetry service",
+        || service::open::<_, TelemetryFrame>(&node, &names).ok(),
+    );
     let t_sub = telemetry.subscriber_builder().create().unwrap();
     // the newest telemetry frame: (ticks, overruns, lateness p99 [ns], time of the newest tick [ns])
     let newest = |within: Duration| {
