@@ -22,8 +22,26 @@ fn topics_echo_and_stats_read_the_running_server() {
     let ns = ["--prefix", prefix.as_str(), "--scene", "ring"];
     let deform = deform_bin();
 
-    let out = stdout_ok(&run(&deform, &["topics", "--prefix", &prefix, "--json"]));
-    let rows: Vec<Value> = serde_json::from_str(out.trim()).unwrap();
+    // the server's threads create their publishers after the scene is published: list the
+    // topics until the four the server publishes have one
+    let (out, rows) = until(
+        Instant::now() + Duration::from_secs(30),
+        "a publisher on each server topic",
+        || {
+            let out = stdout_ok(&run(&deform, &["topics", "--prefix", &prefix, "--json"]));
+            let rows: Vec<Value> = serde_json::from_str(out.trim()).unwrap();
+            let published = |t: &str| {
+                rows.iter().any(|r| {
+                    r["name"] == format!("{prefix}/ring/{t}")
+                        && r["publishers"].as_u64().unwrap_or(0) >= 1
+                })
+            };
+            ["anchors", "device", "telemetry", "scene"]
+                .iter()
+                .all(|t| published(t))
+                .then_some((out, rows))
+        },
+    );
     let row = |t: &str| {
         rows.iter()
             .find(|r| r["name"] == format!("{prefix}/ring/{t}"))
