@@ -4,7 +4,10 @@
 //!
 //! Source: docs/accuracy/tables.md, "FEM estimate, normal case" (crate `fem`: linear elasticity,
 //! quadratic tetrahedra, four levels graded towards the press point, rigid frictionless sphere
-//! contact; the finest level or the Richardson estimate; generated at commit a7e6f04).
+//! contact; the finest level or the Richardson estimate; generated at commit a7e6f04). The study
+//! regenerated at c2acc3f, with each level graded for the smallest sphere contact, agrees to
+//! within 3 % at 0.5-2 mm and 11 % at 0.2 mm (the shell; its 0.2 mm value is the least
+//! converged); the fit and the tests keep these values so that they do not move with each run.
 //!
 //! [`Calibration`]: super::Calibration
 use crate::math::Real;
