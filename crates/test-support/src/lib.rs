@@ -15,6 +15,7 @@
 //!                                          clock, never faster than the worker's fps
 //! pacing    assert_paced                   sequence numbers vs device time stamps: never faster
 //!                                          than the publisher's configured rate
+//! help      help::assert_every_help_is_plain   every subcommand's --help is plain text
 //! clock     monotonic_ns                   CLOCK_MONOTONIC [ns], the clock of every header
 //! ```
 //!
@@ -24,6 +25,7 @@
 //! device clock.
 #![forbid(unsafe_code)]
 
+pub mod help;
 mod mesh;
 mod process;
 
