@@ -1,9 +1,24 @@
-//! Session recordings: every sample of every topic with the time it was received, in one
-//! bincode file (bincode 2, standard config, serde). Written by `deform record`, read by
-//! `deform replay`, `deform export-forces` and the server's `replay` device driver (which
-//! needs only this module, not the CLI).
+//! Session recordings: every sample of every topic with the time it was received. Written by
+//! `deform record`, read by `deform replay`, `deform export-forces`, `deform info` and the
+//! server's `replay` device driver (which needs only this module, not the CLI).
 //!
-//! ## File layout
+//! Two formats, told apart by the first eight bytes ([`RecordReader`] reads both):
+//!
+//! ```text
+//! MCAP (record version 2)     "\x89MCAP0\r\n"   written by `deform record` (McapRecordWriter):
+//!                                               one channel per topic with each sample's raw
+//!                                               #[repr(C)] bytes, its layout as the schema,
+//!                                               JSON twins, the scene as an attachment,
+//!                                               zstd chunks, a summary (mcap_format docs)
+//! bincode (record version 1)  "BSKREC01"        the earlier format (RecordWriter, below);
+//!                                               still read, `deform convert` rewrites it as MCAP
+//! ```
+//!
+//! Both read into the same [`RecordEntry`] values, so a reader does not care which format it
+//! got. docs/recordings.md describes the MCAP file for other tools (Foxglove Studio, the `mcap`
+//! Python package).
+//!
+//! ## The bincode format (version 1)
 //!
 //! ```text
 //! RecordHeader                 magic "BSKREC01", record_version, protocol_version,
@@ -23,19 +38,22 @@
 //! The reader trusts nothing in the file:
 //!
 //! - the header is decoded with a byte limit ([`MAX_HEADER_BYTES`]), so a header string
-//!   claiming a huge length is [`RecordReadError::BadHeader`], never an allocation;
-//! - an entry may read at most [`MAX_ENTRY_BYTES`] ([`RecordReadError::EntryTooLarge`]);
+//!   claiming a huge length is [`RecordReadError::BadHeader`], never an allocation (MCAP: the
+//!   metadata record may take at most as many bytes);
+//! - an entry may read at most [`MAX_ENTRY_BYTES`] ([`RecordReadError::EntryTooLarge`]; MCAP:
+//!   any record or chunk, compressed or not);
 //! - a decoded entry is checked against the wire's capacities ([`RecordEntry::validate`]: at
 //!   most [`MAX_ANCHORS`] anchors, [`MAX_CONTACTS`] regions, [`MAX_TOOLS`] tools,
 //!   [`HISTOGRAM_BUCKETS`] buckets, a scene blob of at most [`MAX_SCENE_BLOB_BYTES`], a mesh of
-//!   at most [`MAX_MESH_FLOATS`] coordinates); a bad one is [`RecordReadError::Invalid`] and
-//!   the reader goes on with the next entry;
+//!   at most [`MAX_MESH_FLOATS`] coordinates; MCAP: a raw message of the wrong length); a bad
+//!   one is [`RecordReadError::Invalid`] and the reader goes on with the next entry;
 //! - a file that ends inside an entry (the recorder was SIGKILLed, the disk filled up) is not
 //!   an error: [`RecordReader::next_entry`] returns `Ok(None)` after the last complete entry
-//!   and [`RecordReader::truncation`] says where the file was cut, so a reader can report it
-//!   once and use everything before it;
-//! - bytes that do not decode (not at the end of the file) are [`RecordReadError::Damaged`];
-//!   the reader cannot find the next entry after that and ends.
+//!   (MCAP: the last message of the last complete chunk) and [`RecordReader::truncation`] says
+//!   where the file was cut, so a reader can report it once and use everything before it;
+//! - bytes that do not decode (not at the end of the file; MCAP: a chunk whose CRC does not
+//!   match) are [`RecordReadError::Damaged`]; the reader cannot find the next entry after that
+//!   and ends.
 //!
 //! ## Example
 //!
@@ -44,11 +62,12 @@
 //! use shm_protocol::AnchorFrame;
 //! let mut f = AnchorFrame::default();
 //! f.displacement[2] = [1e-3, -2e-3, 0.5e-3];
-//! let mut bytes = Vec::new();
-//! let mut w = RecordWriter::new(&mut bytes, &RecordHeader::new("beamskel", "ring", 5)).unwrap();
+//! let header = RecordHeader::new("beamskel", "ring", 5);
+//! let mut w = McapRecordWriter::new(std::io::Cursor::new(Vec::new()), &header, Default::default()).unwrap();
 //! w.write(&RecordEntry { received_ns: 7, sample: RecordedSample::Anchors((&f).into()) }).unwrap();
-//! drop(w);
+//! let bytes = w.finish().unwrap().into_inner();
 //! let mut r = RecordReader::new(bytes.as_slice()).unwrap();
+//! assert_eq!(r.format(), RecordFormat::Mcap);
 //! assert_eq!(r.header().scene, "ring");
 //! let e = r.next_entry().unwrap().unwrap();
 //! match e.sample {
@@ -56,6 +75,7 @@
 //!     _ => unreachable!(),
 //! }
 //! assert!(r.next_entry().unwrap().is_none()); // clean end of file
+//! assert!(r.truncation().is_none());
 //! ```
 use std::io::{BufReader, BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
@@ -66,6 +86,15 @@ use crate::payload::{
     AnchorFrame, ContactRegion, DeviceFrame, HISTOGRAM_BUCKETS, Header, MAX_ANCHORS, MAX_CONTACTS,
     MAX_MESH_FLOATS, MAX_SCENE_BLOB_BYTES, MAX_TOOLS, MeshHeader, PROTOCOL_VERSION, SceneHeader,
     TelemetryFrame, WireLayout,
+};
+
+pub mod json;
+pub mod layout;
+mod mcap_format;
+
+pub use mcap_format::{
+    AttachmentInfo, ChannelInfo, MCAP_MAGIC, MCAP_RECORD_VERSION, METADATA_NAME, McapRecordWriter,
+    McapWriteOptions, SCENE_MEDIA_TYPE, channel_topic,
 };
 
 /// Most bytes the header may take after its magic (two names of at most a few hundred bytes;
@@ -458,6 +487,32 @@ pub enum RecordWriteError {
     /// bincode failed to encode (should not happen for these types). Fix: report a bug.
     #[error("could not encode a recording entry: {0}")]
     Encode(#[from] bincode::error::EncodeError),
+    /// The MCAP writer refused (not an I/O error: e.g. more than 65 535 channels, which this
+    /// writer never makes). Fix: report a bug.
+    #[error("could not write the MCAP recording {path}: {cause}")]
+    Mcap {
+        /// The file (empty for an in-memory writer).
+        path: PathBuf,
+        /// The mcap crate's error.
+        cause: String,
+    },
+}
+
+impl RecordWriteError {
+    /// The same error naming `path`.
+    fn at(self, path: &Path) -> Self {
+        match self {
+            Self::Io { source, .. } => Self::Io {
+                path: path.to_owned(),
+                source,
+            },
+            Self::Mcap { cause, .. } => Self::Mcap {
+                path: path.to_owned(),
+                cause,
+            },
+            e => e,
+        }
+    }
 }
 
 /// Why a recording could not be read.
@@ -477,6 +532,13 @@ pub enum RecordReadError {
         "not a beamskel recording (bad magic or header); give a file written by `deform record`"
     )]
     NotARecording,
+    /// An MCAP file that was not written by `deform record` (it does not open with the
+    /// `beamskel.recording` metadata). Fix: give a file written by `deform record`; other MCAP
+    /// files open in Foxglove Studio or the `mcap` CLI.
+    #[error(
+        "an MCAP file not written by `deform record` (no beamskel.recording metadata first); give a file written by `deform record`"
+    )]
+    ForeignMcap,
     /// Written by another recording schema. Fix: read it with the build that wrote it.
     #[error(
         "recording schema v{found}, this reader speaks v{expected}; read it with the build that wrote it"
@@ -565,6 +627,31 @@ pub enum EntryInvalid {
     /// A mesh's coordinate count is not a multiple of 3.
     #[error("a mesh of {0} coordinates (not a multiple of 3)")]
     MeshShape(u64),
+    /// MCAP: a raw message whose length is not its payload's.
+    #[error("{0}")]
+    Raw(#[from] layout::RawDecodeError),
+    /// MCAP: a message on a channel id the file never declared.
+    #[error("a message on channel {0}, which the file never declared")]
+    UnknownChannel(u16),
+}
+
+/// The format of a recording ([`RecordReader::format`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RecordFormat {
+    /// Record version 1: bincode entries back to back (`BSKREC01`).
+    Bincode,
+    /// Record version 2: MCAP.
+    Mcap,
+}
+
+impl RecordFormat {
+    /// `"bincode"` or `"mcap"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Bincode => "bincode",
+            Self::Mcap => "mcap",
+        }
+    }
 }
 
 /// Where a recording was cut ([`RecordReader::truncation`]).
@@ -572,14 +659,25 @@ pub enum EntryInvalid {
 pub struct Truncation {
     /// Complete entries before the cut (= the index of the cut entry).
     pub complete_entries: u64,
-    /// Byte offset where the cut entry starts (everything before it is complete).
+    /// Bincode: byte offset where the cut entry starts (everything before it is complete).
+    /// MCAP: the file's length (the cut record or chunk is somewhere after the last complete
+    /// one; the linear reader does not report offsets).
     pub complete_bytes: u64,
-    /// Bytes of the cut entry that are present.
+    /// Bincode: bytes of the cut entry that are present. MCAP: 0.
     pub partial_bytes: u64,
+    /// The file's format.
+    pub format: RecordFormat,
 }
 
 impl core::fmt::Display for Truncation {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        if self.format == RecordFormat::Mcap {
+            return write!(
+                f,
+                "the MCAP recording ends without its summary, after {} complete messages ({} bytes; the recorder was killed or the disk filled up); the {} complete messages are used",
+                self.complete_entries, self.complete_bytes, self.complete_entries
+            );
+        }
         write!(
             f,
             "the recording ends inside entry {} ({} of its bytes present after byte {}; the recorder was killed or the disk filled up); the {} complete entries before it are used",
@@ -640,7 +738,9 @@ impl RecordEntry {
     }
 }
 
-/// Writes a recording: the header at creation, then one entry per [`write`](Self::write).
+/// Writes a recording in the bincode format (version 1): the header at creation, then one
+/// entry per [`write`](Self::write). `deform record` writes MCAP ([`McapRecordWriter`]); this
+/// writer stays for tests and tools that make version-1 files (the reader reads both).
 pub struct RecordWriter<W: Write> {
     out: W,
     path: PathBuf,
@@ -713,9 +813,11 @@ impl<W: Write> RecordWriter<W> {
     }
 }
 
-/// Reads a recording: the header at open, then one entry per [`next_entry`](Self::next_entry).
+/// Reads a recording of either format: the header at open, then one entry per
+/// [`next_entry`](Self::next_entry).
 pub struct RecordReader<R: Read> {
     input: Counting<R>,
+    mcap: Option<Box<mcap_format::McapIn>>,
     header: RecordHeader,
     index: u64,
     truncation: Option<Truncation>,
@@ -725,6 +827,7 @@ pub struct RecordReader<R: Read> {
 impl<R: Read> core::fmt::Debug for RecordReader<R> {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.debug_struct("RecordReader")
+            .field("format", &self.format())
             .field("header", &self.header)
             .field("index", &self.index)
             .field("truncation", &self.truncation)
@@ -748,11 +851,13 @@ impl RecordReader<BufReader<std::fs::File>> {
 }
 
 impl<R: Read> RecordReader<R> {
-    /// Reads and checks the header from `input`.
+    /// Reads and checks the header from `input` (bincode header or MCAP header and metadata).
     ///
     /// # Errors
     ///
-    /// [`RecordReadError::NotARecording`], [`VersionMismatch`](RecordReadError::VersionMismatch),
+    /// [`RecordReadError::NotARecording`], [`ForeignMcap`](RecordReadError::ForeignMcap),
+    /// [`BadHeader`](RecordReadError::BadHeader),
+    /// [`VersionMismatch`](RecordReadError::VersionMismatch),
     /// [`ProtocolMismatch`](RecordReadError::ProtocolMismatch).
     pub fn new(input: R) -> Result<Self, RecordReadError> {
         let mut input = Counting {
@@ -767,33 +872,36 @@ impl<R: Read> RecordReader<R> {
         input
             .read_exact(&mut magic)
             .map_err(|_| RecordReadError::NotARecording)?;
-        if magic != RECORD_MAGIC {
+        let (mcap, header) = if magic == RECORD_MAGIC {
+            (None, Self::bincode_header(&mut input, magic)?)
+        } else if magic == MCAP_MAGIC {
+            input.limit = u64::MAX;
+            let (m, h) = mcap_format::McapIn::open(&mut input, magic)?;
+            (Some(Box::new(m)), h)
+        } else {
             return Err(RecordReadError::NotARecording);
-        }
-        input.limit = input.count + MAX_HEADER_BYTES as u64;
-        let rest: RecordHeaderRest = bincode::serde::decode_from_std_read(
-            &mut input,
-            bincode::config::standard().with_limit::<MAX_HEADER_BYTES>(),
-        )
-        .map_err(|e| RecordReadError::BadHeader {
-            cause: e.to_string(),
-        })?;
-        if rest.record_version != RECORD_VERSION {
+        };
+        let expected_version = if mcap.is_some() {
+            MCAP_RECORD_VERSION
+        } else {
+            RECORD_VERSION
+        };
+        if header.record_version != expected_version {
             return Err(RecordReadError::VersionMismatch {
-                expected: RECORD_VERSION,
-                found: rest.record_version,
+                expected: expected_version,
+                found: header.record_version,
             });
         }
         let ours = layout_hashes();
-        if rest.protocol_version != PROTOCOL_VERSION || rest.layout_hashes != ours {
+        if header.protocol_version != PROTOCOL_VERSION || header.layout_hashes != ours {
             let names = ["anchors", "device", "telemetry", "scene", "mesh"];
             let layouts: Vec<&str> = (0..5)
-                .filter(|&i| rest.layout_hashes[i] != ours[i])
+                .filter(|&i| header.layout_hashes[i] != ours[i])
                 .map(|i| names[i])
                 .collect();
             return Err(RecordReadError::ProtocolMismatch {
                 expected: PROTOCOL_VERSION,
-                found: rest.protocol_version,
+                found: header.protocol_version,
                 layouts: if layouts.is_empty() {
                     "all equal".to_owned()
                 } else {
@@ -803,29 +911,74 @@ impl<R: Read> RecordReader<R> {
         }
         Ok(Self {
             input,
-            header: RecordHeader {
-                magic,
-                record_version: rest.record_version,
-                protocol_version: rest.protocol_version,
-                layout_hashes: rest.layout_hashes,
-                prefix: rest.prefix,
-                scene: rest.scene,
-                started_ns: rest.started_ns,
-            },
+            mcap,
+            header,
             index: 0,
             truncation: None,
             ended: false,
         })
     }
 
-    /// The recording's header.
+    fn bincode_header(
+        input: &mut Counting<R>,
+        magic: [u8; 8],
+    ) -> Result<RecordHeader, RecordReadError> {
+        input.limit = input.count + MAX_HEADER_BYTES as u64;
+        let rest: RecordHeaderRest = bincode::serde::decode_from_std_read(
+            input,
+            bincode::config::standard().with_limit::<MAX_HEADER_BYTES>(),
+        )
+        .map_err(|e| RecordReadError::BadHeader {
+            cause: e.to_string(),
+        })?;
+        Ok(RecordHeader {
+            magic,
+            record_version: rest.record_version,
+            protocol_version: rest.protocol_version,
+            layout_hashes: rest.layout_hashes,
+            prefix: rest.prefix,
+            scene: rest.scene,
+            started_ns: rest.started_ns,
+        })
+    }
+
+    /// The recording's header (for MCAP: from its `beamskel.recording` metadata).
     pub fn header(&self) -> &RecordHeader {
         &self.header
     }
 
+    /// The file's format.
+    pub fn format(&self) -> RecordFormat {
+        if self.mcap.is_some() {
+            RecordFormat::Mcap
+        } else {
+            RecordFormat::Bincode
+        }
+    }
+
+    /// MCAP: the channels declared so far, with the messages read on each (JSON twins
+    /// included). Empty for the bincode format.
+    pub fn channels(&self) -> Vec<ChannelInfo> {
+        self.mcap
+            .as_ref()
+            .map(|m| m.channels.values().cloned().collect())
+            .unwrap_or_default()
+    }
+
+    /// MCAP: the attachments read so far. Empty for the bincode format.
+    pub fn attachments(&self) -> &[AttachmentInfo] {
+        self.mcap.as_ref().map_or(&[], |m| m.attachments.as_slice())
+    }
+
+    /// MCAP: whether the read reached the end of the data section and the file's end magic
+    /// (the recorder finished the file). `None` for the bincode format, which has no end.
+    pub fn finalised(&self) -> Option<bool> {
+        self.mcap.as_ref().map(|m| m.data_end && m.complete)
+    }
+
     /// Where the file was cut, once [`next_entry`](Self::next_entry) has met the cut (it then
     /// returned `Ok(None)` after the last complete entry). `None` for a file that ends
-    /// between two entries.
+    /// between two entries (bincode) or with its summary (MCAP).
     pub fn truncation(&self) -> Option<Truncation> {
         self.truncation
     }
@@ -847,6 +1000,10 @@ impl<R: Read> RecordReader<R> {
     pub fn next_entry(&mut self) -> Result<Option<RecordEntry>, RecordReadError> {
         if self.ended {
             return Ok(None);
+        }
+        if let Some(m) = self.mcap.as_mut() {
+            let step = m.next(&mut self.input);
+            return self.mcap_step(step);
         }
         let before = self.input.count;
         self.input.limit = before.saturating_add(MAX_ENTRY_BYTES);
@@ -882,6 +1039,7 @@ impl<R: Read> RecordReader<R> {
                             complete_entries: self.index,
                             complete_bytes: before,
                             partial_bytes: self.input.count - before,
+                            format: RecordFormat::Bincode,
                         });
                     }
                     return Ok(None);
@@ -890,6 +1048,52 @@ impl<R: Read> RecordReader<R> {
                     index: self.index,
                     cause: e.to_string(),
                 })
+            }
+        }
+    }
+
+    fn mcap_step(
+        &mut self,
+        step: mcap_format::Step,
+    ) -> Result<Option<RecordEntry>, RecordReadError> {
+        use mcap_format::Step;
+        let index = self.index;
+        match step {
+            Step::Entry(e) => {
+                self.index += 1;
+                match e.validate() {
+                    Ok(()) => Ok(Some(e)),
+                    Err(reason) => Err(RecordReadError::Invalid { index, reason }),
+                }
+            }
+            Step::Invalid(reason) => {
+                self.index += 1;
+                Err(RecordReadError::Invalid { index, reason })
+            }
+            Step::End => {
+                self.ended = true;
+                Ok(None)
+            }
+            Step::Truncated => {
+                self.ended = true;
+                self.truncation = Some(Truncation {
+                    complete_entries: index,
+                    complete_bytes: self.input.count,
+                    partial_bytes: 0,
+                    format: RecordFormat::Mcap,
+                });
+                Ok(None)
+            }
+            Step::TooLarge => {
+                self.ended = true;
+                Err(RecordReadError::EntryTooLarge {
+                    index,
+                    max: MAX_ENTRY_BYTES,
+                })
+            }
+            Step::Damaged(cause) => {
+                self.ended = true;
+                Err(RecordReadError::Damaged { index, cause })
             }
         }
     }
@@ -1191,6 +1395,210 @@ mod tests {
             // every entry consumes bytes: a damaged length can split the rest into more
             // entries, never into more entries than bytes
             proptest::prop_assert!(got.len() <= bytes.len());
+        }
+    }
+
+    fn mcap_entries() -> Vec<RecordEntry> {
+        let mut t = TelemetryFrame::default();
+        t.lateness_buckets[3] = 11;
+        let blob = vec![7u8; 300];
+        let scene = Header {
+            scene_hash: crate::fnv1a64(crate::FNV_OFFSET, &blob),
+            ..Header::default()
+        };
+        vec![
+            RecordEntry {
+                received_ns: 10,
+                sample: RecordedSample::Scene {
+                    header: (&scene).into(),
+                    blob,
+                },
+            },
+            anchors(0),
+            device(1),
+            mesh(2),
+            RecordEntry {
+                received_ns: 4000,
+                sample: RecordedSample::Telemetry((&t).into()),
+            },
+            anchors(3),
+        ]
+    }
+
+    /// An MCAP recording of `entries`, a chunk finished after each; returns the bytes and
+    /// the file length after each entry's chunk (then the length with the summary).
+    fn mcap_recording(entries: &[RecordEntry]) -> (Vec<u8>, Vec<usize>) {
+        /// An append-only file in memory that the test can look at while it is written.
+        #[derive(Clone, Default)]
+        struct Shared(std::rc::Rc<std::cell::RefCell<Vec<u8>>>);
+        impl Write for Shared {
+            fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+                self.0.borrow_mut().extend_from_slice(b);
+                Ok(b.len())
+            }
+            fn flush(&mut self) -> std::io::Result<()> {
+                Ok(())
+            }
+        }
+        impl std::io::Seek for Shared {
+            fn seek(&mut self, to: std::io::SeekFrom) -> std::io::Result<u64> {
+                let len = self.0.borrow().len() as u64;
+                match to {
+                    std::io::SeekFrom::Current(0) | std::io::SeekFrom::End(0) => Ok(len),
+                    _ => Err(std::io::Error::other("append-only")),
+                }
+            }
+        }
+        let file = Shared::default();
+        let h = RecordHeader::new("p", "ring", 1);
+        let mut w = McapRecordWriter::new(file.clone(), &h, McapWriteOptions::default()).unwrap();
+        let mut ends = Vec::new();
+        for e in entries {
+            w.write(e).unwrap();
+            w.flush().unwrap();
+            ends.push(file.0.borrow().len());
+        }
+        drop(w.finish().unwrap());
+        let bytes = file.0.borrow().clone();
+        (bytes, ends)
+    }
+
+    #[test]
+    fn mcap_recordings_read_back_every_sample_bit_for_bit() {
+        let entries = mcap_entries();
+        let (bytes, _) = mcap_recording(&entries);
+        let mut r = RecordReader::new(bytes.as_slice()).unwrap();
+        assert_eq!(r.format(), RecordFormat::Mcap);
+        assert_eq!(r.header().prefix, "p");
+        assert_eq!(r.header().record_version, MCAP_RECORD_VERSION);
+        for e in &entries {
+            assert_eq!(r.next_entry().unwrap().as_ref(), Some(e));
+        }
+        assert_eq!(r.next_entry().unwrap(), None);
+        assert_eq!(r.truncation(), None);
+        assert_eq!(r.finalised(), Some(true));
+        let mut topics: Vec<(String, u64)> = r
+            .channels()
+            .into_iter()
+            .map(|c| (c.topic, c.messages))
+            .collect();
+        topics.sort();
+        assert_eq!(
+            topics,
+            [
+                ("/p/ring/anchors".to_owned(), 2),
+                ("/p/ring/anchors/json".to_owned(), 2),
+                ("/p/ring/device".to_owned(), 1),
+                ("/p/ring/device/json".to_owned(), 1),
+                ("/p/ring/mesh".to_owned(), 1),
+                ("/p/ring/scene".to_owned(), 1),
+                ("/p/ring/telemetry".to_owned(), 1),
+                ("/p/ring/telemetry/json".to_owned(), 1),
+            ]
+        );
+        assert_eq!(r.attachments().len(), 1);
+        assert_eq!(r.attachments()[0].bytes, 300);
+        assert_eq!(r.attachments()[0].media_type, SCENE_MEDIA_TYPE);
+    }
+
+    /// An MCAP file cut at every byte offset reads back as a prefix of the entries: every
+    /// entry whose chunk (and the message index after it) ends before the cut, at most one
+    /// more (its chunk is complete, the index after it is cut), growing with the cut, with a
+    /// truncation notice unless the file is whole, and never a panic.
+    #[test]
+    fn an_mcap_file_cut_at_every_offset_yields_the_complete_chunks() {
+        let entries = mcap_entries();
+        let (bytes, ends) = mcap_recording(&entries);
+        let first_chunk = ends[0];
+        let mut last = 0;
+        for cut in 0..=bytes.len() {
+            let (got, err, trunc) = read_all(&bytes[..cut]);
+            let complete = ends.iter().filter(|&&e| e <= cut).count();
+            if cut == bytes.len() {
+                assert_eq!((got.len(), &err, trunc), (entries.len(), &None, None));
+                continue;
+            }
+            if err.is_some() {
+                // only a cut inside the MCAP header or the metadata record fails to open
+                assert!(got.is_empty() && cut < first_chunk, "cut {cut}: {err:?}");
+                continue;
+            }
+            assert!(
+                got.len() == complete || got.len() == complete + 1,
+                "cut {cut}: {} entries, {complete} complete chunks",
+                got.len()
+            );
+            assert_eq!(got, entries[..got.len()], "cut {cut}");
+            assert!(
+                got.len() >= last,
+                "cut {cut}: fewer entries than a shorter cut"
+            );
+            last = got.len();
+            let t = trunc.unwrap_or_else(|| panic!("no truncation notice at cut {cut}"));
+            assert_eq!(t.complete_entries as usize, got.len(), "cut {cut}");
+            assert!(t.to_string().contains("ends without its summary"), "{t}");
+        }
+        assert_eq!(
+            last,
+            entries.len(),
+            "a file cut in its summary keeps every entry"
+        );
+        eprintln!(
+            "cut at every one of {} offsets (chunks end at {ends:?})",
+            bytes.len() + 1
+        );
+    }
+
+    #[test]
+    fn a_flipped_bit_in_an_mcap_chunk_is_damage_not_a_wrong_number() {
+        let entries = mcap_entries();
+        let (mut bytes, ends) = mcap_recording(&entries);
+        // a byte in the middle of the second entry's chunk (the first anchors frame)
+        let at = (ends[0] + ends[1]) / 2;
+        bytes[at] ^= 0x10;
+        let (got, err, _) = read_all(&bytes);
+        assert_eq!(got, entries[..1]);
+        let err = err.expect("an error");
+        assert!(err.contains("entry 1 of the recording is damaged"), "{err}");
+    }
+
+    #[test]
+    fn an_mcap_file_of_another_writer_is_refused() {
+        let mut w = mcap::Writer::new(std::io::Cursor::new(Vec::new())).unwrap();
+        let _ = w.finish().unwrap();
+        let bytes = w.into_inner().into_inner();
+        assert!(matches!(
+            RecordReader::new(bytes.as_slice()),
+            Err(RecordReadError::ForeignMcap)
+        ));
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(256))]
+
+        /// The MCAP magic followed by any bytes: errors or entries, never a panic or a hang.
+        #[test]
+        fn random_bytes_after_the_mcap_magic_never_panic(bytes in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..4096)) {
+            let mut all = MCAP_MAGIC.to_vec();
+            all.extend(bytes);
+            let _ = read_all(&all);
+        }
+
+        /// A valid MCAP recording with bytes overwritten and a random cut: never a panic.
+        #[test]
+        fn corrupted_mcap_recordings_never_panic(
+            edits in proptest::collection::vec((proptest::prelude::any::<usize>(), proptest::prelude::any::<u8>()), 1..8),
+            cut in proptest::prelude::any::<usize>(),
+        ) {
+            let (mut bytes, _) = mcap_recording(&mcap_entries()[1..4]);
+            for (at, v) in edits {
+                let n = bytes.len();
+                bytes[at % n] = v;
+            }
+            let n = bytes.len();
+            bytes.truncate(cut % (n + 1));
+            let (got, _, _) = read_all(&bytes);
+            proptest::prop_assert!(got.len() <= 3);
         }
     }
 
