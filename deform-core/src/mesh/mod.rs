@@ -34,6 +34,8 @@
 //! [`ElasticObject::segment_inside`], [`ElasticObject::section`]: see `query` and
 //! [`section`] for the models.
 
+pub mod bvh;
+mod closest;
 pub mod generators;
 mod geometry;
 pub mod io;
@@ -41,6 +43,8 @@ mod query;
 pub mod section;
 mod trimesh;
 
+pub use bvh::{BvhCrossing, BvhNearest, BvhWork, TriangleBvh};
+pub use closest::closest_point_on_triangle;
 pub use generators::GenerateError;
 pub use io::MeshLoadError;
 pub use query::SurfacePoint;

@@ -79,7 +79,7 @@ fn pressing_the_top_of_the_ring_gives_one_region_at_the_top() {
     // The depth is measured at vertices: within the tessellation sagitta of the true depth.
     assert!((r.depth - depth).abs() < 5e-4, "depth {}", r.depth);
     assert!(r.area > 0.0 && r.radius >= t.mean_edge_length());
-    assert!(!t.region_vertices(&r).is_empty());
+    assert_eq!(r.face_vertices, o.mesh().triangles()[r.face as usize]);
 }
 
 #[test]

@@ -1,0 +1,401 @@
+//! A static bounding-volume hierarchy over the triangles of the rest surface, for the servo
+//! thread's contact queries: nearest surface point to a point or a segment (the probe's core)
+//! and the first crossing of a segment (the probe centre's path in one tick).
+//!
+//! # Model
+//!
+//! ```text
+//! build (once, when the contact tracker is built, O(T log T)):
+//!   node = axis-aligned box of its triangles; a node of more than LEAF = 4 triangles splits
+//!   at the median of the triangle centroids along the longest axis of their box
+//!   -> depth <= ceil(log2(T / LEAF)) + 1, T triangles (median split: both halves differ by
+//!      at most one)
+//! nearest(a0 a1, r):  branch and bound, nearer child first, a node is skipped when the
+//!   lower bound of its distance to the segment is >= the best distance so far (initially r)
+//!     lower bound = max( box-to-box distance to the segment's own box,
+//!                        distance of the segment's midpoint to the box - half its length )
+//! first_crossing(a0 a1):  the segment against the boxes it meets (slab test), the least
+//!   crossing parameter t in [0, 1] among the triangles of those leaves
+//! ```
+//!
+//! Each query uses a fixed-size stack on the call stack (64 entries, more than the depth bound
+//! of any mesh that fits in memory), so nothing allocates after the build, and it counts the
+//! nodes and triangles it visits ([`BvhWork`]): the cost is O(log T) per query on a surface
+//! whose triangles are not much larger than the probe, independent of the mesh size.
+//!
+//! Why not parry's BVH (the one in [`ElasticObject`](super::ElasticObject)'s queries): its
+//! traversal stack is a `SmallVec` that spills to the heap past 32 entries, and it has no
+//! segment-distance query nor a place to count the visited work \[our choice\].
+//!
+//! Units: metres.
+//!
+//! # Reference
+//!
+//! C. Ericson, *Real-Time Collision Detection* (2005), ch. 6 (bounding-volume hierarchies,
+//! median split, §6.2.1) and §5.3.3 (segment against box, slab test).
+
+use super::closest::{SegmentTriangle, closest_segment_triangle, segment_crosses_triangle};
+use crate::math::{Point3, Real, Vec3};
+
+/// Triangles per leaf at most (the split stops below it).
+const LEAF: usize = 4;
+/// Entries of a query's traversal stack: the depth bound of the median split for any mesh of
+/// fewer than 2^60 triangles.
+const STACK: usize = 64;
+
+/// Work done by the queries of one tick: nodes whose box was tested and triangles whose exact
+/// distance or crossing was computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct BvhWork {
+    /// Boxes tested.
+    pub nodes: u32,
+    /// Triangles tested.
+    pub triangles: u32,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Node {
+    min: Point3,
+    max: Point3,
+    /// Leaf: the first index into `order`; internal: the left child (the right is `first + 1`).
+    first: u32,
+    /// Leaf: its triangle count (> 0); internal: 0.
+    count: u32,
+}
+
+/// The nearest surface point found by [`TriangleBvh::nearest`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BvhNearest {
+    /// The triangle.
+    pub face: u32,
+    /// The nearest point on it \[m\].
+    pub point: Point3,
+    /// Its barycentric coordinates in the triangle.
+    pub weights: [Real; 3],
+    /// The nearest point of the query segment \[m\].
+    pub core: Point3,
+    /// Their distance \[m\] (0 when the segment crosses the surface).
+    pub distance: Real,
+}
+
+/// A crossing found by [`TriangleBvh::first_crossing`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BvhCrossing {
+    /// The triangle crossed first.
+    pub face: u32,
+    /// The segment parameter of the crossing, in `[0, 1]`.
+    pub t: Real,
+    /// The crossing point \[m\].
+    pub point: Point3,
+    /// Its barycentric coordinates in the triangle.
+    pub weights: [Real; 3],
+}
+
+/// A static BVH over a triangle list (module docs). Built once; queries never allocate.
+#[derive(Debug, Clone)]
+pub struct TriangleBvh {
+    nodes: Vec<Node>,
+    order: Vec<u32>,
+    depth: u32,
+    triangle_count: usize,
+}
+
+impl TriangleBvh {
+    /// Builds the hierarchy over `triangles` (indices into `positions`, all in range: a
+    /// validated [`TriMesh`](super::TriMesh)). O(T log T) time, O(T) memory.
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use deform_core::mesh::{generators, TriangleBvh, BvhWork};
+    /// use deform_core::math::Point3;
+    /// let ring = generators::ring(&Default::default()).unwrap();
+    /// let m = ring.mesh();
+    /// let bvh = TriangleBvh::new(m.positions(), m.triangles());
+    /// let mut work = BvhWork::default();
+    /// let top = Point3::new(0.0, 0.0, 0.145); // 5 mm above the ring's top
+    /// let hit = bvh.nearest(m.positions(), m.triangles(), &top, &top, 0.01, |_| true, &mut work);
+    /// assert!((hit.unwrap().distance - 0.005).abs() < 1e-3);
+    /// assert!(work.triangles <= 16);
+    /// // Degenerate case: nothing within the search radius.
+    /// assert!(bvh.nearest(m.positions(), m.triangles(), &top, &top, 1e-3, |_| true, &mut work).is_none());
+    /// ```
+    #[must_use]
+    pub fn new(positions: &[Point3], triangles: &[[u32; 3]]) -> Self {
+        let t = triangles.len();
+        let mut bvh = Self {
+            nodes: Vec::with_capacity(2 * t.div_ceil(LEAF).max(1)),
+            order: (0..t as u32).collect(),
+            depth: 0,
+            triangle_count: t,
+        };
+        if t == 0 {
+            return bvh;
+        }
+        let centroids: Vec<Point3> = triangles
+            .iter()
+            .map(|tri| {
+                let [a, b, c] = tri.map(|i| positions[i as usize].coords);
+                Point3::from((a + b + c) / 3.0)
+            })
+            .collect();
+        bvh.nodes.push(Node {
+            min: Point3::origin(),
+            max: Point3::origin(),
+            first: 0,
+            count: 0,
+        });
+        // (node, lo, hi, depth) still to build
+        let mut todo = vec![(0usize, 0usize, t, 1u32)]; // rt-ok: sized once in new
+        while let Some((node, lo, hi, depth)) = todo.pop() {
+            bvh.depth = bvh.depth.max(depth);
+            let (mut min, mut max) = (
+                Point3::from(Vec3::repeat(Real::INFINITY)),
+                Point3::from(Vec3::repeat(Real::NEG_INFINITY)),
+            );
+            let (mut cmin, mut cmax) = (min, max);
+            for &f in &bvh.order[lo..hi] {
+                for &v in &triangles[f as usize] {
+                    let p = positions[v as usize];
+                    min = min.inf(&p);
+                    max = max.sup(&p);
+                }
+                let c = centroids[f as usize];
+                cmin = cmin.inf(&c);
+                cmax = cmax.sup(&c);
+            }
+            let extent = cmax - cmin;
+            let axis = extent.imax();
+            if hi - lo <= LEAF || extent[axis].is_nan() || extent[axis] <= 0.0 {
+                bvh.nodes[node] = Node {
+                    min,
+                    max,
+                    first: lo as u32,
+                    count: (hi - lo) as u32,
+                };
+                continue;
+            }
+            let mid = lo + (hi - lo) / 2;
+            let _ = bvh.order[lo..hi].select_nth_unstable_by(mid - lo, |a, b| {
+                centroids[*a as usize][axis].total_cmp(&centroids[*b as usize][axis])
+            });
+            let left = bvh.nodes.len();
+            let placeholder = bvh.nodes[node];
+            bvh.nodes.push(placeholder);
+            bvh.nodes.push(placeholder);
+            bvh.nodes[node] = Node {
+                min,
+                max,
+                first: left as u32,
+                count: 0,
+            };
+            todo.push((left, lo, mid, depth + 1));
+            todo.push((left + 1, mid, hi, depth + 1));
+        }
+        bvh
+    }
+
+    /// Depth of the tree (1 for a single leaf; 0 without triangles).
+    #[must_use]
+    pub fn depth(&self) -> u32 {
+        self.depth
+    }
+
+    /// Number of triangles it was built over.
+    #[must_use]
+    pub fn triangle_count(&self) -> usize {
+        self.triangle_count
+    }
+
+    /// The nearest point of the triangles accepted by `accept` to the segment `a0 a1` (a point
+    /// when `a0 == a1`), closer than `max_distance` \[m\]; `None` if there is none (or an input
+    /// is not finite). Adds the work to `work`; allocation-free.
+    #[allow(clippy::too_many_arguments)] // the mesh's two slices, the segment, the bound, the filter, the counter
+    pub fn nearest(
+        &self,
+        positions: &[Point3],
+        triangles: &[[u32; 3]],
+        a0: &Point3,
+        a1: &Point3,
+        max_distance: Real,
+        accept: impl Fn(u32) -> bool,
+        work: &mut BvhWork,
+    ) -> Option<BvhNearest> {
+        let finite = a0.iter().chain(a1.iter()).all(|x| x.is_finite());
+        if self.nodes.is_empty() || !finite || max_distance.is_nan() || max_distance <= 0.0 {
+            return None;
+        }
+        let seg_min = a0.inf(a1);
+        let seg_max = a0.sup(a1);
+        let mid = Point3::from((a0.coords + a1.coords) * 0.5);
+        let half = 0.5 * (a1 - a0).norm();
+        let bound = |n: &Node| -> Real {
+            let boxes = box_box_distance(&n.min, &n.max, &seg_min, &seg_max);
+            boxes.max(point_box_distance(&mid, &n.min, &n.max) - half)
+        };
+        let mut best_d = max_distance;
+        let mut best: Option<(u32, SegmentTriangle)> = None;
+        let mut stack = [(0u32, 0.0); STACK];
+        let mut top = 0;
+        work.nodes += 1;
+        let root_bound = bound(&self.nodes[0]);
+        if root_bound >= best_d {
+            return None;
+        }
+        stack[0] = (0, root_bound);
+        top += 1;
+        while top > 0 {
+            top -= 1;
+            let (i, lb) = stack[top];
+            if lb >= best_d {
+                continue;
+            }
+            let node = self.nodes[i as usize];
+            if node.count > 0 {
+                let (lo, hi) = (node.first as usize, (node.first + node.count) as usize);
+                for &f in &self.order[lo..hi] {
+                    if !accept(f) {
+                        continue;
+                    }
+                    work.triangles += 1;
+                    let [a, b, c] = triangles[f as usize].map(|v| positions[v as usize]);
+                    let st = closest_segment_triangle(a0, a1, &a, &b, &c);
+                    let d = st.distance_squared.sqrt();
+                    if d < best_d {
+                        best_d = d;
+                        best = Some((f, st));
+                    }
+                }
+                continue;
+            }
+            let (l, r) = (node.first, node.first + 1);
+            work.nodes += 2;
+            let (bl, br) = (
+                bound(&self.nodes[l as usize]),
+                bound(&self.nodes[r as usize]),
+            );
+            // push the farther first so that the nearer is popped first
+            let (near, far) = if bl <= br {
+                ((l, bl), (r, br))
+            } else {
+                ((r, br), (l, bl))
+            };
+            for (child, b) in [far, near] {
+                if b < best_d && top < STACK {
+                    stack[top] = (child, b);
+                    top += 1;
+                }
+            }
+        }
+        best.map(|(face, st)| BvhNearest {
+            face,
+            point: st.point,
+            weights: st.weights,
+            core: st.core,
+            distance: best_d,
+        })
+    }
+
+    /// The first crossing of the segment `a0 a1` with a triangle (least parameter `t`);
+    /// `None` if it crosses none or an input is not finite. Adds the work to `work`;
+    /// allocation-free.
+    pub fn first_crossing(
+        &self,
+        positions: &[Point3],
+        triangles: &[[u32; 3]],
+        a0: &Point3,
+        a1: &Point3,
+        work: &mut BvhWork,
+    ) -> Option<BvhCrossing> {
+        let finite = a0.iter().chain(a1.iter()).all(|x| x.is_finite());
+        if self.nodes.is_empty() || !finite || a0 == a1 {
+            return None;
+        }
+        let dir = a1 - a0;
+        let mut best_t = Real::INFINITY;
+        let mut best: Option<BvhCrossing> = None;
+        let mut stack = [0u32; STACK];
+        stack[0] = 0;
+        let mut top = 1;
+        while top > 0 {
+            top -= 1;
+            let node = self.nodes[stack[top] as usize];
+            work.nodes += 1;
+            match segment_box_entry(a0, &dir, &node.min, &node.max) {
+                Some(t) if t <= best_t => {}
+                _ => continue,
+            }
+            if node.count > 0 {
+                let (lo, hi) = (node.first as usize, (node.first + node.count) as usize);
+                for &f in &self.order[lo..hi] {
+                    work.triangles += 1;
+                    let [a, b, c] = triangles[f as usize].map(|v| positions[v as usize]);
+                    if let Some((t, w)) = segment_crosses_triangle(a0, a1, &a, &b, &c)
+                        && t < best_t
+                    {
+                        best_t = t;
+                        best = Some(BvhCrossing {
+                            face: f,
+                            t,
+                            point: a0 + dir * t,
+                            weights: w,
+                        });
+                    }
+                }
+                continue;
+            }
+            for child in [node.first + 1, node.first] {
+                if top < STACK {
+                    stack[top] = child;
+                    top += 1;
+                }
+            }
+        }
+        best
+    }
+}
+
+/// Distance from `p` to the box `[min, max]` (0 inside).
+fn point_box_distance(p: &Point3, min: &Point3, max: &Point3) -> Real {
+    let mut d2 = 0.0;
+    for k in 0..3 {
+        let e = (min[k] - p[k]).max(p[k] - max[k]).max(0.0);
+        d2 += e * e;
+    }
+    d2.sqrt()
+}
+
+/// Distance between the boxes `[a0, a1]` and `[b0, b1]` (0 if they overlap).
+fn box_box_distance(a0: &Point3, a1: &Point3, b0: &Point3, b1: &Point3) -> Real {
+    let mut d2 = 0.0;
+    for k in 0..3 {
+        let e = (a0[k] - b1[k]).max(b0[k] - a1[k]).max(0.0);
+        d2 += e * e;
+    }
+    d2.sqrt()
+}
+
+/// The parameter in `[0, 1]` where the segment `p + t dir` enters the box (slab test,
+/// Ericson §5.3.3); `None` if it misses it.
+fn segment_box_entry(p: &Point3, dir: &Vec3, min: &Point3, max: &Point3) -> Option<Real> {
+    let (mut t0, mut t1) = (0.0 as Real, 1.0 as Real);
+    for k in 0..3 {
+        if dir[k].abs() < 1e-300 {
+            if p[k] < min[k] || p[k] > max[k] {
+                return None;
+            }
+        } else {
+            let inv = 1.0 / dir[k];
+            let (mut ta, mut tb) = ((min[k] - p[k]) * inv, (max[k] - p[k]) * inv);
+            if ta > tb {
+                std::mem::swap(&mut ta, &mut tb);
+            }
+            t0 = t0.max(ta);
+            t1 = t1.min(tb);
+            if t0 > t1 {
+                return None;
+            }
+        }
+    }
+    Some(t0)
+}
