@@ -211,6 +211,18 @@ pub struct RegionReport {
 }
 
 impl RegionReport {
+    /// The region as a load of the `skeleton` tier's surface field.
+    #[must_use]
+    pub fn field_load(&self) -> crate::physical::FieldLoad {
+        crate::physical::FieldLoad {
+            point: self.point,
+            normal: self.normal,
+            depth: self.depth,
+            radius: self.radius,
+            force: self.force,
+        }
+    }
+
     /// The region as a contact influence for the surface interpolation: the dent
     /// `-d n_c` \[m\] at P with radius `a_c`.
     #[must_use]

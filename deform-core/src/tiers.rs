@@ -10,9 +10,10 @@
 //! effects to either.
 use crate::anchors::AnchorSet;
 use crate::contact::ToolState;
+use crate::math::Vec3;
 use crate::mesh::ElasticObject;
 use crate::model::{BeamSkeletonModel, BeamsBuilt};
-use crate::physical::PhysicalSkeletonModel;
+use crate::physical::{FieldLoad, PhysicalParameters, PhysicalSkeletonModel};
 use crate::physics::{Physics, TickOutput};
 use crate::precomputed::PrecomputedModel;
 
@@ -74,6 +75,29 @@ impl SceneModel {
             Self::Paper(m) => m.reset(),
             Self::Skeleton(m) => m.reset(),
             Self::Precomputed(m) => m.reset(),
+        }
+    }
+
+    /// The `skeleton` tier's parameters (`None` for the other tiers).
+    #[must_use]
+    pub fn physical_parameters(&self) -> Option<&PhysicalParameters> {
+        match self {
+            Self::Skeleton(m) => Some(m.parameters()),
+            Self::Paper(_) | Self::Precomputed(_) => None,
+        }
+    }
+
+    /// Writes the tier's own surface field for the loads of one frame into `out` \[m\] and
+    /// returns `true`, or returns `false` (leaving `out` alone) for a tier whose surface is the
+    /// interpolation of its anchors' motion (`paper`, `precomputed`). See
+    /// [`PhysicalSkeletonModel::surface_field`].
+    pub fn surface_field(&self, loads: &[FieldLoad], out: &mut [Vec3]) -> bool {
+        match self {
+            Self::Skeleton(m) => {
+                m.surface_field(loads, out);
+                true
+            }
+            Self::Paper(_) | Self::Precomputed(_) => false,
         }
     }
 

@@ -284,6 +284,10 @@ pub fn snapshot_of(model: &SceneModel, config: &ServerConfig, stages: &[&str]) -
                 .map(str::to_owned)
                 .collect(),
             parameters,
+            field: model
+                .physical_parameters()
+                .map(wire_bridge::snapshot::field_section)
+                .unwrap_or_default(),
         },
     )
 }

@@ -52,7 +52,9 @@ pub use payload::{
     WirePayload, histogram_bucket_upper_ns,
 };
 pub use qos::Qos;
-pub use scene::{SceneAnchor, SceneDecodeError, SceneEncodeError, SceneSnapshot, SnapshotInterp};
+pub use scene::{
+    SceneAnchor, SceneDecodeError, SceneEncodeError, SceneSnapshot, SnapshotField, SnapshotInterp,
+};
 pub use service::{ServiceCreateError, ServiceOpenError};
 
 /// 64-bit FNV-1a over `bytes`, continuing from `state` (start with [`FNV_OFFSET`]).

@@ -7,8 +7,55 @@ use serde::{Deserialize, Serialize};
 use crate::{FNV_OFFSET, fnv1a64};
 
 /// Version of the snapshot's serde schema (independent of the wire protocol version,
-/// checked on decode). 2: the typed [`SnapshotInterp`] section.
-pub const SNAPSHOT_VERSION: u32 = 2;
+/// checked on decode). 2: the typed [`SnapshotInterp`] section; 3: the typed [`SnapshotField`]
+/// section.
+pub const SNAPSHOT_VERSION: u32 = 3;
+
+/// The surface field the worker draws: the anchors' motion interpolated over the surface, or the
+/// `skeleton` tier's own load-path field evaluated at every vertex (`deform_core::physical::field`),
+/// with what that tier needs to rebuild its load paths.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SnapshotField {
+    /// 0 = interpolate the anchors (the `paper` and `precomputed` tiers), 1 = the `skeleton`
+    /// tier's field.
+    pub kind: u8,
+    /// Young's modulus \[Pa\].
+    pub youngs_modulus: f64,
+    /// Poisson's ratio.
+    pub poisson_ratio: f64,
+    /// The object's structure: 0 = solid, 1 = shell (wall), 2 = ring.
+    pub structure: u8,
+    /// Shell wall thickness \[m\] (structure 1).
+    pub wall: f64,
+    /// Ring centre \[m\] (structure 2).
+    pub ring_centre: [f64; 3],
+    /// Ring axis, unit (structure 2).
+    pub ring_axis: [f64; 3],
+    /// Ring centre-line radius \[m\] (structure 2).
+    pub ring_major_radius: f64,
+    /// Ring tube radius \[m\] (structure 2).
+    pub ring_tube_radius: f64,
+    /// Calibration factors: ring, shell, solid.
+    pub calibration: [f64; 3],
+}
+
+impl Default for SnapshotField {
+    /// Interpolate the anchors.
+    fn default() -> Self {
+        Self {
+            kind: 0,
+            youngs_modulus: 0.0,
+            poisson_ratio: 0.0,
+            structure: 0,
+            wall: 0.0,
+            ring_centre: [0.0; 3],
+            ring_axis: [0.0, 0.0, 1.0],
+            ring_major_radius: 0.0,
+            ring_tube_radius: 0.0,
+            calibration: [1.0; 3],
+        }
+    }
+}
 
 /// How the surface is interpolated from the anchors: the server derives it once from the scene
 /// and the worker follows it (the `effects` and `parameters` lists are for the record only).
@@ -56,6 +103,8 @@ pub struct SceneSnapshot {
     pub anchors: Vec<SceneAnchor>,
     /// The surface interpolation the worker runs.
     pub interp: SnapshotInterp,
+    /// The surface field the worker draws.
+    pub field: SnapshotField,
     /// Effects the pipeline was assembled from, for the record (e.g. `"circular_beams"`).
     pub effects: Vec<String>,
     /// Servo rate \[Hz\].
@@ -164,6 +213,11 @@ impl SceneSnapshot {
                 "the interpolation section is out of range",
             ));
         }
+        if s.field.kind > 1 || s.field.structure > 2 {
+            return Err(SceneDecodeError::Inconsistent(
+                "the field section is out of range",
+            ));
+        }
         if s.triangles.iter().flatten().any(|&v| v as usize >= n)
             || s.anchors.iter().any(|a| a.vertex as usize >= n)
         {
@@ -229,6 +283,7 @@ mod tests {
                 contact_distance: 0,
                 max_contacts: 1,
             },
+            field: SnapshotField::default(),
             effects: vec!["contact_force".into()],
             rate_hz: 1000.0,
             parameters: vec![("E".into(), "3e6".into())],
@@ -283,6 +338,13 @@ mod tests {
     fn inconsistent_snapshot_is_rejected() {
         let mut s = sample();
         s.triangles[0][2] = 9;
+        let (blob, hash) = s.encode().unwrap();
+        assert!(matches!(
+            SceneSnapshot::decode(&blob, hash),
+            Err(SceneDecodeError::Inconsistent(_))
+        ));
+        let mut s = sample();
+        s.field.kind = 2;
         let (blob, hash) = s.encode().unwrap();
         assert!(matches!(
             SceneSnapshot::decode(&blob, hash),

@@ -194,6 +194,7 @@ fn late_joiner_reconstructs_the_scene_from_history() {
             contact_distance: 0,
             max_contacts: 1,
         },
+        field: shm_protocol::SnapshotField::default(),
         effects: vec![],
         rate_hz: 1000.0,
         parameters: vec![],

@@ -5,7 +5,12 @@
 //! snapshot (rest positions, triangles, surface tags, support flags, anchor vertices, effects)
 //!   -> TriMesh::new -> ElasticObject::new -> AnchorSet::from_vertices
 //!   -> SurfaceInterpolator::new (one Dijkstra per anchor; O(N_a E log V), once)
-//! per frame (AnchorFrame):
+//!   -> PhysicalSkeletonModel::new when the snapshot's field section names the `skeleton` tier
+//! per frame (AnchorFrame), the `skeleton` tier:
+//!   u(x)     = PhysicalSkeletonModel::surface_field(loads of frame.contacts)
+//!              (deform_core::physical::field: the load paths' displacement at every vertex plus
+//!              the Hertz dent; O(V K))
+//! per frame, the other tiers:
 //!   U_j      = frame.displacement[j]                 (snapshot order -> interpolator order)
 //!   contact k: point P_k, displacement -d_k n_k, radius a_k  (frame.contacts[..contact_count])
 //!   u(x)     = SurfaceInterpolator::apply(U, contacts)        (deform_core::interp)
@@ -24,8 +29,9 @@ use deform_core::math::{Point3, Real, Vec3};
 use deform_core::mesh::GenerateError;
 use deform_core::mesh::generators::{self, RingParameters};
 use deform_core::mesh::{ElasticObject, MeshBuildError, ObjectBuildError, SurfaceKind, TriMesh};
+use deform_core::physical::{FieldLoad, PhysicalBuildError, PhysicalSkeletonModel};
 use shm_protocol::{AnchorFrame, MAX_ANCHORS, MAX_CONTACTS, SceneSnapshot};
-use wire_bridge::snapshot::{SnapshotRecord, interp_of};
+use wire_bridge::snapshot::{SnapshotRecord, interp_of, physical_of};
 
 /// Why the scene could not be rebuilt from a snapshot.
 #[derive(Debug, thiserror::Error)]
@@ -63,6 +69,10 @@ pub enum SceneRebuildError {
     /// coarser or finer resolution.
     #[error("could not generate the object: {0}")]
     Generate(String),
+    /// The `skeleton` tier's load paths could not be rebuilt from the field section. Fix: run
+    /// server and worker from the same build; see the inner error.
+    #[error("could not rebuild the skeleton tier's field: {0}")]
+    Field(#[from] PhysicalBuildError),
     /// The interpolator could not be built. Fix: see the inner error.
     #[error("could not precompute the interpolation weights: {0}")]
     Interp(#[from] InterpBuildError),
@@ -80,6 +90,9 @@ pub struct DeformedScene {
     params: InterpParameters,
     anchor_disp: Vec<Vec3>,
     contacts: Vec<ContactInfluence>,
+    /// The `skeleton` tier's load paths, when the snapshot's field section asks for its field.
+    field: Option<PhysicalSkeletonModel>,
+    loads: Vec<FieldLoad>,
     displacement: Vec<Vec3>,
 }
 
@@ -133,6 +146,14 @@ impl DeformedScene {
             .collect();
         let params = p.copied().unwrap_or_else(|| interp_of(s));
         let interp = SurfaceInterpolator::new(&object, &anchors, &params)?;
+        let field = match physical_of(s) {
+            Some(physical) => Some(PhysicalSkeletonModel::new(
+                object.clone(),
+                anchors.clone(),
+                physical,
+            )?),
+            None => None,
+        };
         let n = object.vertex_count();
         Ok(Self {
             name: s.name.clone(),
@@ -141,6 +162,8 @@ impl DeformedScene {
             params,
             anchor_disp: vec![Vec3::zeros(); anchors.len()],
             contacts: Vec::with_capacity(MAX_CONTACTS),
+            field,
+            loads: Vec::with_capacity(MAX_CONTACTS),
             displacement: vec![Vec3::zeros(); n],
             object,
             interp,
@@ -185,9 +208,28 @@ impl DeformedScene {
             .fold(0.0, Real::max)
     }
 
-    /// Interpolates every vertex from `frame` (allocation-free). Anchors beyond the frame's
-    /// `anchor_count` and regions beyond its `contact_count` count as absent.
+    /// Whether this scene draws the `skeleton` tier's own field (else the anchors' motion
+    /// interpolated over the surface).
+    pub fn draws_tier_field(&self) -> bool {
+        self.field.is_some()
+    }
+
+    /// Moves every vertex for `frame` (allocation-free): the `skeleton` tier's field from the
+    /// frame's contact regions when the snapshot asks for it
+    /// (`deform_core::physical::field`), else the interpolation of the anchors. Anchors beyond
+    /// the frame's `anchor_count` and regions beyond its `contact_count` count as absent.
     pub fn apply(&mut self, frame: &AnchorFrame) {
+        let regions = (frame.contact_count as usize).min(MAX_CONTACTS);
+        if let Some(field) = &self.field {
+            self.loads.clear();
+            self.loads.extend(
+                frame.contacts[..regions]
+                    .iter()
+                    .map(wire_bridge::region::field_load),
+            );
+            field.surface_field(&self.loads, &mut self.displacement);
+            return;
+        }
         let count = (frame.anchor_count as usize).min(MAX_ANCHORS);
         self.anchor_disp.fill(Vec3::zeros());
         for (j, &i) in self.to_interp.iter().enumerate().take(count) {
@@ -197,7 +239,6 @@ impl DeformedScene {
             }
         }
         self.contacts.clear();
-        let regions = (frame.contact_count as usize).min(MAX_CONTACTS);
         self.contacts.extend(
             frame.contacts[..regions]
                 .iter()
@@ -276,6 +317,7 @@ pub fn ring_snapshot(
             rate_hz: 1000.0,
             effects: vec!["contact_force=duffing".into(), "circular_beams".into()],
             parameters: Vec::new(),
+            field: Default::default(),
         },
     ))
 }
@@ -431,5 +473,108 @@ mod tests {
         f.anchor_count = 1;
         scene.apply(&f);
         assert!(scene.max_displacement() > 0.0);
+    }
+
+    /// A ring snapshot whose field section names the `skeleton` tier (Table I rubber).
+    fn ring_snapshot_with_field(major: u32, tube: u32) -> SceneSnapshot {
+        use deform_core::physical::{Calibration, PhysicalParameters, RingGeometry, Structure};
+        let mut s = ring_snapshot(major, tube).unwrap();
+        let g = RingParameters::default();
+        s.field = wire_bridge::snapshot::field_section(&PhysicalParameters {
+            youngs_modulus: 3.0e6,
+            poisson_ratio: 0.47,
+            max_contacts: 4,
+            max_tools: 1,
+            rebuild_tolerance: 0.0,
+            structure: Structure::Ring(RingGeometry {
+                centre: Point3::new(0.0, 0.0, g.major_radius + g.tube_radius),
+                axis: Vec3::y_axis(),
+                major_radius: g.major_radius,
+                tube_radius: g.tube_radius,
+            }),
+            calibration: Calibration::default(),
+        });
+        s
+    }
+
+    /// A snapshot of the `skeleton` tier makes the worker draw the tier's own field from the
+    /// frame's regions (the anchors' displacements play no part), the same field the tier
+    /// computes; the ring pressed at its top moves down there and out at its sides.
+    #[test]
+    fn a_skeleton_snapshot_draws_the_tiers_field() {
+        let s = ring_snapshot_with_field(32, 8);
+        let mut scene = DeformedScene::new(&s, 0, None).unwrap();
+        assert!(scene.draws_tier_field());
+        assert!(
+            !DeformedScene::new(&ring_snapshot(32, 8).unwrap(), 0, None)
+                .unwrap()
+                .draws_tier_field()
+        );
+        let g = RingParameters::default();
+        let top = 2.0 * (g.major_radius + g.tube_radius);
+        let mut f = AnchorFrame {
+            anchor_count: 1,
+            contact_count: 1,
+            ..AnchorFrame::default()
+        };
+        f.displacement[0] = [1.0, 1.0, 1.0]; // ignored by the tier's field
+        f.contacts[0].point = [0.0, 0.0, top];
+        f.contacts[0].normal = [0.0, 0.0, 1.0];
+        f.contacts[0].depth = 1.0e-3;
+        f.contacts[0].radius = 2.0e-3;
+        f.contacts[0].force = [0.0, 0.0, -0.5];
+        scene.apply(&f);
+        let object = scene.object();
+        let centre = Point3::new(0.0, 0.0, 0.5 * top);
+        let (mut down, mut out) = (0, 0);
+        for (x, u) in object.positions().iter().zip(scene.displacement()) {
+            let r = x - centre;
+            if r.z > 0.95 * r.norm() && r.norm() > g.major_radius {
+                assert!(u.z < 0.0, "top vertex {r} moved {u}");
+                down += 1;
+            }
+            if r.z.abs() < 0.1 * r.norm() && r.x.abs() > g.major_radius {
+                assert!(u.x * r.x > 0.0, "side vertex {r} moved {u}");
+                out += 1;
+            }
+        }
+        assert!(down >= 1 && out >= 2, "{down} top and {out} side vertices");
+        assert!(
+            scene.max_displacement() < 0.01,
+            "no anchor's 1 m displacement leaks in"
+        );
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+        /// Any contact regions (huge, tiny, non-finite, zero normals) give the tier's field
+        /// without a panic, and a shape the check passes writes finite positions.
+        #[test]
+        fn any_regions_give_a_finite_tier_field(
+            regions in proptest::collection::vec(
+                (proptest::array::uniform3(-1.0e3..1.0e3f64),
+                 proptest::array::uniform3(-1.0..1.0f64),
+                 proptest::prop_oneof![proptest::prelude::Just(f64::NAN), -1.0..1.0f64],
+                 proptest::array::uniform3(-1.0e4..1.0e4f64)),
+                0..=MAX_CONTACTS),
+        ) {
+            let s = ring_snapshot_with_field(12, 6);
+            let mut scene = DeformedScene::new(&s, 0, None).unwrap();
+            let mut f = AnchorFrame { contact_count: regions.len() as u32, ..AnchorFrame::default() };
+            for (k, (p, n, depth, force)) in regions.iter().enumerate() {
+                f.contacts[k].point = *p;
+                f.contacts[k].normal = *n;
+                f.contacts[k].depth = *depth;
+                f.contacts[k].radius = 1.0e-3;
+                f.contacts[k].force = *force;
+            }
+            scene.apply(&f);
+            proptest::prop_assert!(scene.displacement().iter().all(|u| u.iter().all(|c| c.is_finite())));
+            if scene.shape_is_finite() {
+                let mut out = vec![0.0f32; 3 * scene.vertex_count()];
+                scene.write_positions(&mut out);
+                proptest::prop_assert!(out.iter().all(|x| x.is_finite()));
+            }
+        }
     }
 }

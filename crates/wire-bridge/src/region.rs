@@ -5,8 +5,9 @@
 //! Frames and units are unchanged across the bridge: world frame, \[m\], \[m^2\], \[N\]; `force`
 //! is the force ON the object (the tool feels its opposite).
 use deform_core::interp::ContactInfluence;
-use deform_core::math::{Point3, Vec3};
+use deform_core::math::{Point3, UnitVec3, Vec3};
 use deform_core::model::RegionReport;
+use deform_core::physical::FieldLoad;
 use shm_protocol::ContactRegion;
 
 /// The wire form of one region. Allocation-free.
@@ -37,10 +38,29 @@ pub fn influence(c: &ContactRegion) -> ContactInfluence {
     )
 }
 
+/// The load a wire region puts on the `skeleton` tier's surface field (the same as
+/// [`RegionReport::field_load`]); a non-unit normal is normalised, and a zero or non-finite one
+/// becomes NaN, which the field skips.
+#[must_use]
+pub fn field_load(c: &ContactRegion) -> FieldLoad {
+    let normal = Vec3::from(c.normal);
+    FieldLoad {
+        point: Point3::from(c.point),
+        normal: if (normal.norm() - 1.0).abs() <= 1e-9 {
+            UnitVec3::new_unchecked(normal) // the server's unit normal, bit for bit
+        } else {
+            UnitVec3::try_new(normal, 1e-12)
+                .unwrap_or_else(|| UnitVec3::new_unchecked(Vec3::repeat(f64::NAN)))
+        },
+        depth: c.depth,
+        radius: c.radius,
+        force: Vec3::from(c.force),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use deform_core::math::UnitVec3;
 
     #[test]
     fn a_region_draws_the_same_dent_on_both_sides_of_the_wire() {
@@ -59,5 +79,6 @@ mod tests {
         assert_eq!((w.id, w.tool, w.rebuilt), (7, 1, 1));
         assert_eq!(w.force, [0.5, -0.25, -6.0]);
         assert_eq!(influence(&w), r.influence());
+        assert_eq!(field_load(&w), r.field_load());
     }
 }

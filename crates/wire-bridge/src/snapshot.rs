@@ -10,9 +10,11 @@
 //! `parameters` lists are for the record and steer nothing.
 use deform_core::anchors::{AnchorKind, AnchorSet};
 use deform_core::interp::{ContactDistance, Falloff, InterpParameters};
+use deform_core::math::{Point3, UnitVec3, Vec3};
 use deform_core::mesh::{ElasticObject, SurfaceKind};
+use deform_core::physical::{Calibration, PhysicalParameters, RingGeometry, Structure};
 use shm_protocol::scene::SNAPSHOT_VERSION;
-use shm_protocol::{SceneAnchor, SceneSnapshot, SnapshotInterp};
+use shm_protocol::{SceneAnchor, SceneSnapshot, SnapshotField, SnapshotInterp};
 
 /// What a snapshot records besides the object and its anchors.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -25,6 +27,8 @@ pub struct SnapshotRecord {
     pub effects: Vec<String>,
     /// Free-form `key = value` parameters (for the record).
     pub parameters: Vec<(String, String)>,
+    /// The surface field the worker draws ([`field_section`]; the default interpolates).
+    pub field: SnapshotField,
 }
 
 /// The snapshot of `object` with `anchors` interpolated with `interp`.
@@ -63,6 +67,7 @@ pub fn of(
             })
             .collect(),
         interp: interp_section(interp),
+        field: record.field,
         effects: record.effects,
         rate_hz: record.rate_hz,
         parameters: record.parameters,
@@ -84,6 +89,65 @@ pub fn interp_section(p: &InterpParameters) -> SnapshotInterp {
         },
         max_contacts: u32::try_from(p.max_contacts).unwrap_or(u32::MAX),
     }
+}
+
+/// The field section of the `skeleton` tier with `p` (the worker draws its load-path field).
+#[must_use]
+pub fn field_section(p: &PhysicalParameters) -> SnapshotField {
+    let mut f = SnapshotField {
+        kind: 1,
+        youngs_modulus: p.youngs_modulus,
+        poisson_ratio: p.poisson_ratio,
+        calibration: [p.calibration.ring, p.calibration.shell, p.calibration.solid],
+        ..SnapshotField::default()
+    };
+    match p.structure {
+        Structure::Solid => f.structure = 0,
+        Structure::Shell { wall } => {
+            f.structure = 1;
+            f.wall = wall;
+        }
+        Structure::Ring(r) => {
+            f.structure = 2;
+            f.ring_centre = [r.centre.x, r.centre.y, r.centre.z];
+            f.ring_axis = [r.axis.x, r.axis.y, r.axis.z];
+            f.ring_major_radius = r.major_radius;
+            f.ring_tube_radius = r.tube_radius;
+        }
+    }
+    f
+}
+
+/// The `skeleton` tier's parameters a snapshot's field section calls for (the inverse of
+/// [`field_section`]), `None` when the worker interpolates the anchors. The contact capacity is
+/// the interpolation section's; tools and rebuild tolerance do not enter the field.
+#[must_use]
+pub fn physical_of(s: &SceneSnapshot) -> Option<PhysicalParameters> {
+    let f = &s.field;
+    if f.kind != 1 {
+        return None;
+    }
+    let structure = match f.structure {
+        1 => Structure::Shell { wall: f.wall },
+        2 => Structure::Ring(RingGeometry {
+            centre: Point3::from(f.ring_centre),
+            axis: UnitVec3::try_new(Vec3::from(f.ring_axis), 1e-12)?,
+            major_radius: f.ring_major_radius,
+            tube_radius: f.ring_tube_radius,
+        }),
+        _ => Structure::Solid,
+    };
+    let mut calibration = Calibration::default();
+    [calibration.ring, calibration.shell, calibration.solid] = f.calibration;
+    Some(PhysicalParameters {
+        youngs_modulus: f.youngs_modulus,
+        poisson_ratio: f.poisson_ratio,
+        max_contacts: s.interp.max_contacts.max(1) as usize,
+        max_tools: 1,
+        rebuild_tolerance: 0.0,
+        structure,
+        calibration,
+    })
 }
 
 /// The interpolation a snapshot calls for (the inverse of [`interp_section`]; a decoded
@@ -137,6 +201,53 @@ mod tests {
             assert_eq!(interp_of(&back), p);
             assert_eq!(back.anchors.len(), anchors.len());
             assert_eq!(back.positions.len(), ring.positions().len());
+        }
+    }
+
+    #[test]
+    fn the_field_section_round_trips_for_each_structure() {
+        let ring = generators::ring(&generators::RingParameters {
+            major_segments: 16,
+            tube_segments: 6,
+            ..Default::default()
+        })
+        .unwrap();
+        let anchors = AnchorSet::select(&ring, &AnchorParameters::default()).unwrap();
+        let interp = InterpParameters::default();
+        let plain = of(&ring, &anchors, &interp, SnapshotRecord::default());
+        assert_eq!(physical_of(&plain), None, "the default interpolates");
+        let geometry = RingGeometry {
+            centre: Point3::new(0.0, 0.0, 0.075),
+            axis: Vec3::y_axis(),
+            major_radius: 0.065,
+            tube_radius: 0.01,
+        };
+        for structure in [
+            Structure::Solid,
+            Structure::Shell { wall: 0.004 },
+            Structure::Ring(geometry),
+        ] {
+            let p = PhysicalParameters {
+                youngs_modulus: 3.0e6,
+                poisson_ratio: 0.47,
+                max_contacts: interp.max_contacts,
+                max_tools: 1,
+                rebuild_tolerance: 0.0,
+                structure,
+                calibration: Calibration {
+                    ring: 0.8,
+                    shell: 1.1,
+                    solid: 0.4,
+                },
+            };
+            let record = SnapshotRecord {
+                field: field_section(&p),
+                ..SnapshotRecord::default()
+            };
+            let s = of(&ring, &anchors, &interp, record);
+            let (blob, hash) = s.encode().unwrap();
+            let back = SceneSnapshot::decode(&blob, hash).unwrap();
+            assert_eq!(physical_of(&back), Some(p), "{}", structure.name());
         }
     }
 }

@@ -75,6 +75,7 @@
 //! S. Timoshenko, *Strength of Materials* I, §§ 83-84 (rings); E. Reissner, J. Math. Phys. 25
 //! (1946) (shells); K. L. Johnson, *Contact Mechanics*, 1985, §§ 3.2, 4.2 (Boussinesq, Hertz).
 
+pub mod field;
 pub mod path;
 pub mod reference;
 pub mod shell;
@@ -86,6 +87,7 @@ use crate::math::{Mat3, Point3, Real, UnitVec3, Vec3};
 use crate::mesh::ElasticObject;
 use crate::physics::{Physics, TickOutput};
 use crate::precomputed::{hertz_radius, series_force};
+pub use field::FieldLoad;
 use path::{Arc, BeamSection};
 use shell::PointLoadedShell;
 use std::f64::consts::{PI, TAU};

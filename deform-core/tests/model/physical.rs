@@ -257,3 +257,130 @@ fn the_anchors_move_as_the_converged_fem_does() {
         assert!(compared >= 2, "{object}: {compared} anchors compared");
     }
 }
+
+/// The surface field (`deform_core::physical::field`, what the worker draws for this tier) is the
+/// anchors' own load-path response wherever there is an anchor: with the local share of the depth
+/// set to zero (no Hertz dent) it equals the anchor displacements the step published, so the
+/// anchors' check against the converged FEM above holds for the field at the anchors. It is
+/// linear in the force, zero on the support, and finite for any input.
+#[test]
+fn the_surface_field_is_the_anchors_response_and_is_linear() {
+    for (file, at, normal) in [
+        ("ring.toml", [0.0, 0.0, 0.140], [0.0, 0.0, 1.0]),
+        (
+            "half-ellipse-shell.toml",
+            [0.0, 0.0, 0.100],
+            [0.0, 0.0, 1.0],
+        ),
+        ("ellipsoid.toml", [0.0, 0.0, 0.080], [0.0, 0.0, 1.0]),
+    ] {
+        let mut model = skeleton_tier(file);
+        let mut out = TickOutput::for_physics(&model, model.max_tools());
+        let far = ToolState {
+            world_t_tool: Iso3::translation(0.0, 0.0, 10.0),
+            ..press(at, normal, 0.010, 0.0)
+        };
+        let mut tools = vec![far; model.max_tools()];
+        tools[0] = press(at, normal, 0.010, 1.0e-3);
+        model.step(&tools, &mut out);
+        assert_eq!(out.regions.len(), 1, "{file}");
+        let mut load = out.regions[0].field_load();
+        load.depth = 0.0; // no local share: the load paths alone
+        let n = model.object().vertex_count();
+        let mut field = vec![Vec3::zeros(); n];
+        assert!(model.surface_field(&[load], &mut field), "{file}");
+        for (a, u) in model
+            .anchors()
+            .as_slice()
+            .iter()
+            .zip(&out.anchor_displacements)
+        {
+            let f = field[a.vertex as usize];
+            assert!(
+                (f - u).norm() <= 1e-9 * u.norm().max(1e-9),
+                "{file}: anchor at vertex {}: field {f} vs anchor {u}",
+                a.vertex
+            );
+        }
+        let mut doubled = vec![Vec3::zeros(); n];
+        let twice = deform_core::physical::FieldLoad {
+            force: load.force * 2.0,
+            ..load
+        };
+        assert!(model.surface_field(&[twice], &mut doubled));
+        let mut moved = 0;
+        for v in 0..n {
+            assert!((doubled[v] - field[v] * 2.0).norm() <= 1e-12 + 1e-9 * field[v].norm());
+            if model.object().support()[v] {
+                assert_eq!(field[v], Vec3::zeros(), "{file}: support vertex {v}");
+            } else if field[v].norm() > 0.0 {
+                moved += 1;
+            }
+        }
+        assert!(moved > n / 4, "{file}: only {moved} of {n} vertices move");
+        // a load with non-finite values is skipped, not spread over the surface
+        let bad = deform_core::physical::FieldLoad {
+            force: Vec3::new(f64::NAN, 0.0, 1.0),
+            ..load
+        };
+        assert!(model.surface_field(&[bad], &mut field));
+        assert!(field.iter().all(|u| *u == Vec3::zeros()), "{file}");
+    }
+}
+
+/// With the local share of the depth, the surface meets the probe: the vertex under a ring's and
+/// a shell's top press moves down by the probe's depth (global motion plus the Hertz imprint;
+/// within 15 %, the vertex sits up to half an edge from P), and the ring's sides bulge outward in
+/// the field as they do at the anchors.
+#[test]
+fn the_surface_field_follows_the_probe_and_bulges_the_ring() {
+    for (file, top) in [
+        ("ring.toml", [0.0, 0.0, 0.140]),
+        ("half-ellipse-shell.toml", [0.0, 0.0, 0.100]),
+    ] {
+        let depth = 1.0e-3;
+        let mut model = skeleton_tier(file);
+        let mut out = TickOutput::for_physics(&model, model.max_tools());
+        let far = ToolState {
+            world_t_tool: Iso3::translation(0.0, 0.0, 10.0),
+            ..press(top, [0.0, 0.0, 1.0], 0.010, 0.0)
+        };
+        let mut tools = vec![far; model.max_tools()];
+        tools[0] = press(top, [0.0, 0.0, 1.0], 0.010, depth);
+        model.step(&tools, &mut out);
+        let loads: Vec<_> = out.regions.iter().map(|r| r.field_load()).collect();
+        let object = model.object();
+        let mut field = vec![Vec3::zeros(); object.vertex_count()];
+        assert!(model.surface_field(&loads, &mut field));
+        let p = Point3::from(top);
+        let (v, _) = object
+            .positions()
+            .iter()
+            .enumerate()
+            .map(|(v, x)| (v, (x - p).norm()))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .unwrap();
+        let down = -field[v].z;
+        println!(
+            "{file}: the vertex under the probe moves {:.3} mm for a {:.1} mm press",
+            down * 1e3,
+            depth * 1e3
+        );
+        assert!(
+            (down / depth - 1.0).abs() < 0.15,
+            "{file}: {down} m for {depth} m"
+        );
+        if file == "ring.toml" {
+            let centre = Point3::new(0.0, 0.0, 0.070);
+            let mut sides = 0;
+            for (x, u) in object.positions().iter().zip(&field) {
+                let r = x - centre;
+                if r.z.abs() < 0.1 * r.norm() && r.x.abs() > 0.06 {
+                    sides += 1;
+                    assert!(u.x * r.x > 0.0, "side vertex at {r} moved {u}");
+                }
+            }
+            assert!(sides >= 4, "{sides} side vertices");
+        }
+    }
+}

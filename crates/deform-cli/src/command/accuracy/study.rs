@@ -8,7 +8,8 @@
 //!               where the model reaches PHANTOM_MAX_N, against fem::Load::Sphere at the same
 //!               centre (frictionless: the contact point is the surface point nearest the centre)
 //! global        at GLOBAL_DEPTH the model's force on the object F, its anchor displacements U_j
-//!               and its interpolated vertex field u(x), against the FEM under the patch load F
+//!               and its vertex field u(x) (the tier's own field where it has one, else the
+//!               interpolation), against the FEM under the patch load F
 //!               at the model's contact point P; linear, so the FEM solves the three unit loads
 //!               e_i once and u_FEM = sum_i F_i u_i
 //! cost          model tick (median of a ramp to GLOBAL_DEPTH), skeleton build (a tick that forms
@@ -1014,11 +1015,15 @@ fn run_model(
     };
     let anchors_u = out.anchor_displacements.clone();
     let contacts: Vec<_> = out.regions.iter().map(|r| r.influence()).collect();
+    let loads: Vec<_> = out.regions.iter().map(|r| r.field_load()).collect();
     let mut field = vec![Vec3::zeros(); model.object().vertex_count()];
     let mut frames = Vec::with_capacity(opts.frames);
     for _ in 0..opts.frames.max(1) {
+        // what the worker draws: the tier's own field where it has one, else the interpolation
         let t = Instant::now();
-        interp.apply(&anchors_u, &contacts, &mut field);
+        if !model.surface_field(&loads, &mut field) {
+            interp.apply(&anchors_u, &contacts, &mut field);
+        }
         frames.push(t.elapsed().as_secs_f64());
     }
     let built = model.beams_built();

@@ -1,0 +1,86 @@
+//! The surface field a tier shows against the FEM, at one press of the scene given: the vertex
+//! displacements of the anchor interpolation (what the worker draws for `paper`/`precomputed`)
+//! and of the tier's own field (`skeleton`), against the FEM under a patch load of the tier's
+//! force, as area-weighted relative L2 errors over the vertices off the support.
+//!
+//! `cargo run --release -p fem --example field_check -- scenes/ring.toml 0.0,0.0,0.14 [LEVEL] [DEPTH_MM]`
+use deform_core::contact::{Probe, ToolState};
+use deform_core::interp::SurfaceInterpolator;
+use deform_core::math::{Iso3, Vec3};
+use deform_core::physics::{Physics, TickOutput};
+use deform_core::scene::{ModelKind, Scene};
+use fem::{Load, Model};
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let path = std::path::Path::new(&args[0]);
+    let at: Vec<f64> = args[1].split(',').map(|s| s.parse().unwrap()).collect();
+    let level: usize = args.get(2).map_or(2, |s| s.parse().unwrap());
+    let depth = args.get(3).map_or(1.0, |s| s.parse::<f64>().unwrap()) * 1e-3;
+    let mut scene = Scene::load(path).unwrap();
+    scene.model.kind = ModelKind::Skeleton;
+    let dir = path.parent().unwrap();
+    let object = scene.build_object(dir).unwrap();
+    let mut model = scene.build_model(object, None).unwrap();
+    let mut interp =
+        SurfaceInterpolator::new(model.object(), model.anchors(), &scene.interp_parameters())
+            .unwrap();
+    let reference = Model::graded(&scene, level, Some([at[0], at[1], at[2]])).unwrap();
+    let sp = reference.snap([at[0], at[1], at[2]]).unwrap();
+    let (n, p) = (Vec3::from(sp.normal), Vec3::from(sp.x));
+    let c = p + n * (0.010 - depth);
+    let tool = ToolState {
+        world_t_tool: Iso3::translation(c.x, c.y, c.z),
+        probe: Probe::Sphere { radius: 0.010 },
+        velocity: Vec3::zeros(),
+    };
+    let mut out = TickOutput::for_physics(&model, 1);
+    model.step(&[tool], &mut out);
+    let force = out.regions[0].force;
+    let vc = model.object().vertex_count();
+    let mut interpolated = vec![Vec3::zeros(); vc];
+    let contacts: Vec<_> = out.regions.iter().map(|r| r.influence()).collect();
+    interp.apply(&out.anchor_displacements, &contacts, &mut interpolated);
+    let loads: Vec<_> = out.regions.iter().map(|r| r.field_load()).collect();
+    let mut field = vec![Vec3::zeros(); vc];
+    assert!(model.surface_field(&loads, &mut field));
+    let fsol = reference
+        .solve(&Load::Force {
+            at: sp.x,
+            force: [force.x, force.y, force.z],
+            patch_radius: 0.004,
+        })
+        .unwrap();
+    let object = model.object();
+    let (mut num_i, mut num_f, mut den) = (0.0, 0.0, 0.0);
+    let (mut near_i, mut near_f, mut near_d) = (0.0, 0.0, 0.0);
+    for v in 0..vc {
+        if object.support()[v] {
+            continue;
+        }
+        let x = object.positions()[v];
+        let Some(u) = fsol.displacement_at([x.x, x.y, x.z]) else {
+            continue;
+        };
+        let uf = Vec3::from(u);
+        let w = object.vertex_areas()[v];
+        num_i += w * (interpolated[v] - uf).norm_squared();
+        num_f += w * (field[v] - uf).norm_squared();
+        den += w * uf.norm_squared();
+        if (x.coords - p).norm() < 0.015 {
+            near_i += w * (interpolated[v] - uf).norm_squared();
+            near_f += w * (field[v] - uf).norm_squared();
+            near_d += w * uf.norm_squared();
+        }
+    }
+    println!(
+        "{}: |F| {:.3} N at {:.1} mm; surface rel L2: interpolated {:.3}, field {:.3}; within 15 mm of P: {:.3} / {:.3}",
+        path.display(),
+        force.norm(),
+        depth * 1e3,
+        (num_i / den).sqrt(),
+        (num_f / den).sqrt(),
+        (near_i / near_d).sqrt(),
+        (near_f / near_d).sqrt()
+    );
+}
