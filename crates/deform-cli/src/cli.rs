@@ -75,16 +75,18 @@ pub enum Command {
     Example: deform stats anchors --seconds 5 --json"
     )]
     Stats(StatsArgs),
-    /// Record every topic of a scene to a bincode file (versioned header).
+    /// Record every topic of a scene to an MCAP file (docs/recordings.md).
     #[command(
         long_about = "Subscribe to the topics of one scene and write every sample with its \
-    receive time to FILE (format: shm_protocol::record, a versioned bincode header then one entry per \
-    sample). Topics that do not exist are skipped with a note. A progress line goes to stderr every \
-    second. Without --seconds it records until Ctrl-C (SIGINT), SIGTERM or SIGQUIT, which end it \
-    between two entries, so the file is complete; entries reach the file at least every 100 ms, so a \
-    SIGKILL loses at most that (readers use every complete entry of a cut file). Samples of another \
-    protocol or layout are skipped, counted and reported once.\n\n\
-    Example: deform record --seconds 2 -o session.bskrec --scene ring"
+    receive time to FILE as MCAP: one channel per topic holding each sample's raw #[repr(C)] bytes \
+    with the payload's layout as the schema, a JSON twin channel per fixed-size topic (Foxglove \
+    Studio plots it), the scene snapshot as an attachment, zstd chunks and a summary \
+    (docs/recordings.md). Topics that do not exist are skipped with a note. A progress line goes to \
+    stderr every second. Without --seconds it records until Ctrl-C (SIGINT), SIGTERM or SIGQUIT, \
+    which end it between two samples and write the summary, so the file is complete; a chunk reaches \
+    the file at least every 100 ms, so a SIGKILL loses at most that (readers use every complete chunk \
+    of a cut file). Samples of another protocol or layout are skipped, counted and reported once.\n\n\
+    Example: deform record --seconds 2 -o session.mcap --scene ring"
     )]
     Record(RecordArgs),
     /// Republish a recording so the worker and any other client see the session again.
@@ -95,7 +97,8 @@ pub enum Command {
     The scene snapshot goes out first; --lead-s and --wait-subscribers give a mesh worker time to attach \
     before the first anchor frame. A running server of the same scene must be stopped first (or replay \
     under another --prefix).\n\n\
-    Example: deform replay session.bskrec --speed 0.5"
+    Reads MCAP recordings and the earlier bincode ones.\n\n\
+    Example: deform replay session.mcap --speed 0.5"
     )]
     Replay(ReplayArgs),
     /// Per-anchor force against time from a recording, as CSV and optionally a PNG plot.
@@ -104,9 +107,27 @@ pub enum Command {
     t_s (from the device time stamps), sequence, contact_force_n (sum of |F| over regions), then for \
     each anchor J aJ_fx, aJ_fy, aJ_fz, aJ_n [N] - the data of the paper's Fig. 8. --plot draws |F| of \
     every anchor against time.\n\n\
-    Example: deform export-forces session.bskrec -o forces.csv --plot forces.png"
+    Example: deform export-forces session.mcap -o forces.csv --plot forces.png"
     )]
     ExportForces(ExportForcesArgs),
+    /// What a recording holds: format, channels, message counts, time span, scene.
+    #[command(
+        long_about = "Read a recording (MCAP or the earlier bincode format) from start to end and \
+    print what it holds, like `ros2 bag info`: format, size, namespace, time span, the channels with \
+    their encoding, schema and message count, the attachments, the scene snapshot (name, vertices, \
+    anchors) and whether the file was finished (an MCAP file without its summary was cut: every \
+    complete chunk before the cut is counted).\n\n\
+    Example: deform info session.mcap --json"
+    )]
+    Info(InfoArgs),
+    /// Rewrite a recording (e.g. an earlier bincode one) as MCAP.
+    #[command(
+        long_about = "Read every entry of IN (MCAP or the earlier bincode format: a cut file gives \
+    its complete entries, said once) and write them to OUT as MCAP, the format `deform record` \
+    writes (docs/recordings.md). The receive times, headers and payloads are kept bit for bit.\n\n\
+    Example: deform convert old.bskrec new.mcap"
+    )]
+    Convert(ConvertArgs),
     /// What accuracy costs in time: every model configuration against a converged
     /// finite-element reference of the same object (felt force, global deformation, cost).
     #[command(
@@ -288,9 +309,38 @@ pub struct RecordArgs {
     /// Print a JSON summary.
     #[arg(long)]
     pub json: bool,
+    /// Leave out the JSON twin channels (the raw channels alone: a smaller file that
+    /// Foxglove still lists, and decodes with its ROS 1 decoder).
+    #[arg(long)]
+    pub no_json: bool,
+    /// Write uncompressed chunks (default: zstd).
+    #[arg(long)]
+    pub no_compression: bool,
     /// Namespace.
     #[command(flatten)]
     pub ns: NamespaceArgs,
+}
+
+/// `deform info`.
+#[derive(Debug, clap::Args)]
+pub struct InfoArgs {
+    /// The recording.
+    pub file: std::path::PathBuf,
+    /// Print JSON instead of the table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `deform convert`.
+#[derive(Debug, clap::Args)]
+pub struct ConvertArgs {
+    /// The recording to read (MCAP or bincode).
+    pub input: std::path::PathBuf,
+    /// The MCAP file to write.
+    pub output: std::path::PathBuf,
+    /// Leave out the JSON twin channels.
+    #[arg(long)]
+    pub no_json: bool,
 }
 
 /// `deform replay`.

@@ -13,7 +13,8 @@ use mesh_worker::scene::ring_snapshot;
 use mesh_worker::testing::{SimulatedServer, SimulatedServerParameters};
 use serde_json::Value;
 use shm_protocol::record::{
-    RecordEntry, RecordHeader, RecordReader, RecordWriter, RecordedAnchors, RecordedSample,
+    RecordEntry, RecordFormat, RecordHeader, RecordReader, RecordWriter, RecordedAnchors,
+    RecordedSample,
 };
 use shm_protocol::{AnchorFrame, Header, SceneHeader, ServiceNames, service};
 use test_support::{Proc, monotonic_ns, run, wait_for};
@@ -42,6 +43,18 @@ fn stderr(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// Anchor frames readable from a recording being written (its complete chunks so far).
+fn anchors_readable(file: &Path) -> usize {
+    let Ok(mut r) = RecordReader::open(file) else {
+        return 0;
+    };
+    let mut n = 0;
+    while let Ok(Some(e)) = r.next_entry() {
+        n += usize::from(matches!(e.sample, RecordedSample::Anchors(_)));
+    }
+    n
+}
+
 /// Every entry of a recording; panics on any read error or a truncation.
 fn read_complete(file: &Path) -> Vec<RecordEntry> {
     let mut r = RecordReader::open(file).unwrap();
@@ -62,7 +75,7 @@ fn record_until(sig: &str) {
     let _server =
         SimulatedServer::start(SimulatedServerParameters::new(names.clone(), snapshot)).unwrap();
     let d = dir("sig");
-    let file = d.join("session.bskrec");
+    let file = d.join("session.mcap");
     let mut cmd = Command::new(DEFORM);
     let _ = cmd
         .args(["record", "-o", file.to_str().unwrap(), "--json"])
@@ -71,11 +84,11 @@ fn record_until(sig: &str) {
     wait_for("the recorder to start", Duration::from_secs(30), || {
         rec.has("deform record: recording")
     });
-    // 200 KB: about 60 anchor frames and their device frames, flushed (every 100 ms)
+    // 60 anchor frames in complete chunks (a chunk is finished every 100 ms)
     wait_for(
-        "the recording to grow past 200 KB",
+        "60 anchor frames readable from the recording",
         Duration::from_secs(30),
-        || std::fs::metadata(&file).is_ok_and(|m| m.len() > 200_000),
+        || anchors_readable(&file) >= 60,
     );
     rec.signal(sig);
     let exit = rec.wait(Duration::from_secs(30));
@@ -112,7 +125,11 @@ fn record_until(sig: &str) {
         ],
     );
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    assert!(!stderr(&o).contains("ends inside"), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("ends "), "{}", stderr(&o));
+    assert_eq!(
+        RecordReader::open(&file).unwrap().format(),
+        RecordFormat::Mcap
+    );
     let _ = std::fs::remove_dir_all(&d);
 }
 
@@ -126,8 +143,8 @@ fn record_stopped_by_sigterm_leaves_a_complete_file() {
     record_until("-TERM");
 }
 
-/// SIGKILL cannot be caught: the file may end inside an entry. Every reader then uses the
-/// complete entries and says so once.
+/// SIGKILL cannot be caught: the MCAP file has no summary and may end inside a chunk. Every
+/// reader then uses the complete chunks and says so once.
 #[test]
 fn a_recording_cut_by_sigkill_is_read_up_to_its_last_complete_entry() {
     let names = names();
@@ -135,16 +152,16 @@ fn a_recording_cut_by_sigkill_is_read_up_to_its_last_complete_entry() {
     let _server =
         SimulatedServer::start(SimulatedServerParameters::new(names.clone(), snapshot)).unwrap();
     let d = dir("kill");
-    let file = d.join("session.bskrec");
+    let file = d.join("session.mcap");
     let mut cmd = Command::new(DEFORM);
     let _ = cmd
         .args(["record", "-o", file.to_str().unwrap()])
         .args(ns(&names));
     let rec = Proc::spawn("deform record", cmd);
     wait_for(
-        "the recording to grow past 100 KB",
+        "30 anchor frames readable from the recording",
         Duration::from_secs(30),
-        || std::fs::metadata(&file).is_ok_and(|m| m.len() > 100_000),
+        || anchors_readable(&file) >= 30,
     );
     rec.signal("-KILL");
     assert_eq!(rec.wait_killed(), None);
@@ -154,7 +171,11 @@ fn a_recording_cut_by_sigkill_is_read_up_to_its_last_complete_entry() {
         anchors += u64::from(matches!(e.sample, RecordedSample::Anchors(_)));
     }
     assert!(anchors > 10, "{anchors}");
-    let cut = r.truncation().is_some();
+    // a killed recorder never writes the summary
+    assert!(
+        r.truncation().is_some(),
+        "a SIGKILLed MCAP file has no summary"
+    );
     let csv = d.join("f.csv");
     let o = run(
         DEFORM,
@@ -166,8 +187,8 @@ fn a_recording_cut_by_sigkill_is_read_up_to_its_last_complete_entry() {
         ],
     );
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let notes = stderr(&o).matches("ends inside entry").count();
-    assert_eq!(notes, usize::from(cut), "{}", stderr(&o));
+    let notes = stderr(&o).matches("ends without its summary").count();
+    assert_eq!(notes, 1, "{}", stderr(&o));
     let rows = std::fs::read_to_string(&csv).unwrap().lines().count() - 1;
     assert_eq!(rows as u64, anchors);
     let _ = std::fs::remove_dir_all(&d);
@@ -470,7 +491,7 @@ fn one_wrong_layout_sample_does_not_end_echo_stats_or_record() {
     assert!(v["samples"].as_u64().unwrap() >= 1, "{v}");
     // record: the file holds only good samples
     let d = dir("layout");
-    let file = d.join("r.bskrec");
+    let file = d.join("r.mcap");
     let mut args = vec![
         "record",
         "--seconds",
@@ -607,8 +628,8 @@ fn scene_and_mesh_files_that_are_not_regular_or_too_large_exit_2_at_once() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
-/// A full disk (`/dev/full`): `record` stops with one line naming the cause, exit 1, and
-/// says that the entries written before are usable.
+/// A full disk (`/dev/full`): `record` stops with one line naming the cause once, exit 1, and
+/// the fix.
 #[test]
 fn record_on_a_full_disk_stops_with_one_line() {
     if !Path::new("/dev/full").exists() {
@@ -627,7 +648,28 @@ fn record_on_a_full_disk_stops_with_one_line() {
     assert_eq!(exit.code, 1, "{}", exit.stderr);
     let last = exit.stderr.lines().last().unwrap_or_default();
     assert!(last.contains("No space left on device"), "{}", exit.stderr);
-    assert!(last.contains("readers use them"), "{last}");
+    assert_eq!(
+        exit.stderr
+            .lines()
+            .filter(|l| l.starts_with("deform:"))
+            .count(),
+        1,
+        "{}",
+        exit.stderr
+    );
+    assert_eq!(
+        last.matches("No space left").count(),
+        1,
+        "the cause once: {last}"
+    );
+    // the MCAP header goes out at creation, so /dev/full refuses it there; a disk that fills
+    // up later ends the recording with "the file holds every chunk written before (readers
+    // use them ...)"
+    assert!(
+        last.contains("check the path and the free space")
+            || last.contains("every chunk written before (readers use them"),
+        "{last}"
+    );
 }
 
 /// Every subscriber slot taken by readers that never read: `echo` says so in one line with

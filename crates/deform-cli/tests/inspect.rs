@@ -206,7 +206,7 @@ fn record_replay_is_bit_exact_and_export_forces_writes_csv_and_png() {
     let names = unique_names();
     let dir = std::env::temp_dir().join(format!("inspect-rec-{}", std::process::id()));
     let _ = std::fs::create_dir_all(&dir);
-    let file = dir.join("session.bskrec");
+    let file = dir.join("session.mcap");
     let started = Instant::now();
     let anchors = {
         let (_server, _, _) = server(&names);

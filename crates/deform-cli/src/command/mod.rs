@@ -3,9 +3,11 @@ use crate::cli::{Cli, Command};
 
 mod accuracy;
 mod beam;
+mod convert;
 mod echo;
 mod export_forces;
 mod fem;
+mod info;
 mod record;
 mod recording;
 mod replay;
@@ -31,6 +33,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Record(args) => record::run(&args),
         Command::Replay(args) => replay::run(&args),
         Command::ExportForces(args) => export_forces::run(&args),
+        Command::Info(args) => info::run(&args),
+        Command::Convert(args) => convert::run(&args),
         Command::Accuracy(args) => accuracy::run(&args),
         Command::Fem(args) => fem::run(&args),
     }

@@ -1,26 +1,28 @@
 //! `deform record`: every sample of every topic of one namespace, with its receive time, into
-//! a versioned bincode file (format: `shm_protocol::record`).
+//! an MCAP file (format: `shm_protocol::record`, docs/recordings.md).
 //!
 //! ```text
 //! install the SIGINT/SIGTERM/SIGQUIT latch (iceoryx2-bb-posix's handler), say "recording ..."
 //! until --seconds have passed (or, without --seconds, forever):
 //!   drain every topic (invalid samples are skipped and counted, TopicReader)
-//!   write each sample as one entry; flush at least every 100 ms
+//!   write each sample as one message (and its JSON twin); finish the chunk and flush at
+//!   least every 100 ms
 //!   SIGINT/SIGTERM/SIGQUIT? stop
-//! flush; print the summary
+//! finish: the last chunk, the summary (channels, statistics, indexes); print the summary
 //! ```
 //!
-//! A signal ends the recording between two entries, so the file is complete. A SIGKILL or a
-//! full disk can cut the last entry; readers then use every complete entry before it
-//! (`RecordReader::truncation`). The flush interval bounds what a SIGKILL loses to 100 ms.
+//! A signal ends the recording between two samples and the summary is written, so the file is
+//! complete. A SIGKILL or a full disk can cut the last chunk; readers then use every complete
+//! chunk before it (`RecordReader::truncation`). The flush interval bounds what a SIGKILL loses
+//! to 100 ms.
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use iceoryx2_bb_posix::signal::{NonFatalFetchableSignal, SignalHandler};
 use serde_json::json;
 use shm_protocol::Topic;
-use shm_protocol::record::{RecordEntry, RecordHeader, RecordWriter};
+use shm_protocol::record::{McapRecordWriter, McapWriteOptions, RecordEntry, RecordHeader};
 
 use super::InputError;
 use super::shm::{self, TopicReader};
@@ -79,11 +81,16 @@ pub fn run(args: &RecordArgs) -> Result<()> {
         );
     }
     let started = shm::now_ns();
-    let mut writer = RecordWriter::create(
+    let mut writer = McapRecordWriter::create(
         &args.output,
         &RecordHeader::new(names.prefix(), names.scene(), started),
+        McapWriteOptions {
+            json_twins: !args.no_json,
+            compress: !args.no_compression,
+        },
     )
-    .with_context(|| format!("creating {}", args.output.display()))?;
+    // the error names the file and the cause; a chain would repeat the cause
+    .map_err(|e| anyhow::anyhow!("{e}; check the path and the free space"))?;
     // From here on SIGINT, SIGTERM and SIGQUIT (with iceoryx2's other fetchable signals) only
     // set a flag that the loop polls (`stop_requested`).
     let _ = SignalHandler::last_signal();
@@ -105,8 +112,9 @@ pub fn run(args: &RecordArgs) -> Result<()> {
     let mut last_flush = Instant::now();
     let mut signalled = false;
     let write_err = |e: shm_protocol::record::RecordWriteError| {
+        // `{e}` names the file and the cause (a chain would repeat the cause)
         anyhow::anyhow!(
-            "{e}; the file holds every entry written before (readers use them and report the cut)"
+            "{e}; the file holds every chunk written before (readers use them and report the cut)"
         )
     };
     while end.is_none_or(|e| Instant::now() < e) {
@@ -145,13 +153,13 @@ pub fn run(args: &RecordArgs) -> Result<()> {
             std::thread::sleep(poll);
         }
     }
-    writer.flush().map_err(write_err)?;
+    drop(writer.finish().map_err(write_err)?);
     let seconds = begin.elapsed().as_secs_f64();
     let total: u64 = counts.values().sum();
     let rejected: u64 = readers.iter().map(|(_, r)| r.rejected()).sum();
     if total == 0 {
         return Err(InputError(format!(
-            "nothing published under {}/{} within {seconds:.1} s; the file {} holds only the header",
+            "nothing published under {}/{} within {seconds:.1} s; the file {} holds no sample",
             names.prefix(),
             names.scene(),
             args.output.display()
@@ -159,17 +167,20 @@ pub fn run(args: &RecordArgs) -> Result<()> {
         .into());
     }
     let stopped = if signalled { "signal" } else { "duration" };
+    let bytes = std::fs::metadata(&args.output).map_or(0, |m| m.len());
     if args.json {
         println!(
             "{}",
-            json!({ "file": args.output, "seconds": seconds, "samples": total, "topics": counts,
+            json!({ "file": args.output, "format": "mcap", "bytes": bytes, "seconds": seconds,
+                    "samples": total, "topics": counts,
                     "rejected": rejected, "stopped": stopped })
         );
     } else {
         let per: Vec<String> = counts.iter().map(|(k, v)| format!("{k} {v}")).collect();
         println!(
-            "recorded {total} samples in {seconds:.1} s to {} ({}){}{}",
+            "recorded {total} samples in {seconds:.1} s to {} ({:.2} MB MCAP; {}){}{}",
             args.output.display(),
+            bytes as f64 * 1e-6,
             per.join(", "),
             if rejected > 0 {
                 format!(", {rejected} invalid samples skipped")

@@ -1,4 +1,5 @@
-//! Reading a recording the way every `deform` subcommand does: entries beyond the wire's
+//! Reading a recording (MCAP or the earlier bincode format, told by the magic) the way every
+//! `deform` subcommand does: entries beyond the wire's
 //! capacities are skipped and counted, a file cut inside an entry (SIGKILL, full disk) or
 //! damaged mid-way yields every complete entry before the cut, and each of these is reported
 //! once on stderr (`report`).
@@ -40,6 +41,21 @@ impl Recording {
     /// The recording's header.
     pub fn header(&self) -> &RecordHeader {
         self.reader.header()
+    }
+
+    /// The reader (format, channels, attachments, truncation).
+    pub fn reader(&self) -> &RecordReader<BufReader<std::fs::File>> {
+        &self.reader
+    }
+
+    /// Entries skipped as invalid so far.
+    pub fn invalid(&self) -> u64 {
+        self.invalid
+    }
+
+    /// The damage that ended the read, if any.
+    pub fn damage(&self) -> Option<&str> {
+        self.damage.as_deref()
     }
 
     /// The next valid entry; `None` at the end of the file, at a cut or at damage.
