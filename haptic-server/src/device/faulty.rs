@@ -360,6 +360,10 @@ impl<D: HapticDevice> HapticDevice for FaultInjecting<D> {
         self.inner.measured_velocity()
     }
 
+    fn continuous_force_window_s(&self) -> Option<crate::math::Real> {
+        self.inner.continuous_force_window_s()
+    }
+
     fn close(&mut self) {
         self.inner.close();
     }

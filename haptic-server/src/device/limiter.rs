@@ -11,11 +11,17 @@
 //!   g <- g - dt / ramp_out  while faulted or stopping      (ramp out over ramp_out_s, holding the
 //!                                                          direction of the last good force)
 //!   written = g * F
+//!   continuous limit (devices that declare a window W, or LimiterParameters::continuous_window_s):
+//!     m <- m + a (|written|^2 - m),  a = dt / W        mean square of the written force
+//!     |written| <= sqrt(m + (F_cont^2 - m) / a)        chosen so that m never exceeds F_cont^2
+//!   (a short press may use the peak force; a sustained one settles at F_cont = info.max_continuous_force_n)
 //! ramp-out steps by T every write (it ends within ceil(ramp_out / T) writes whatever the clock
 //! does); a write at the same time as the previous one (dt = 0) changes nothing but the ramp-out.
 //! ```
 //!
 //! Units: \[N\], \[N·m\], \[s\]. The written force is always finite and never above `F_max`.
+//! The limits are the device's `info()` at construction and again after [`ForceLimiter::open`]
+//! (drivers such as OpenHaptics read their own numbers from the device when it opens).
 use super::{
     DeviceCalibrateError, DeviceFault, DeviceOpenError, DeviceState, ForceCommand, HapticDevice,
 };
@@ -36,6 +42,12 @@ pub struct LimiterParameters {
     /// Maximum rate of change of the force vector \[N/s\]. Default 5000 N/s (full 8.5 N in
     /// 1.7 ms, so a hard contact still feels hard at 1 kHz).
     pub slew_n_per_s: Real,
+    /// Window of the continuous-force limit \[s\] (see the module docs): the exponential
+    /// mean square of the written force over this window never exceeds
+    /// `info.max_continuous_force_n²`. `None` (the default): the device's own
+    /// ([`HapticDevice::continuous_force_window_s`]; none for the simulated device, so no
+    /// continuous limit). A value that is not finite and > 0 switches the limit off.
+    pub continuous_window_s: Option<Real>,
 }
 
 impl Default for LimiterParameters {
@@ -45,6 +57,7 @@ impl Default for LimiterParameters {
             ramp_in_s: 0.5,
             ramp_out_s: 0.05,
             slew_n_per_s: 5000.0,
+            continuous_window_s: None,
         }
     }
 }
@@ -76,6 +89,11 @@ pub struct ForceLimiter<D: HapticDevice> {
     params: LimiterParameters,
     max_force: Real,
     max_torque: Real,
+    /// Continuous force rating \[N\] and its window \[s\] (infinite: no continuous limit).
+    max_continuous: Real,
+    continuous_window_s: Real,
+    /// Exponential mean square of the written force \[N²\].
+    mean_square: Real,
     gain: Real,
     mode: Mode,
     last_t_ns: Option<u64>,
@@ -90,7 +108,31 @@ pub struct ForceLimiter<D: HapticDevice> {
 impl<D: HapticDevice> ForceLimiter<D> {
     /// Wraps `device`.
     pub fn new(device: D, params: LimiterParameters) -> Self {
-        let info = device.info();
+        let mut l = Self {
+            device,
+            params,
+            max_force: 0.0,
+            max_torque: 0.0,
+            max_continuous: Real::INFINITY,
+            continuous_window_s: Real::INFINITY,
+            mean_square: 0.0,
+            gain: 0.0,
+            mode: Mode::Disabled,
+            last_t_ns: None,
+            max_dt_s: Real::INFINITY,
+            last_good: ForceCommand::zero(),
+            last_written: ForceCommand::zero(),
+            rejected: 0,
+            clamped: 0,
+        };
+        l.limits_from_device();
+        l
+    }
+
+    /// Takes the caps from the device's `info()` (at construction and after `open`).
+    fn limits_from_device(&mut self) {
+        let info = self.device.info();
+        let params = &self.params;
         let max_force = if params.max_force_n.is_finite() && params.max_force_n >= 0.0 {
             params.max_force_n.min(info.max_force_n)
         } else {
@@ -101,20 +143,42 @@ impl<D: HapticDevice> ForceLimiter<D> {
         } else {
             0.0
         };
-        Self {
-            device,
-            params,
-            max_force: max_force.max(0.0),
-            max_torque: max_torque.max(0.0),
-            gain: 0.0,
-            mode: Mode::Disabled,
-            last_t_ns: None,
-            max_dt_s: Real::INFINITY,
-            last_good: ForceCommand::zero(),
-            last_written: ForceCommand::zero(),
-            rejected: 0,
-            clamped: 0,
+        self.max_force = if max_force.is_nan() {
+            0.0
+        } else {
+            max_force.max(0.0)
+        };
+        self.max_torque = if max_torque.is_nan() {
+            0.0
+        } else {
+            max_torque.max(0.0)
+        };
+        let window = params
+            .continuous_window_s
+            .or_else(|| self.device.continuous_force_window_s());
+        let cont = info.max_continuous_force_n;
+        match window {
+            Some(w) if w.is_finite() && w > 0.0 && cont.is_finite() && cont >= 0.0 => {
+                self.continuous_window_s = w;
+                self.max_continuous = cont.min(self.max_force);
+            }
+            _ => {
+                self.continuous_window_s = Real::INFINITY;
+                self.max_continuous = Real::INFINITY;
+            }
         }
+    }
+
+    /// The continuous force limit \[N\] and its window \[s\], when one is enforced.
+    pub fn continuous_limit(&self) -> Option<(Real, Real)> {
+        self.continuous_window_s
+            .is_finite()
+            .then_some((self.max_continuous, self.continuous_window_s))
+    }
+
+    /// The exponential mean square of the written force \[N²\] (the continuous limit's state).
+    pub fn mean_square_force(&self) -> Real {
+        self.mean_square
     }
 
     /// Measures every limit against the tick period `period_ns` instead of the time between
@@ -144,7 +208,8 @@ impl<D: HapticDevice> ForceLimiter<D> {
         self.max_force
     }
 
-    /// Opens and calibrates the device.
+    /// Opens and calibrates the device, then takes its limits from `info()` again (the
+    /// device's own numbers, read at open).
     ///
     /// # Errors
     ///
@@ -155,7 +220,10 @@ impl<D: HapticDevice> ForceLimiter<D> {
         self.device.calibrate().map_err(|e: DeviceCalibrateError| {
             self.device.close();
             DeviceOpenError::InvalidParameters(format!("calibration failed: {e}")) // rt-ok: setup
-        })
+        })?;
+        self.limits_from_device();
+        self.mean_square = 0.0;
+        Ok(())
     }
 
     /// Enables force output; the gain ramps in from zero.
@@ -304,10 +372,29 @@ impl<D: HapticDevice> ForceLimiter<D> {
             _ if mode_gain_up => step_gain(self.gain, dt, self.params.ramp_in_s, 1.0),
             _ => step_gain(self.gain, dt_out, self.params.ramp_out_s, -1.0),
         };
-        let written = ForceCommand {
+        let mut written = ForceCommand {
             force: target.force * self.gain,
             torque: target.torque * self.gain,
         };
+        let clamped_before = clamped;
+        if self.continuous_window_s.is_finite() {
+            let a = dt / self.continuous_window_s;
+            let c2 = self.max_continuous * self.max_continuous;
+            if a > 0.0 {
+                let cap = (self.mean_square + (c2 - self.mean_square).max(0.0) / a).sqrt();
+                written.force = clamp_norm(written.force, cap, &mut clamped);
+                let n2 = written.force.norm_squared();
+                if n2.is_finite() {
+                    self.mean_square += a.min(1.0) * (n2 - self.mean_square);
+                }
+            } else if self.mean_square >= c2 {
+                // no time passed: the force may not rise above what the window allows
+                written.force = clamp_norm(written.force, self.max_continuous, &mut clamped);
+            }
+            if clamped && !clamped_before {
+                self.clamped += 1;
+            }
+        }
         // Belt and braces: the product of finite clamped values and a gain in [0, 1] is finite
         // and within the cap; keep it so even if a parameter was NaN.
         let written = if written
@@ -573,6 +660,42 @@ mod tests {
         }
         assert_eq!(writes, 10);
         assert_eq!(l.last_written().force, Vec3::zeros());
+    }
+
+    /// A 10 N press on a 3.3 N / 0.88 N device with a 0.1 s window: the peak at first, the
+    /// mean square never above 0.88², and after a few windows exactly the continuous rating.
+    #[test]
+    fn continuous_limit_lets_a_short_peak_through_and_holds_a_sustained_press() {
+        let mut p = SimulatedParameters {
+            script: Script::Hold(Point3::origin()),
+            ..SimulatedParameters::default()
+        };
+        p.info.max_force_n = 3.3;
+        p.info.max_continuous_force_n = 0.88;
+        let dev = SimulatedDevice::new(p).unwrap();
+        let mut l = ForceLimiter::new(
+            dev,
+            LimiterParameters {
+                ramp_in_s: 0.0,
+                continuous_window_s: Some(0.1),
+                ..Default::default()
+            },
+        );
+        l.open().unwrap();
+        l.set_tick_period_ns(MS);
+        l.enable().unwrap();
+        let mut written = Vec::new();
+        for k in 0..1000u64 {
+            let r = l.write(k * MS, &cmd(Vec3::new(0.0, 0.0, 10.0))).unwrap();
+            written.push(r.written.force.norm());
+            assert!(l.mean_square_force() <= 0.88 * 0.88 + 1e-12);
+        }
+        assert!(written.iter().all(|f| *f <= 3.3 + 1e-12));
+        assert!((written[1] - 3.3).abs() < 1e-12, "the peak at first");
+        assert!(written[900..].iter().all(|f| (f - 0.88).abs() < 1e-9));
+        // without a window (the simulated device declares none) there is no continuous limit
+        let l2 = limiter(LimiterParameters::default());
+        assert_eq!(l2.continuous_limit(), None);
     }
 
     #[test]

@@ -217,6 +217,16 @@ pub enum DeviceOpenError {
         /// The device name asked for.
         device: String,
     },
+    /// The device is not calibrated and the driver cannot calibrate it by itself. Fix: `fix`
+    /// says what to do with the device (the stylus in its inkwell, the arm in its reset
+    /// pose), then start again.
+    #[error("{driver}: the device is not calibrated; {fix}")]
+    NotCalibrated {
+        /// Driver name.
+        driver: &'static str,
+        /// What the user has to do.
+        fix: &'static str,
+    },
     /// `open` on an open device. Fix: `close` first.
     #[error("device already open")]
     AlreadyOpen,
@@ -308,6 +318,13 @@ pub trait HapticDevice: Send {
     /// recorded velocity back. `None` (the default): the servo uses its shared
     /// [`VelocityEstimator`]. Allocation-free.
     fn measured_velocity(&self) -> Option<Vec3> {
+        None
+    }
+    /// The window \[s\] over which the device's continuous force rating
+    /// (`info().max_continuous_force_n`) is enforced by the [`ForceLimiter`] (the exponential
+    /// mean square of the force stays under the rating squared). `None` (the default): no
+    /// continuous limit (the simulated device has no motors to heat).
+    fn continuous_force_window_s(&self) -> Option<Real> {
         None
     }
     /// Releases the device (force output off first). Idempotent.
