@@ -26,6 +26,9 @@ cargo clippy --workspace --all-targets -- -D warnings
 step "clippy (haptic-server --features openhaptics, no SDK needed)"
 cargo clippy -p haptic-server --all-targets --features openhaptics -- -D warnings
 
+step "clippy (haptic-server --features hd-standin: the driver's real FFI against the stand-in libHD)"
+cargo clippy -p haptic-server -p hd-standin --all-targets --features hd-standin -- -D warnings
+
 step "doc"
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps
 

@@ -214,4 +214,9 @@ pub struct RunArgs {
     /// panic-publisher (after START frames), panic-supervisor (once START ticks ran).
     #[arg(long = "inject-fault", value_name = "KIND@START..END", value_parser = parse_fault)]
     pub inject_fault: Vec<FaultWindow>,
+    /// With --device openhaptics: open the device (calibration included), print its model,
+    /// limits, workspace and calibration, run a 5 s zero-force loop on its frames and print
+    /// the measured rate, then release it (docs/real-device.md). Nothing is served.
+    #[arg(long)]
+    pub check: bool,
 }

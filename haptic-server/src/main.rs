@@ -12,6 +12,15 @@ fn main() -> anyhow::Result<()> {
         .with_writer(std::io::stderr)
         .init();
     let cli = Cli::parse();
+    if let Command::Run(args) = &cli.command
+        && args.check
+    {
+        if let Err(e) = command::check::execute(args) {
+            eprintln!("error: {e}");
+            std::process::exit(if e.is_bad_input() { 2 } else { 1 });
+        }
+        return Ok(());
+    }
     let result = match cli.command {
         Command::Run(args) => command::run::execute(&args),
         Command::Baseline(args) => command::baseline::execute(&args),

@@ -543,3 +543,72 @@ fn a_comm_error_gives_zero_force_is_reported_and_recovers() {
         "no vendor fault left at the end"
     );
 }
+
+/// The `--check` routine: the device described, a zero-force loop on its frames with every
+/// frame counted, nothing but zero force sent, output enabled then disabled.
+#[test]
+fn the_check_describes_the_device_and_runs_a_zero_force_loop() {
+    use haptic_server::command::check::{check_device, describe_openhaptics};
+    let hd = StandIn::exclusive();
+    hd.configure(|c| c.model = "Touch".into());
+    let f0 = hd.frames();
+    let r = check_device(OpenHapticsDevice::new(None), describe_openhaptics, 0.3).unwrap();
+    let text = r.lines().join("\n");
+    for want in [
+        "model: Touch",
+        "peak 3.30 N",
+        "continuous 0.88 N",
+        "calibration: calibrated",
+    ] {
+        assert!(text.contains(want), "{want:?} in\n{text}");
+    }
+    let ev = hd.events();
+    let frames = motor_frames(&ev);
+    assert!(
+        r.frames > 0 && r.frames <= hd.frames() - f0,
+        "{} frames counted",
+        r.frames
+    );
+    assert_eq!(r.faulted, 0, "{:?}", r.last_fault);
+    assert!(frames.iter().all(|(_, f)| norm(*f) == 0.0));
+    assert!(ev.contains(&Event::Enable(hd::HD_FORCE_OUTPUT)));
+    assert!(!hd.output_enabled() && !hd.initialized());
+}
+
+/// `haptic-server run --device openhaptics --check`, the binary built with the stand-in: exit
+/// 0, the model and the measured rate printed.
+#[test]
+fn the_check_command_prints_model_limits_calibration_and_rate() {
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_haptic-server"))
+        .args(["run", "--device", "openhaptics", "--check"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let deadline = std::time::Instant::now() + Duration::from_secs(60);
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if std::time::Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("--check did not end within 60 s");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let out = child.wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for want in [
+        "model: HD stand-in",
+        "limits: peak",
+        "calibration: calibrated",
+        "Hz measured",
+    ] {
+        assert!(stdout.contains(want), "{want:?} in\n{stdout}");
+    }
+}
