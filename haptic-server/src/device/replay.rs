@@ -1,5 +1,6 @@
 //! The `replay` driver: plays the device motion of a recording (`deform record`, format
-//! `shm_protocol::record`) back, tick for tick.
+//! `shm_protocol::record`: MCAP, or the earlier bincode files, told apart by their magic)
+//! back, tick for tick.
 //!
 //! ```text
 //! load (setup, may block and allocate)   every `device` sample of the file, in the order
@@ -331,6 +332,41 @@ mod tests {
         let p = s.device_t_tool.translation.vector;
         assert_eq!([p.x, p.y, p.z], f[2].position, "the last pose is held");
         assert!(d.info().workspace_radius_m >= 0.15);
+    }
+
+    /// An MCAP recording (what `deform record` writes) and a bincode one of the same frames
+    /// load the same replay.
+    #[test]
+    fn mcap_and_bincode_recordings_load_the_same_frames() {
+        use shm_protocol::record::{
+            McapRecordWriter, RecordEntry, RecordHeader, RecordWriter, RecordedSample,
+        };
+        let f = frames(5);
+        let dir = std::env::temp_dir().join(format!("replay-load-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let (mcap, old) = (dir.join("r.mcap"), dir.join("r.bskrec"));
+        let header = RecordHeader::new("p", "ring", 0);
+        let mut w = McapRecordWriter::create(&mcap, &header, Default::default()).unwrap();
+        let mut b = RecordWriter::create(&old, &header).unwrap();
+        for (k, frame) in f.iter().enumerate() {
+            let e = RecordEntry {
+                received_ns: k as u64,
+                sample: RecordedSample::Device(frame.into()),
+            };
+            w.write(&e).unwrap();
+            b.write(&e).unwrap();
+        }
+        drop(w.finish().unwrap());
+        b.flush().unwrap();
+        drop(b);
+        let from_mcap = ReplayDevice::load(&mcap).unwrap();
+        let from_old = ReplayDevice::load(&old).unwrap();
+        assert_eq!(
+            from_mcap.samples,
+            ReplayDevice::from_frames(&f).unwrap().samples
+        );
+        assert_eq!(from_mcap.samples, from_old.samples);
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]
