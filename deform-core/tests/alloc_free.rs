@@ -111,7 +111,7 @@ fn precomputed_tier_steps_allocate_nothing() {
 }
 
 /// The skeleton tier's step allocates nothing either, on each of its structures (ring, shell,
-/// solid), with region creation, response rebuilds while the probe slides, release, and a second
+/// tube, solid), with region creation, response rebuilds while the probe slides, release, and a second
 /// region held throughout (the coupled solve of several regions).
 #[test]
 fn skeleton_tier_steps_allocate_nothing() {
@@ -119,6 +119,7 @@ fn skeleton_tier_steps_allocate_nothing() {
     use deform_core::math::Point3;
     use deform_core::physical::{
         Calibration, PhysicalParameters, PhysicalSkeletonModel, RingGeometry, Structure,
+        TubeGeometry,
     };
     use deform_core::physics::Physics;
     let ring = generators::ring(&Default::default()).unwrap();
@@ -131,6 +132,14 @@ fn skeleton_tier_steps_allocate_nothing() {
     for structure in [
         ring_structure,
         Structure::Shell { wall: 0.02 },
+        // the ring's geometry read as a tube standing on z = 0 (any geometry exercises the code)
+        Structure::Tube(TubeGeometry {
+            base: Point3::origin(),
+            axis: Vec3::z_axis(),
+            outer_radius: 0.070,
+            inner_radius: 0.050,
+            height: 0.140,
+        }),
         Structure::Solid,
     ] {
         let anchors = AnchorSet::select(&ring, &AnchorParameters::default()).unwrap();
@@ -168,5 +177,21 @@ fn skeleton_tier_steps_allocate_nothing() {
             "{name}: the slide rebuilds the responses"
         );
         assert_eq!(allocations, 0, "{name}: step allocated {allocations} times");
+        // the worker's frame: the tier's surface field for this tick's regions
+        let loads: Vec<_> = out.regions.iter().map(|r| r.field_load()).collect();
+        assert!(!loads.is_empty(), "{name}: the side probe holds a region");
+        let mut field = vec![Vec3::zeros(); model.object().vertex_count()];
+        counting_alloc::arm();
+        model.surface_field(&loads, &mut field);
+        counting_alloc::disarm();
+        let allocations = counting_alloc::allocations();
+        assert_eq!(
+            allocations, 0,
+            "{name}: the field allocated {allocations} times"
+        );
+        assert!(
+            field.iter().any(|u| u.norm() > 0.0),
+            "{name}: the field moves"
+        );
     }
 }

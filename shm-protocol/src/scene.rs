@@ -23,18 +23,20 @@ pub struct SnapshotField {
     pub youngs_modulus: f64,
     /// Poisson's ratio.
     pub poisson_ratio: f64,
-    /// The object's structure: 0 = solid, 1 = shell (wall), 2 = ring.
+    /// The object's structure: 0 = solid, 1 = shell (wall), 2 = ring, 3 = tube.
     pub structure: u8,
     /// Shell wall thickness \[m\] (structure 1).
     pub wall: f64,
-    /// Ring centre \[m\] (structure 2).
-    pub ring_centre: [f64; 3],
-    /// Ring axis, unit (structure 2).
-    pub ring_axis: [f64; 3],
-    /// Ring centre-line radius \[m\] (structure 2).
-    pub ring_major_radius: f64,
-    /// Ring tube radius \[m\] (structure 2).
-    pub ring_tube_radius: f64,
+    /// Ring centre, or the tube's base centre \[m\] (structures 2, 3).
+    pub centre: [f64; 3],
+    /// Ring or tube axis, unit (structures 2, 3).
+    pub axis: [f64; 3],
+    /// Ring centre-line radius, or the tube's outer radius \[m\] (structures 2, 3).
+    pub major_radius: f64,
+    /// Ring tube radius, or the tube's hole radius \[m\] (structures 2, 3).
+    pub minor_radius: f64,
+    /// The tube's length along its axis \[m\] (structure 3).
+    pub height: f64,
     /// Calibration factors: ring, shell, solid.
     pub calibration: [f64; 3],
 }
@@ -48,10 +50,11 @@ impl Default for SnapshotField {
             poisson_ratio: 0.0,
             structure: 0,
             wall: 0.0,
-            ring_centre: [0.0; 3],
-            ring_axis: [0.0, 0.0, 1.0],
-            ring_major_radius: 0.0,
-            ring_tube_radius: 0.0,
+            centre: [0.0; 3],
+            axis: [0.0, 0.0, 1.0],
+            major_radius: 0.0,
+            minor_radius: 0.0,
+            height: 0.0,
             calibration: [1.0; 3],
         }
     }
@@ -213,7 +216,7 @@ impl SceneSnapshot {
                 "the interpolation section is out of range",
             ));
         }
-        if s.field.kind > 1 || s.field.structure > 2 {
+        if s.field.kind > 1 || s.field.structure > 3 {
             return Err(SceneDecodeError::Inconsistent(
                 "the field section is out of range",
             ));

@@ -44,6 +44,16 @@ fn main() {
     let loads: Vec<_> = out.regions.iter().map(|r| r.field_load()).collect();
     let mut field = vec![Vec3::zeros(); vc];
     assert!(model.surface_field(&loads, &mut field));
+    let t = std::time::Instant::now();
+    for _ in 0..20 {
+        model.surface_field(&loads, &mut field);
+    }
+    let field_s = t.elapsed().as_secs_f64() / 20.0;
+    let t = std::time::Instant::now();
+    for _ in 0..20 {
+        interp.apply(&out.anchor_displacements, &contacts, &mut interpolated);
+    }
+    let interp_s = t.elapsed().as_secs_f64() / 20.0;
     let fsol = reference
         .solve(&Load::Force {
             at: sp.x,
@@ -73,14 +83,34 @@ fn main() {
             near_d += w * uf.norm_squared();
         }
     }
+    if std::env::var_os("FIELD_TUBE").is_some() {
+        for z in [0.01, 0.025, 0.04, 0.05, 0.06, 0.075, 0.09, 0.1] {
+            let mut line = format!("z {:.0} mm:", z * 1e3);
+            for th in [0.0f64, 90.0, 180.0] {
+                let t = th.to_radians();
+                let x = [0.04 * t.cos(), 0.04 * t.sin(), z];
+                let u = fsol.displacement_at(x).map(Vec3::from).unwrap_or_default() / force.norm();
+                let radial = Vec3::new(t.cos(), t.sin(), 0.0);
+                line += &format!(
+                    "  th {th:.0}: ux {:.1} ur {:.1} uz {:.1} um/N",
+                    u.x * 1e6,
+                    u.dot(&radial) * 1e6,
+                    u.z * 1e6
+                );
+            }
+            println!("{line}");
+        }
+    }
     println!(
-        "{}: |F| {:.3} N at {:.1} mm; surface rel L2: interpolated {:.3}, field {:.3}; within 15 mm of P: {:.3} / {:.3}",
+        "{}: {vc} vertices; |F| {:.3} N at {:.1} mm; surface rel L2: interpolated {:.3}, field {:.3}; within 15 mm of P: {:.3} / {:.3}; frame: interpolated {:.0} us, field {:.0} us",
         path.display(),
         force.norm(),
         depth * 1e3,
         (num_i / den).sqrt(),
         (num_f / den).sqrt(),
         (near_i / near_d).sqrt(),
-        (near_f / near_d).sqrt()
+        (near_f / near_d).sqrt(),
+        interp_s * 1e6,
+        field_s * 1e6
     );
 }

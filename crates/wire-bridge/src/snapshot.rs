@@ -12,7 +12,9 @@ use deform_core::anchors::{AnchorKind, AnchorSet};
 use deform_core::interp::{ContactDistance, Falloff, InterpParameters};
 use deform_core::math::{Point3, UnitVec3, Vec3};
 use deform_core::mesh::{ElasticObject, SurfaceKind};
-use deform_core::physical::{Calibration, PhysicalParameters, RingGeometry, Structure};
+use deform_core::physical::{
+    Calibration, PhysicalParameters, RingGeometry, Structure, TubeGeometry,
+};
 use shm_protocol::scene::SNAPSHOT_VERSION;
 use shm_protocol::{SceneAnchor, SceneSnapshot, SnapshotField, SnapshotInterp};
 
@@ -109,10 +111,18 @@ pub fn field_section(p: &PhysicalParameters) -> SnapshotField {
         }
         Structure::Ring(r) => {
             f.structure = 2;
-            f.ring_centre = [r.centre.x, r.centre.y, r.centre.z];
-            f.ring_axis = [r.axis.x, r.axis.y, r.axis.z];
-            f.ring_major_radius = r.major_radius;
-            f.ring_tube_radius = r.tube_radius;
+            f.centre = [r.centre.x, r.centre.y, r.centre.z];
+            f.axis = [r.axis.x, r.axis.y, r.axis.z];
+            f.major_radius = r.major_radius;
+            f.minor_radius = r.tube_radius;
+        }
+        Structure::Tube(t) => {
+            f.structure = 3;
+            f.centre = [t.base.x, t.base.y, t.base.z];
+            f.axis = [t.axis.x, t.axis.y, t.axis.z];
+            f.major_radius = t.outer_radius;
+            f.minor_radius = t.inner_radius;
+            f.height = t.height;
         }
     }
     f
@@ -130,10 +140,17 @@ pub fn physical_of(s: &SceneSnapshot) -> Option<PhysicalParameters> {
     let structure = match f.structure {
         1 => Structure::Shell { wall: f.wall },
         2 => Structure::Ring(RingGeometry {
-            centre: Point3::from(f.ring_centre),
-            axis: UnitVec3::try_new(Vec3::from(f.ring_axis), 1e-12)?,
-            major_radius: f.ring_major_radius,
-            tube_radius: f.ring_tube_radius,
+            centre: Point3::from(f.centre),
+            axis: unit(f.axis)?,
+            major_radius: f.major_radius,
+            tube_radius: f.minor_radius,
+        }),
+        3 => Structure::Tube(TubeGeometry {
+            base: Point3::from(f.centre),
+            axis: unit(f.axis)?,
+            outer_radius: f.major_radius,
+            inner_radius: f.minor_radius,
+            height: f.height,
         }),
         _ => Structure::Solid,
     };
@@ -148,6 +165,16 @@ pub fn physical_of(s: &SceneSnapshot) -> Option<PhysicalParameters> {
         structure,
         calibration,
     })
+}
+
+/// The unit vector of `v`, the server's bit for bit when it is one already.
+fn unit(v: [f64; 3]) -> Option<UnitVec3> {
+    let v = Vec3::from(v);
+    if (v.norm() - 1.0).abs() <= 1e-9 {
+        Some(UnitVec3::new_unchecked(v))
+    } else {
+        UnitVec3::try_new(v, 1e-12)
+    }
 }
 
 /// The interpolation a snapshot calls for (the inverse of [`interp_section`]; a decoded
@@ -226,6 +253,13 @@ mod tests {
             Structure::Solid,
             Structure::Shell { wall: 0.004 },
             Structure::Ring(geometry),
+            Structure::Tube(TubeGeometry {
+                base: Point3::new(0.0, 0.0, 0.0),
+                axis: Vec3::z_axis(),
+                outer_radius: 0.04,
+                inner_radius: 0.03,
+                height: 0.1,
+            }),
         ] {
             let p = PhysicalParameters {
                 youngs_modulus: 3.0e6,

@@ -26,8 +26,8 @@
 //! two add; cutting the dent's tail instead leaves a step at `rho = a` and changed the surface
 //! error against the finite-element model by less than 0.04 (docs/tiers.md) \[our choice\].
 //!
-//! Cost: one response per vertex and region (the same closed forms as one anchor), evaluated in
-//! fixed chunks with no allocation; O(V K).
+//! Cost: one response per vertex and region (the same closed forms as one anchor; the ring's beam
+//! field from a table of stations along each half ring), with no allocation; O(V K).
 //!
 //! # Units and signs
 //!
@@ -38,11 +38,8 @@
 //! K. L. Johnson, *Contact Mechanics*, 1985, §3.4 and §4.2 (the Hertz surface displacement).
 
 use super::PhysicalSkeletonModel;
-use crate::math::{Mat3, Point3, Real, UnitVec3, Vec3};
+use crate::math::{Point3, Real, UnitVec3, Vec3};
 use std::f64::consts::PI;
-
-/// Vertices evaluated per chunk (the responses of one chunk sit on the stack).
-const CHUNK: usize = 64;
 
 /// One loaded region of a frame, as the surface field needs it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -89,7 +86,6 @@ impl PhysicalSkeletonModel {
         let support = self.object.support();
         let n = out.len().min(positions.len());
         out[..n].fill(Vec3::zeros());
-        let mut g = [Mat3::zeros(); CHUNK];
         for load in loads.iter().filter(|l| l.is_usable()) {
             let magnitude = load.force.norm();
             if magnitude <= 0.0 {
@@ -99,24 +95,16 @@ impl PhysicalSkeletonModel {
                 .and_then(|v| self.object.mean_curvature().get(v).copied())
                 .unwrap_or(0.0);
             let nk = load.normal.into_inner();
-            let mut start = 0;
-            let mut compliance = Mat3::zeros();
-            while start < n {
-                let end = (start + CHUNK).min(n);
-                let targets = (start..end).map(|v| (positions[v], normals[v].into_inner()));
-                compliance = self.responses_to(
-                    &load.point,
-                    &load.normal,
-                    load.radius,
-                    curvature,
-                    targets,
-                    &mut g[..end - start],
-                );
-                for (o, gv) in out[start..end].iter_mut().zip(&g) {
-                    *o += gv * load.force;
-                }
-                start = end;
-            }
+            let targets = (0..n).map(|v| (positions[v], normals[v].into_inner()));
+            let compliance = self.responses_to(
+                &load.point,
+                &load.normal,
+                load.radius,
+                curvature,
+                targets,
+                true,
+                |v, g| out[v] += g * load.force,
+            );
             // the local share of the depth and its Hertz dent
             let local = (load.depth - nk.dot(&(compliance * nk)) * magnitude).max(0.0);
             if local <= 0.0 {

@@ -96,6 +96,11 @@ use std::f64::consts::{PI, TAU};
 /// "Several contacts"); it stops earlier when every depth residual is below 1e-14 m.
 pub const COUPLED_STEPS: usize = 30;
 
+/// The width of the ring that ovalizes in a tube's section, as a multiple of the tube's length,
+/// fitted once to the converged finite-element model's free-rim ovalization of the shipped tube
+/// (docs/tiers.md) \[our choice\].
+pub const TUBE_RING_WIDTH: Real = 1.5;
+
 /// Gaussian elimination with partial pivoting of the augmented `n x (n + 1)` row-major system in
 /// `m`, in place: afterwards column `n` holds the solution. `false` when singular.
 fn gauss_solve(m: &mut [Real], n: usize) -> bool {
@@ -144,16 +149,33 @@ pub struct RingGeometry {
     pub tube_radius: Real,
 }
 
+/// The geometry of a tube: a hollow circular cylinder standing on its base.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TubeGeometry {
+    /// Centre of the base (the supported end) \[m\].
+    pub base: Point3,
+    /// The tube's axis, from the base to the free end.
+    pub axis: UnitVec3,
+    /// Outer radius \[m\].
+    pub outer_radius: Real,
+    /// Inner (hole) radius \[m\].
+    pub inner_radius: Real,
+    /// Length along the axis \[m\].
+    pub height: Real,
+}
+
 /// How the object carries a load to its support (module docs).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Structure {
     /// A ring: curved beams along the centre line.
     Ring(RingGeometry),
-    /// A shell or a tube wall of thickness `wall` \[m\].
+    /// A shell: a wall of thickness `wall` \[m\].
     Shell {
         /// Wall thickness \[m\].
         wall: Real,
     },
+    /// A tube standing on its base: its wall as a shell, its section as a cantilever.
+    Tube(TubeGeometry),
     /// A solid body.
     Solid,
 }
@@ -165,6 +187,7 @@ impl Structure {
         match self {
             Self::Ring(_) => "ring",
             Self::Shell { .. } => "shell",
+            Self::Tube(_) => "tube",
             Self::Solid => "solid",
         }
     }
@@ -196,7 +219,7 @@ impl Calibration {
     pub fn of(&self, structure: &Structure) -> Real {
         match structure {
             Structure::Ring(_) => self.ring,
-            Structure::Shell { .. } => self.shell,
+            Structure::Shell { .. } | Structure::Tube(_) => self.shell,
             Structure::Solid => self.solid,
         }
     }
@@ -205,7 +228,7 @@ impl Calibration {
     pub fn set(&mut self, structure: &Structure, factor: Real) {
         match structure {
             Structure::Ring(_) => self.ring = factor,
-            Structure::Shell { .. } => self.shell = factor,
+            Structure::Shell { .. } | Structure::Tube(_) => self.shell = factor,
             Structure::Solid => self.solid = factor,
         }
     }
@@ -375,6 +398,16 @@ impl PhysicalSkeletonModel {
             Structure::Shell { wall } if !(wall.is_finite() && wall > 0.0) => {
                 return Err(PhysicalBuildError::BadParameter("wall"));
             }
+            Structure::Tube(t)
+                if !(t.inner_radius > 0.0
+                    && t.outer_radius > t.inner_radius
+                    && t.height > 0.0
+                    && t.outer_radius.is_finite()
+                    && t.height.is_finite()
+                    && t.base.coords.iter().all(|c| c.is_finite())) =>
+            {
+                return Err(PhysicalBuildError::BadParameter("tube"));
+            }
             Structure::Ring(r)
                 if !(r.major_radius > 0.0
                     && r.tube_radius > 0.0
@@ -475,11 +508,20 @@ impl PhysicalSkeletonModel {
             .as_slice()
             .iter()
             .map(|a| (a.position, a.normal.into_inner()));
-        self.responses_to(point, normal, radius, curvature, targets, anchors)
+        anchors.iter_mut().for_each(|g| *g = Mat3::zeros());
+        self.responses_to(point, normal, radius, curvature, targets, false, |j, g| {
+            if let Some(slot) = anchors.get_mut(j) {
+                *slot = g;
+            }
+        })
     }
 
     /// As [`responses_at`](Self::responses_at), for any surface points `targets` (position,
-    /// outward normal) instead of the anchors: writes one response per target into `out`.
+    /// outward normal) instead of the anchors: hands each target's response to `sink` with the
+    /// target's index (a target the load paths do not reach, such as one on a ring's clamp, is
+    /// skipped: zero). `tabulate` evaluates the ring's beam field from a table of stations along
+    /// each half ring instead of integrating it per target (for the surface field's many
+    /// targets; relative difference below 1e-4, see `ring_responses`).
     fn responses_to(
         &self,
         point: &Point3,
@@ -487,38 +529,57 @@ impl PhysicalSkeletonModel {
         radius: Real,
         curvature: Real,
         targets: impl Iterator<Item = (Point3, Vec3)>,
-        anchors: &mut [Mat3],
+        tabulate: bool,
+        mut sink: impl FnMut(usize, Mat3),
     ) -> Mat3 {
         let (e, nu) = (self.params.youngs_modulus, self.params.poisson_ratio);
         let cal = self.params.calibration;
         let n = normal.into_inner();
-        anchors.iter_mut().for_each(|g| *g = Mat3::zeros());
         match (self.params.structure, &self.ring) {
-            (Structure::Ring(_), Some(frame)) => ring_responses(frame, targets, point, anchors)
-                .map(|c| {
-                    anchors.iter_mut().for_each(|g| *g *= cal.ring);
-                    c * cal.ring
+            (Structure::Ring(_), Some(frame)) => {
+                ring_responses(frame, targets, point, tabulate, |j, g| {
+                    sink(j, g * cal.ring)
                 })
-                .unwrap_or_else(Mat3::zeros),
+                .map(|c| c * cal.ring)
+                .unwrap_or_else(Mat3::zeros)
+            }
             (Structure::Shell { wall }, _) => {
-                let outer = 1.0 / curvature.abs().max(1.0 / self.object.bbox_diagonal());
-                let mid = if curvature >= 0.0 {
-                    outer - 0.5 * wall
-                } else {
-                    outer + 0.5 * wall
-                };
-                let s = PointLoadedShell::new(mid.max(wall), wall, e, nu);
+                let s = self.wall_shell(wall, curvature);
                 let c = s.compliance * cal.shell;
-                for (g, (position, target_normal)) in anchors.iter_mut().zip(targets) {
-                    let side = if target_normal.dot(&n) >= 0.0 {
-                        1.0
-                    } else {
-                        -1.0
-                    };
-                    let w = c * s.profile((position - point).norm()) * side;
-                    *g = target_normal * n.transpose() * w;
+                for (j, (position, target_normal)) in targets.enumerate() {
+                    sink(j, dimple(&s, c, point, &n, &position, &target_normal));
                 }
                 n * n.transpose() * c
+            }
+            (Structure::Tube(t), _) => {
+                // the wall's dimple with the hoop radius of its mid-surface: the section's
+                // translation and ovalization are the beam's and the ring's below
+                let wall = t.outer_radius - t.inner_radius;
+                let s = PointLoadedShell::new(0.5 * (t.outer_radius + t.inner_radius), wall, e, nu);
+                let c = s.compliance;
+                let beam = Cantilever::of(&t, e, nu);
+                let a = t.axis.into_inner();
+                let lateral = Mat3::identity() - a * a.transpose();
+                let h = beam.station(point);
+                let p_dir = (lateral * (point - t.base))
+                    .try_normalize(1e-12)
+                    .unwrap_or_else(Vec3::zeros);
+                for (j, (position, target_normal)) in targets.enumerate() {
+                    let z = beam.station(&position);
+                    let r = lateral * (position - t.base);
+                    let r_dir = r.try_normalize(1e-12).unwrap_or_else(Vec3::zeros);
+                    let theta = r_dir.dot(&p_dir).clamp(-1.0, 1.0).acos();
+                    // the section translates with the lateral force and tilts with its slope;
+                    // it ovalizes with the force towards the axis
+                    let g = dimple(&s, c, point, &n, &position, &target_normal) * cal.shell
+                        + lateral * beam.deflection(z, h)
+                        - a * r.transpose() * lateral * beam.slope(z, h)
+                        + r_dir * p_dir.transpose() * beam.ovalization(theta, z);
+                    sink(j, g);
+                }
+                n * n.transpose() * c * cal.shell
+                    + lateral * beam.deflection(h, h)
+                    + p_dir * p_dir.transpose() * beam.ovalization(0.0, h)
             }
             _ => {
                 let depth = self
@@ -531,15 +592,29 @@ impl PhysicalSkeletonModel {
                 let k = cal.solid / (PI * e);
                 // the body's rigid motion on its support patch: a flat punch of radius a_s
                 let punch = cal.solid * (1.0 - nu * nu) / (2.0 * e * self.support_radius);
-                for (g, (position, _)) in anchors.iter_mut().zip(targets) {
+                for (j, (position, _)) in targets.enumerate() {
                     let rho = (position - point).norm().max(radius);
                     let w = k * (1.0 - nu * nu) * (1.0 / rho - 1.0 / depth).max(0.0);
-                    *g = Mat3::identity() * (w + punch);
+                    sink(j, Mat3::identity() * (w + punch));
                 }
                 let column = k * 0.5 * (1.0 + nu) * (3.0 - 2.0 * nu) / depth;
                 n * n.transpose() * (column + punch)
             }
         }
+    }
+
+    /// The point-loaded shell of a wall of thickness `wall` whose outer surface has mean
+    /// curvature `curvature` \[1/m\] at the load (mid-surface radius; flat beyond the body's
+    /// size).
+    fn wall_shell(&self, wall: Real, curvature: Real) -> PointLoadedShell {
+        let (e, nu) = (self.params.youngs_modulus, self.params.poisson_ratio);
+        let outer = 1.0 / curvature.abs().max(1.0 / self.object.bbox_diagonal());
+        let mid = if curvature >= 0.0 {
+            outer - 0.5 * wall
+        } else {
+            outer + 0.5 * wall
+        };
+        PointLoadedShell::new(mid.max(wall), wall, e, nu)
     }
 
     /// Builds the responses of region `r` in its slot when it is new or moved.
@@ -593,7 +668,8 @@ impl PhysicalSkeletonModel {
                     b.radius,
                     mean_curvature_at(&self.object, b),
                     std::iter::once((a.point, a.normal.into_inner())),
-                    &mut g,
+                    false,
+                    |_, r| g[0] = r,
                 );
                 let (na, nb) = (a.normal.into_inner(), b.normal.into_inner());
                 self.cross[sa * k + sb] = na.dot(&(g[0] * nb));
@@ -672,6 +748,99 @@ impl PhysicalSkeletonModel {
     }
 }
 
+/// The shell's dimple at `position` (outward normal `target_normal`) for a unit force at `point`
+/// (outward normal `n`) with compliance `c`: along the target's normal, on the far face of the
+/// wall with the opposite sign.
+fn dimple(
+    s: &PointLoadedShell,
+    c: Real,
+    point: &Point3,
+    n: &Vec3,
+    position: &Point3,
+    target_normal: &Vec3,
+) -> Mat3 {
+    let side = if target_normal.dot(n) >= 0.0 {
+        1.0
+    } else {
+        -1.0
+    };
+    let w = c * s.profile((position - point).norm()) * side;
+    target_normal * n.transpose() * w
+}
+
+/// A tube's section as a Timoshenko cantilever clamped at the base: bending stiffness
+/// `EI = E pi (R_o^4 - R_i^4) / 4` and shear stiffness `kappa G A` with Cowper's `kappa` of a
+/// hollow circle (module docs).
+#[derive(Debug, Clone, Copy)]
+struct Cantilever {
+    base: Point3,
+    axis: Vec3,
+    height: Real,
+    ei: Real,
+    kga: Real,
+    mid_radius: Real,
+    /// `R^3 / (pi E I)` of the ovalizing ring \[m/N\].
+    ring_flexibility: Real,
+}
+
+impl Cantilever {
+    fn of(t: &TubeGeometry, e: Real, nu: Real) -> Self {
+        let (ro, ri) = (t.outer_radius, t.inner_radius);
+        let m2 = (ri / ro).powi(2);
+        let q = (1.0 + m2).powi(2);
+        let kappa = 6.0 * (1.0 + nu) * q / ((7.0 + 6.0 * nu) * q + (20.0 + 12.0 * nu) * m2);
+        let g = e / (2.0 * (1.0 + nu));
+        let (mid, wall) = (0.5 * (ro + ri), ro - ri);
+        let ring_ei = e * TUBE_RING_WIDTH * t.height * wall.powi(3) / 12.0;
+        Self {
+            mid_radius: mid,
+            ring_flexibility: mid.powi(3) / (PI * ring_ei),
+            base: t.base,
+            axis: t.axis.into_inner(),
+            height: t.height,
+            ei: e * PI * (ro.powi(4) - ri.powi(4)) / 4.0,
+            kga: kappa * g * PI * (ro * ro - ri * ri),
+        }
+    }
+
+    /// The axial station of `x`, within the tube \[m\].
+    fn station(&self, x: &Point3) -> Real {
+        (x - self.base).dot(&self.axis).clamp(0.0, self.height)
+    }
+
+    /// Lateral deflection at station `z` per newton of lateral force at station `h` \[m/N\].
+    fn deflection(&self, z: Real, h: Real) -> Real {
+        let bending = if z <= h {
+            z * z * (3.0 * h - z)
+        } else {
+            h * h * (3.0 * z - h)
+        } / (6.0 * self.ei);
+        bending + z.min(h) / self.kga
+    }
+
+    /// The bending slope at station `z` per newton of lateral force at station `h` \[1/N\].
+    fn slope(&self, z: Real, h: Real) -> Real {
+        let zz = z.min(h);
+        zz * (2.0 * h - zz) / (2.0 * self.ei)
+    }
+
+    /// The section's inward radial displacement at angle `theta` from the load and station `z`
+    /// per newton of force towards the axis \[m/N\]: a ring of the wall's section and width
+    /// [`TUBE_RING_WIDTH`] x the tube's length under a point load balanced by the cantilever's
+    /// shear flow, `w = R^3 / (pi E I) sum_{n=2..4} cos(n theta) / (n^2 - 1)^2` (Timoshenko's
+    /// ring; n = 1 is the translation above), restrained at the clamped base over the length R.
+    fn ovalization(&self, theta: Real, z: Real) -> Real {
+        let series: Real = (2..=4)
+            .map(|n| {
+                let n = Real::from(n);
+                (n * theta).cos() / (n * n - 1.0).powi(2)
+            })
+            .sum();
+        let restraint = 1.0 - (-z / self.mid_radius).exp();
+        self.ring_flexibility * series * restraint
+    }
+}
+
 /// The surface's mean curvature at the region's deepest vertex \[1/m\] (positive convex).
 fn mean_curvature_at(object: &ElasticObject, region: &ContactRegion) -> Real {
     object
@@ -729,14 +898,22 @@ fn ring_frame(
     })
 }
 
-/// The ring's world compliance at `point` and the anchor responses (module docs), `None` when
-/// P lies on the clamp.
+/// Stations along each half ring of the tabulated beam field (`ring_responses`).
+const RING_STATIONS: usize = 64;
+
+/// The ring's world compliance at `point` and the responses at `targets`, handed to `sink`
+/// (module docs), `None` when P lies on the clamp. `tabulate`: the beam field of each half ring
+/// at `RING_STATIONS + 1` stations, interpolated linearly in the arc parameter (the field is
+/// smooth along the arc: the relative difference to the integral per target is below 1e-4 on the
+/// shipped ring), for the surface field's thousands of targets.
 fn ring_responses(
     frame: &RingFrame,
     targets: impl Iterator<Item = (Point3, Vec3)>,
     point: &Point3,
-    out: &mut [Mat3],
+    tabulate: bool,
+    mut sink: impl FnMut(usize, Mat3),
 ) -> Option<Mat3> {
+    type Field = Mat3;
     let psi = frame.angle(point);
     let beams = frame.beams(psi)?;
     let inverse = |a: &Arc| a.flexibility(0.0, 0.0).try_inverse();
@@ -744,10 +921,19 @@ fn ring_responses(
     let c = (k[0] + k[1]).try_inverse()?;
     let basis = frame.basis();
     // (u1, u2, theta) at P per in-plane world force: C [e1 e2]^T
-    let force_in =
+    let force_in: Field =
         nalgebra::Matrix3x2::from_columns(&[c.column(0), c.column(1)]) * basis.transpose();
+    let field = |b: usize, t: Real| -> Field { beams[b].flexibility(t, 0.0) * k[b] * force_in };
+    let mut table = [[Field::zeros(); RING_STATIONS + 1]; 2];
+    if tabulate {
+        for (b, stations) in table.iter_mut().enumerate() {
+            for (i, w) in stations.iter_mut().enumerate() {
+                *w = field(b, i as Real / RING_STATIONS as Real);
+            }
+        }
+    }
     let axis = frame.ring.axis.into_inner();
-    for (g, (position, _)) in out.iter_mut().zip(targets) {
+    for (j, (position, _)) in targets.enumerate() {
         let psi_j = frame.angle(&position);
         let offset = position - frame.point(psi_j);
         let Some((b, t)) = beams
@@ -758,10 +944,17 @@ fn ring_responses(
         else {
             continue;
         };
-        // the load beam b carries, its field at the anchor's centre-line point, to world
-        let w = beams[b].flexibility(t, 0.0) * k[b] * force_in;
+        // the load beam b carries, its field at the target's centre-line point, to world
+        let w = if tabulate {
+            let x = t * RING_STATIONS as Real;
+            let i = (x.floor() as usize).min(RING_STATIONS - 1);
+            let f = x - i as Real;
+            table[b][i] * (1.0 - f) + table[b][i + 1] * f
+        } else {
+            field(b, t)
+        };
         let to_world = nalgebra::Matrix3::from_columns(&[frame.e1, frame.e2, axis.cross(&offset)]);
-        *g = to_world * w;
+        sink(j, to_world * w);
     }
     let block = nalgebra::Matrix2::new(c[(0, 0)], c[(0, 1)], c[(1, 0)], c[(1, 1)]);
     Some(basis * block * basis.transpose())

@@ -19,7 +19,7 @@ use crate::mesh::{ElasticObject, ObjectBuildError, SurfaceKind};
 use crate::model::{AnchorChoice, BeamSkeletonModel, ModelBuildError, ModelParameters};
 use crate::physical::{
     Calibration, PhysicalBuildError, PhysicalParameters, PhysicalSkeletonModel, RingGeometry,
-    Structure,
+    Structure, TubeGeometry,
 };
 use crate::physics::{Physics, TickOutput};
 use crate::pipeline::{EffectCoefficients, ServoPipeline};
@@ -272,10 +272,15 @@ impl Scene {
             ObjectSpec::HoledCylinder {
                 outer_radius_m,
                 inner_radius_m,
-                ..
-            } => Structure::Shell {
-                wall: outer_radius_m - inner_radius_m,
-            },
+                height_m,
+            } => Structure::Tube(TubeGeometry {
+                // the generator's tube: axis z, base on z = 0
+                base: Point3::origin(),
+                axis: Vec3::z_axis(),
+                outer_radius: *outer_radius_m,
+                inner_radius: *inner_radius_m,
+                height: *height_m,
+            }),
             ObjectSpec::Ellipsoid { .. } => Structure::Solid,
             ObjectSpec::Mesh { has_hole: true, .. } => Structure::Shell {
                 wall: object.min_wall_thickness(),

@@ -200,9 +200,10 @@ fn the_anchors_move_as_the_converged_fem_does() {
     let text = std::fs::read_to_string(&path).unwrap();
     let study: serde_json::Value = serde_json::from_str(&text).unwrap();
     // (object, scene file, magnitude tolerance): the goal is 25 %; the solid sits at its
-    // edge (docs/tiers.md) and the tube's free-rim ovalization is not modelled (not asserted)
+    // edge (docs/tiers.md)
     let cases = [
         ("ring", "ring.toml", 0.25),
+        ("holed-cylinder-grasp", "holed-cylinder-grasp.toml", 0.25),
         ("thick-ring", "study/thick-ring.toml", 0.25),
         ("half-ellipse-shell", "half-ellipse-shell.toml", 0.25),
         ("ellipsoid", "ellipsoid.toml", 0.30),
@@ -260,9 +261,10 @@ fn the_anchors_move_as_the_converged_fem_does() {
 
 /// The surface field (`deform_core::physical::field`, what the worker draws for this tier) is the
 /// anchors' own load-path response wherever there is an anchor: with the local share of the depth
-/// set to zero (no Hertz dent) it equals the anchor displacements the step published, so the
-/// anchors' check against the converged FEM above holds for the field at the anchors. It is
-/// linear in the force, zero on the support, and finite for any input.
+/// set to zero (no Hertz dent) it equals the anchor displacements the step published (to 1e-3 of
+/// the largest: the field tabulates the ring's beam field along each half ring, the anchors
+/// integrate it), so the anchors' check against the converged FEM above holds for the field at
+/// the anchors. It is linear in the force, zero on the support, and finite for any input.
 #[test]
 fn the_surface_field_is_the_anchors_response_and_is_linear() {
     for (file, at, normal) in [
@@ -289,6 +291,12 @@ fn the_surface_field_is_the_anchors_response_and_is_linear() {
         let n = model.object().vertex_count();
         let mut field = vec![Vec3::zeros(); n];
         assert!(model.surface_field(&[load], &mut field), "{file}");
+        let largest = out
+            .anchor_displacements
+            .iter()
+            .map(|u| u.norm())
+            .fold(0.0, f64::max);
+        assert!(largest > 0.0, "{file}: the anchors move");
         for (a, u) in model
             .anchors()
             .as_slice()
@@ -297,7 +305,7 @@ fn the_surface_field_is_the_anchors_response_and_is_linear() {
         {
             let f = field[a.vertex as usize];
             assert!(
-                (f - u).norm() <= 1e-9 * u.norm().max(1e-9),
+                (f - u).norm() <= 1e-3 * largest,
                 "{file}: anchor at vertex {}: field {f} vs anchor {u}",
                 a.vertex
             );
