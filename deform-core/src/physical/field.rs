@@ -96,15 +96,14 @@ impl PhysicalSkeletonModel {
                 .unwrap_or(0.0);
             let nk = load.normal.into_inner();
             let targets = (0..n).map(|v| (positions[v], normals[v].into_inner()));
-            let compliance = self.responses_to(
-                &load.point,
-                &load.normal,
-                load.radius,
+            let site = super::LoadSite {
+                point: load.point,
+                normal: load.normal,
+                radius: load.radius,
                 curvature,
-                targets,
-                true,
-                |v, g| out[v] += g * load.force,
-            );
+            };
+            let compliance =
+                self.responses_to(&site, targets, true, |v, g| out[v] += g * load.force);
             // the local share of the depth and its Hertz dent
             let local = (load.depth - nk.dot(&(compliance * nk)) * magnitude).max(0.0);
             if local <= 0.0 {

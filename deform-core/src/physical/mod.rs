@@ -324,6 +324,16 @@ impl RingFrame {
     }
 }
 
+/// Where a unit load acts, as the load paths need it: the surface point, its outward normal,
+/// the contact radius \[m\] and the surface's mean curvature there \[1/m\].
+#[derive(Debug, Clone, Copy)]
+struct LoadSite {
+    point: Point3,
+    normal: UnitVec3,
+    radius: Real,
+    curvature: Real,
+}
+
 /// A region's responses, rebuilt per region (sized once).
 #[derive(Debug, Clone)]
 struct Responses {
@@ -509,7 +519,13 @@ impl PhysicalSkeletonModel {
             .iter()
             .map(|a| (a.position, a.normal.into_inner()));
         anchors.iter_mut().for_each(|g| *g = Mat3::zeros());
-        self.responses_to(point, normal, radius, curvature, targets, false, |j, g| {
+        let site = LoadSite {
+            point: *point,
+            normal: *normal,
+            radius,
+            curvature,
+        };
+        self.responses_to(&site, targets, false, |j, g| {
             if let Some(slot) = anchors.get_mut(j) {
                 *slot = g;
             }
@@ -524,14 +540,13 @@ impl PhysicalSkeletonModel {
     /// targets; relative difference below 1e-4, see `ring_responses`).
     fn responses_to(
         &self,
-        point: &Point3,
-        normal: &UnitVec3,
-        radius: Real,
-        curvature: Real,
+        site: &LoadSite,
         targets: impl Iterator<Item = (Point3, Vec3)>,
         tabulate: bool,
         mut sink: impl FnMut(usize, Mat3),
     ) -> Mat3 {
+        let (point, normal, radius, curvature) =
+            (&site.point, &site.normal, site.radius, site.curvature);
         let (e, nu) = (self.params.youngs_modulus, self.params.poisson_ratio);
         let cal = self.params.calibration;
         let n = normal.into_inner();
@@ -662,11 +677,14 @@ impl PhysicalSkeletonModel {
                     continue;
                 }
                 let mut g = [Mat3::zeros()];
+                let site = LoadSite {
+                    point: b.point,
+                    normal: b.normal,
+                    radius: b.radius,
+                    curvature: mean_curvature_at(&self.object, b),
+                };
                 let _ = self.responses_to(
-                    &b.point,
-                    &b.normal,
-                    b.radius,
-                    mean_curvature_at(&self.object, b),
+                    &site,
                     std::iter::once((a.point, a.normal.into_inner())),
                     false,
                     |_, r| g[0] = r,
