@@ -294,6 +294,35 @@ fn a_recording_is_read_by_the_mcap_python_package_with_the_same_channels_and_cou
         nonzero += usize::from(f.force[..n].iter().flatten().any(|x| *x != 0.0));
     }
     assert!(nonzero > 0, "the 50 frames compared carry some force");
+    // sizes, for docs/recordings.md (printed, not asserted): the same entries as bincode v1
+    // and as MCAP without the JSON twins
+    let all = read_all(&file);
+    let mut v1 = Vec::new();
+    let mut w = RecordWriter::new(&mut v1, r.header()).unwrap();
+    for e in &all {
+        w.write(e).unwrap();
+    }
+    drop(w);
+    let mut bare = shm_protocol::record::McapRecordWriter::new(
+        std::io::Cursor::new(Vec::new()),
+        r.header(),
+        shm_protocol::record::McapWriteOptions {
+            json_twins: false,
+            compress: true,
+        },
+    )
+    .unwrap();
+    for e in &all {
+        bare.write(e).unwrap();
+    }
+    let bare = bare.finish().unwrap().into_inner().len();
+    eprintln!(
+        "{} samples over {:.2} s: MCAP {} bytes, MCAP without JSON twins {bare} bytes, bincode v1 {} bytes",
+        all.len(),
+        summary["seconds"],
+        std::fs::metadata(&file).unwrap().len(),
+        v1.len()
+    );
     let _ = std::fs::remove_dir_all(&d);
 }
 

@@ -61,7 +61,8 @@ pub const SCENE_MEDIA_TYPE: &str = "application/x-beamskel-scene-snapshot+bincod
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct McapWriteOptions {
     /// Write the JSON twin channels (default true: they make the file plottable by any MCAP
-    /// tool; about a fifth of the compressed size, see docs/recordings.md).
+    /// tool without a ROS 1 decoder; they take about two thirds of the compressed file, see
+    /// docs/recordings.md).
     pub json_twins: bool,
     /// Compress chunks with zstd (default true; false writes plain chunks).
     pub compress: bool,
