@@ -59,9 +59,9 @@
 //! regions is (re)built. The anchors superpose exactly. Solving each region alone, as the
 //! precomputed tier does, underestimates the ring's two-contact forces by 20-35 % (docs/tiers.md).
 //!
-//! Out-of-plane loads on a ring (a press on the side of the tube) see no global compliance: the
-//! ring's out-of-plane bending and torsion are not modelled [our choice; documented in
-//! docs/tiers.md].
+//! Loads out of the ring's plane (a press on the flat side of the tube) go the same way, in the
+//! two half rings' out-of-plane bending and torsion ([`path`], "Out of the plane"): the
+//! deflection along the axis and the section's rotation times the anchor's offset.
 //!
 //! Anchor forces (`TickOutput::anchor_forces`) are zero in this tier: its load paths end at the
 //! support, not at the anchors.
@@ -931,18 +931,28 @@ fn ring_responses(
     tabulate: bool,
     mut sink: impl FnMut(usize, Mat3),
 ) -> Option<Mat3> {
-    type Field = Mat3;
     let psi = frame.angle(point);
     let beams = frame.beams(psi)?;
     let inverse = |a: &Arc| a.flexibility(0.0, 0.0).try_inverse();
     let k = [inverse(&beams[0])?, inverse(&beams[1])?];
     let c = (k[0] + k[1]).try_inverse()?;
+    // out of the plane: the same two half rings in bending and torsion
+    let inverse_o = |a: &Arc| a.out_of_plane_flexibility(0.0, 0.0).try_inverse();
+    let ko = [inverse_o(&beams[0])?, inverse_o(&beams[1])?];
+    let co = (ko[0] + ko[1]).try_inverse()?;
     let basis = frame.basis();
     // (u1, u2, theta) at P per in-plane world force: C [e1 e2]^T
-    let force_in: Field =
+    let force_in: Mat3 =
         nalgebra::Matrix3x2::from_columns(&[c.column(0), c.column(1)]) * basis.transpose();
-    let field = |b: usize, t: Real| -> Field { beams[b].flexibility(t, 0.0) * k[b] * force_in };
-    let mut table = [[Field::zeros(); RING_STATIONS + 1]; 2];
+    // (w, theta_1, theta_2) at P per newton along the axis
+    let force_out: Vec3 = co.column(0).into();
+    let field = |b: usize, t: Real| -> (Mat3, Vec3) {
+        (
+            beams[b].flexibility(t, 0.0) * k[b] * force_in,
+            beams[b].out_of_plane_flexibility(t, 0.0) * ko[b] * force_out,
+        )
+    };
+    let mut table = [[(Mat3::zeros(), Vec3::zeros()); RING_STATIONS + 1]; 2];
     if tabulate {
         for (b, stations) in table.iter_mut().enumerate() {
             for (i, w) in stations.iter_mut().enumerate() {
@@ -963,19 +973,24 @@ fn ring_responses(
             continue;
         };
         // the load beam b carries, its field at the target's centre-line point, to world
-        let w = if tabulate {
+        let (w, o) = if tabulate {
             let x = t * RING_STATIONS as Real;
             let i = (x.floor() as usize).min(RING_STATIONS - 1);
             let f = x - i as Real;
-            table[b][i] * (1.0 - f) + table[b][i + 1] * f
+            let (lo, hi) = (table[b][i], table[b][i + 1]);
+            (lo.0 * (1.0 - f) + hi.0 * f, lo.1 * (1.0 - f) + hi.1 * f)
         } else {
             field(b, t)
         };
         let to_world = nalgebra::Matrix3::from_columns(&[frame.e1, frame.e2, axis.cross(&offset)]);
-        sink(j, to_world * w);
+        // out of the plane: the deflection along the axis and the section's rotation times the
+        // target's offset from the centre line
+        let rotation = frame.e1 * o.y + frame.e2 * o.z;
+        let out_of_plane = (axis * o.x + rotation.cross(&offset)) * axis.transpose();
+        sink(j, to_world * w + out_of_plane);
     }
     let block = nalgebra::Matrix2::new(c[(0, 0)], c[(0, 1)], c[(1, 0)], c[(1, 1)]);
-    Some(basis * block * basis.transpose())
+    Some(basis * block * basis.transpose() + axis * axis.transpose() * co[(0, 0)])
 }
 
 impl Physics for PhysicalSkeletonModel {

@@ -28,6 +28,19 @@
 //! loaded end. The integral is the midpoint rule over [`SEGMENTS`] pieces of the loaded span, so
 //! nothing is stored: a beam is a closed-form curve ([`Arc`]) evaluated on the fly.
 //!
+//! **Out of the plane.** A load `(F, M_1, M_2)` at `x(t_b)` (force along the plane's normal
+//! `e_3`, couples about `e_1`, `e_2`) gives each section the moment `M = (x_b - x_s) x F e_3 +
+//! (M_1, M_2)` in the plane: bending `m_b = M . nu_s`, torsion `t = M . tau_s`, and shear `F`:
+//!
+//! ```text
+//! W_o(t_a, t_b) = int B_o(x_a)^T D_o B_o(x_b) ds,   D_o = diag(1/EI, 1/GJ, k/GA)
+//! B_o(a) rows: (nu_1 r_2 - nu_2 r_1, nu_1, nu_2), (tau_1 r_2 - tau_2 r_1, tau_1, tau_2), (1, 0, 0),
+//!              r = a - x_s
+//! ```
+//!
+//! giving `(w, theta_1, theta_2)` at `x(t_a)` (Roark table 10: a quarter ring clamped at one
+//! end deflects `F R^3 (pi/4 / EI + (3 pi/4 - 2) / GJ)` under an end load; the tests check it).
+//!
 //! For a circular arc of radius `R` with bending only this is the classical thin-ring theory
 //! (Timoshenko, *Strength of Materials* I §83-84; Roark, *Formulas for Stress and Strain*,
 //! table 9), which the tests check.
@@ -51,6 +64,8 @@ pub struct BeamSection {
     /// `k / (G A)` \[1/N\] (`k` the shear coefficient: 10/9 for a solid circle, 6/5 for a
     /// rectangle).
     pub shear: Real,
+    /// `1 / (G J)` \[1/(N m^2)\] (torsion, for loads out of the plane).
+    pub torsion: Real,
 }
 
 impl BeamSection {
@@ -65,16 +80,18 @@ impl BeamSection {
             bending: 1.0 / (e * inertia),
             axial: 1.0 / (e * area),
             shear: 10.0 / 9.0 / (g * area),
+            torsion: 1.0 / (g * 2.0 * inertia),
         }
     }
 
-    /// Bending only (the thin-beam limit): axial and shear flexibility zero.
+    /// Bending only (the thin-beam limit): axial, shear and torsion flexibility zero.
     #[must_use]
     pub fn bending_only(ei: Real) -> Self {
         Self {
             bending: 1.0 / ei,
             axial: 0.0,
             shear: 0.0,
+            torsion: 0.0,
         }
     }
 }
@@ -146,6 +163,55 @@ impl Arc {
     }
 }
 
+impl Arc {
+    /// `W_o(t_a, t_b)` (module docs, "Out of the plane"): the deflection out of the plane and
+    /// the rotations about the plane's axes `(w, theta_1, theta_2)` at `x(t_a)` per unit load
+    /// `(F, M_1, M_2)` at `x(t_b)` (force along the plane's normal, couples about its axes). Zero
+    /// when either point lies at or beyond the clamp.
+    #[must_use]
+    pub fn out_of_plane_flexibility(&self, t_a: Real, t_b: Real) -> Mat3 {
+        let start = t_a.max(t_b).max(0.0);
+        if start >= 1.0 {
+            return Mat3::zeros();
+        }
+        let (a, b) = (self.point(t_a), self.point(t_b));
+        let sweep = self.to - self.from;
+        let dt = (1.0 - start) / SEGMENTS as Real;
+        let ds = self.radius * sweep.abs() * dt;
+        let s = &self.section;
+        let d = Mat3::from_diagonal(&nalgebra::Vector3::new(s.bending, s.torsion, s.shear)) * ds;
+        let mut w = Mat3::zeros();
+        for i in 0..SEGMENTS {
+            let t = start + (i as Real + 0.5) * dt;
+            let (sin, cos) = self.angle(t).sin_cos();
+            let x = Vec2::new(cos, sin) * self.radius;
+            let tau = Vec2::new(-sin, cos) * sweep.signum();
+            let nu = Vec2::new(-tau.y, tau.x);
+            let ba = out_of_plane_influence(&a, &x, &tau, &nu);
+            let bb = out_of_plane_influence(&b, &x, &tau, &nu);
+            w += ba.transpose() * d * bb;
+        }
+        w
+    }
+}
+
+/// `B_o(a)` of the module docs: the bending moment about `nu`, the torque about `tau` and the
+/// shear at `x` per unit out-of-plane load `(F, M_1, M_2)` at `a`.
+fn out_of_plane_influence(a: &Vec2, x: &Vec2, tau: &Vec2, nu: &Vec2) -> Mat3 {
+    let r = a - x;
+    Mat3::new(
+        nu.x * r.y - nu.y * r.x,
+        nu.x,
+        nu.y,
+        tau.x * r.y - tau.y * r.x,
+        tau.x,
+        tau.y,
+        1.0,
+        0.0,
+        0.0,
+    )
+}
+
 /// `B_s(a)` of the module docs: section forces `(m, n, v)` at `x` per unit load at `a`.
 fn influence(a: &Vec2, x: &Vec2, tau: &Vec2, nu: &Vec2) -> Mat3 {
     let r = a - x;
@@ -188,6 +254,34 @@ mod tests {
     /// A ring pinched by two opposite forces (Timoshenko §84): held at the bottom, the two
     /// half rings join at the top without rotation; the top moves by (pi/4 - 2/pi) F R^3/EI
     /// and the ends of the horizontal diameter move apart by (2/pi - 1/2) F R^3 / EI.
+    /// Roark table 10: a quarter ring clamped at one end under an out-of-plane end load F
+    /// deflects `F R^3 (pi/4 / EI + (3 pi/4 - 2) / GJ)`; reciprocity holds.
+    #[test]
+    fn a_quarter_ring_out_of_plane_matches_roark() {
+        let (r, ei, gj) = (0.06, 0.02, 0.015);
+        let section = BeamSection {
+            torsion: 1.0 / gj,
+            ..BeamSection::bending_only(ei)
+        };
+        let arc = Arc {
+            radius: r,
+            from: 0.0,
+            to: PI / 2.0,
+            section,
+        };
+        let w = arc.out_of_plane_flexibility(0.0, 0.0);
+        let expected = r.powi(3) * (PI / 4.0 / ei + (0.75 * PI - 2.0) / gj);
+        assert!(
+            (w[(0, 0)] / expected - 1.0).abs() < 1e-3,
+            "{} vs {expected}",
+            w[(0, 0)]
+        );
+        let ab = arc.out_of_plane_flexibility(0.3, 0.7);
+        let ba = arc.out_of_plane_flexibility(0.7, 0.3);
+        assert!((ab - ba.transpose()).norm() < 1e-9 * ab.norm());
+        assert!(w.symmetric_eigenvalues().iter().all(|e| *e > 0.0));
+    }
+
     #[test]
     fn two_half_rings_give_the_pinched_ring() {
         let (r, ei) = (0.06, 0.02);
