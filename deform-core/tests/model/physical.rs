@@ -392,3 +392,34 @@ fn the_surface_field_follows_the_probe_and_bulges_the_ring() {
         }
     }
 }
+
+/// A press on the ring's flat side (along its axis) goes through the half rings' out-of-plane
+/// bending and torsion: the anchors near the top move along the press, and the felt force is the
+/// finite-element model's within 40 % (0.034 N at 1 mm: `cargo run --release -p fem --example
+/// tier_check -- scenes/ring.toml 0,0.01,0.13 1 skeleton`, FEM level 2, 137 541 dofs; the tier
+/// gives 1.32x, docs/tiers.md), where the local (Hertz) contact alone would give about 13 N.
+#[test]
+fn a_press_on_the_rings_flat_side_bends_and_twists_the_ring() {
+    let mut model = skeleton_tier("ring.toml");
+    let mut out = TickOutput::for_physics(&model, 1);
+    model.step(
+        &[press([0.0, 0.010, 0.130], [0.0, 1.0, 0.0], 0.010, 1.0e-3)],
+        &mut out,
+    );
+    let f = out.tool_forces[0].norm();
+    println!("side press 1 mm: {f:.4} N (FEM level 2: 0.034 N)");
+    assert!((f / 0.034 - 1.0).abs() < 0.4, "{f} N");
+    let mut top = 0;
+    for (a, u) in model
+        .anchors()
+        .as_slice()
+        .iter()
+        .zip(&out.anchor_displacements)
+    {
+        if a.position.z > 0.10 {
+            top += 1;
+            assert!(-u.y > 0.99 * u.norm(), "anchor at {} moved {u}", a.position);
+        }
+    }
+    assert!(top >= 2, "{top} anchors near the top");
+}
