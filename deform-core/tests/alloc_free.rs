@@ -195,3 +195,82 @@ fn skeleton_tier_steps_allocate_nothing() {
         );
     }
 }
+
+/// The contact tracker's update allocates nothing either with its new structures: the queries
+/// of the bounding-volume hierarchy, the proxy holding a probe that crosses a thin wall in one
+/// tick, a capsule queried piece by piece, several tools and regions forming, merging and
+/// releasing - 10 000 updates (5 000 of each tracker).
+#[test]
+fn contact_tracker_updates_allocate_nothing() {
+    use deform_core::contact::ContactTracker;
+    use deform_core::math::{Point3, Real};
+    use deform_core::mesh::{ElasticObject, SurfaceKind, TriMesh};
+    // a 100 x 100 x 10 mm plate, two triangles per face
+    let p: Vec<Point3> = (0..8)
+        .map(|i| {
+            Point3::new(
+                if i & 1 != 0 { 0.1 } else { 0.0 },
+                if i & 2 != 0 { 0.1 } else { 0.0 },
+                if i & 4 != 0 { 0.01 } else { 0.0 },
+            )
+        })
+        .collect();
+    let mut t = Vec::new();
+    for [a, b, c, d] in [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ] {
+        t.push([a, b, c]);
+        t.push([a, c, d]);
+    }
+    let support = p.iter().map(|q| q.z == 0.0).collect();
+    let surface = vec![SurfaceKind::Outer; 8];
+    let plate = ElasticObject::new("plate", TriMesh::new(p, t).unwrap(), surface, support).unwrap();
+    let ring = generators::ring(&Default::default()).unwrap();
+    let mut on_plate = ContactTracker::new(&plate, 4).unwrap();
+    let mut on_ring = ContactTracker::new(&ring, 4).unwrap();
+    let sphere = |c: Point3, r: Real| ToolState {
+        world_t_tool: Iso3::translation(c.x, c.y, c.z),
+        probe: Probe::Sphere { radius: r },
+        velocity: Vec3::zeros(),
+    };
+    let capsule = |i: usize| ToolState {
+        world_t_tool: Iso3::new(
+            Vec3::new(0.0, 0.0, 0.070),
+            Vec3::new(0.0, std::f64::consts::FRAC_PI_2, 0.0),
+        ),
+        probe: Probe::Capsule {
+            // 4 or 6 mm (two patches in the hole) and, 2 ticks in 100, 52 mm (one patch
+            // filling it: a merge, then a split)
+            radius: match i % 100 {
+                0..50 => 0.004,
+                50..52 => 0.052,
+                _ => 0.006,
+            },
+            half_length: 0.055,
+        },
+        velocity: Vec3::zeros(),
+    };
+    let (mut held, mut regions, mut work) = (0usize, 0usize, 0u64);
+    counting_alloc::arm();
+    for i in 0..5_000 {
+        // through the plate in one tick (20 mm), hold, back
+        let z = if i % 20 < 10 { 0.016 } else { -0.004 };
+        let _ = on_plate.update(&plate, &[sphere(Point3::new(0.05, 0.05, z), 0.005)]);
+        held += usize::from(on_plate.is_held(0));
+        work += u64::from(on_plate.work().triangles);
+        let _ = on_ring.update(&ring, &[tool_at(i), capsule(i)]);
+        regions += on_ring.regions().len();
+        work += u64::from(on_ring.work().triangles);
+    }
+    counting_alloc::disarm();
+    let allocations = counting_alloc::allocations();
+    assert!(held > 500, "the proxy held {held} times");
+    assert!(regions > 5_000, "{regions} regions");
+    assert!(work > 0);
+    assert_eq!(allocations, 0, "update allocated {allocations} times");
+}

@@ -495,26 +495,28 @@ impl ContactTracker {
         let face_normals: Vec<Vec3> = (0..triangles.len())
             .map(|f| face_cross(positions, triangles, f as u32))
             .collect();
-        let unit = |v: Vec3| v.try_normalize(0.0).unwrap_or_else(Vec3::z);
+        let unit: Vec<Vec3> = face_normals
+            .iter()
+            .map(|v| v.try_normalize(0.0).unwrap_or_else(Vec3::z))
+            .collect(); // rt-ok: sized once in new
         let (offsets, incident) = triangle_incidence(n, triangles);
         let mut corner_normal = Vec::with_capacity(triangles.len());
         let mut split_normals = Vec::new(); // rt-ok: sized once in new
         for (f, tri) in triangles.iter().enumerate() {
-            let nf = unit(face_normals[f]);
+            let nf = unit[f];
             let mut corners = *tri;
             for (k, &v) in tri.iter().enumerate() {
                 let fan = &incident[offsets[v as usize] as usize..offsets[v as usize + 1] as usize];
-                let crease = fan
-                    .iter()
-                    .any(|&g| unit(face_normals[g as usize]).dot(&nf) < CREASE_COS);
+                let crease = fan.iter().any(|&g| unit[g as usize].dot(&nf) < CREASE_COS);
                 if crease {
                     let sum: Vec3 = fan
                         .iter()
+                        .filter(|&&g| unit[g as usize].dot(&nf) >= CREASE_COS)
                         .map(|&g| face_normals[g as usize])
-                        .filter(|m| unit(*m).dot(&nf) >= CREASE_COS)
                         .sum();
                     corners[k] = (n + split_normals.len()) as u32;
-                    split_normals.push(UnitVec3::new_normalize(unit(sum)));
+                    let normal = sum.try_normalize(0.0).unwrap_or(nf);
+                    split_normals.push(UnitVec3::new_unchecked(normal));
                 }
             }
             corner_normal.push(corners);
@@ -524,12 +526,11 @@ impl ContactTracker {
             .iter()
             .enumerate()
             .map(|(f, edges)| {
-                let nf = unit(face_normals[f]);
                 let mut bits = 0u8;
                 for (k, &e) in edges.iter().enumerate() {
                     let [t0, t1] = mesh.edge_triangles()[e as usize];
                     let other = if t0 as usize == f { t1 } else { t0 };
-                    if unit(face_normals[other as usize]).dot(&nf) < CREASE_COS {
+                    if unit[other as usize].dot(&unit[f]) < CREASE_COS {
                         bits |= 1 << k;
                     }
                 }

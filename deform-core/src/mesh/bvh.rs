@@ -6,16 +6,25 @@
 //!
 //! ```text
 //! build (once, when the contact tracker is built, O(T log T)):
-//!   node = axis-aligned box of its triangles; a node of more than LEAF = 4 triangles splits
-//!   at the median of the triangle centroids along the longest axis of their box
-//!   -> depth <= ceil(log2(T / LEAF)) + 1, T triangles (median split: both halves differ by
-//!      at most one)
+//!   a node of more than LEAF = 8 triangles splits at the median of the triangle centroids
+//!   along the longest axis of their box -> depth <= ceil(log2(T / LEAF)) + 1, T triangles
+//!   (median split: both halves differ by at most one)
+//!   bound of a node = the smaller in volume of
+//!     its axis-aligned box, and
+//!     its box oriented along m = the unit mean normal of its triangles (kept where the
+//!     normals agree, |sum n_f A_f| >= sum A_f / 2), the tangents (t1, t2) a fixed function
+//!     of m: thin along m, a patch's sagitta
+//!   (an axis-aligned box of a tilted patch stands out of the surface by about its own size,
+//!    so the leaves within reach of a probe would grow as ~ 1/edge as the mesh is refined;
+//!    the oriented box stands out by the sagitta only, so they do not)
 //! nearest(a0 a1, r):  branch and bound, nearer child first, a node is skipped when the
-//!   lower bound of its distance to the segment is >= the best distance so far (initially r)
-//!     lower bound = max( box-to-box distance to the segment's own box,
-//!                        distance of the segment's midpoint to the box - half its length )
-//! first_crossing(a0 a1):  the segment against the boxes it meets (slab test), the least
-//!   crossing parameter t in [0, 1] among the triangles of those leaves
+//!   lower bound of its distance to the segment is not below the best distance so far
+//!   (initially r; by a relative 1e-12, so exact ties are not all visited)
+//!     lower bound = distance of the segment's midpoint to the node's box - half its length
+//!                   (and, for an axis-aligned box, the box-to-box distance to the
+//!                    segment's own box)
+//! first_crossing(a0 a1):  the segment against the boxes it meets (slab test in the box's
+//!   frame), the least crossing parameter t in [0, 1] among the triangles of those leaves
 //! ```
 //!
 //! Each query uses a fixed-size stack on the call stack (64 entries, more than the depth bound
@@ -38,7 +47,7 @@ use super::closest::{SegmentTriangle, closest_segment_triangle, segment_crosses_
 use crate::math::{Point3, Real, Vec3};
 
 /// Triangles per leaf at most (the split stops below it).
-const LEAF: usize = 4;
+const LEAF: usize = 8;
 /// Entries of a query's traversal stack: the depth bound of the median split for any mesh of
 /// fewer than 2^60 triangles.
 const STACK: usize = 64;
@@ -55,12 +64,136 @@ pub struct BvhWork {
 
 #[derive(Debug, Clone, Copy)]
 struct Node {
-    min: Point3,
-    max: Point3,
+    /// The box's centre \[m\].
+    centre: Point3,
+    /// Its half extents along its axes \[m\].
+    half: Vec3,
+    /// Zero: the box is axis-aligned; else the unit normal its first axis is along.
+    axis: Vec3,
     /// Leaf: the first index into `order`; internal: the left child (the right is `first + 1`).
     first: u32,
     /// Leaf: its triangle count (> 0); internal: 0.
     count: u32,
+}
+
+impl Node {
+    /// `p` in the box's frame, relative to its centre.
+    fn local(&self, p: &Point3) -> Vec3 {
+        let d = p - self.centre;
+        if self.axis == Vec3::zeros() {
+            d
+        } else {
+            let (t1, t2) = tangents(&self.axis);
+            Vec3::new(d.dot(&self.axis), d.dot(&t1), d.dot(&t2))
+        }
+    }
+
+    /// A direction in the box's frame.
+    fn local_dir(&self, v: &Vec3) -> Vec3 {
+        if self.axis == Vec3::zeros() {
+            *v
+        } else {
+            let (t1, t2) = tangents(&self.axis);
+            Vec3::new(v.dot(&self.axis), v.dot(&t1), v.dot(&t2))
+        }
+    }
+
+    /// Distance from `p` to the box (0 inside).
+    fn distance(&self, p: &Point3) -> Real {
+        let l = self.local(p);
+        let mut d2 = 0.0;
+        for k in 0..3 {
+            let e = (l[k].abs() - self.half[k]).max(0.0);
+            d2 += e * e;
+        }
+        d2.sqrt()
+    }
+}
+
+/// The tangents of the unit normal `n`: a fixed function of it (the cross product with the
+/// coordinate axis least aligned with it).
+fn tangents(n: &Vec3) -> (Vec3, Vec3) {
+    let e = if n.x.abs() <= n.y.abs() && n.x.abs() <= n.z.abs() {
+        Vec3::x()
+    } else if n.y.abs() <= n.z.abs() {
+        Vec3::y()
+    } else {
+        Vec3::z()
+    };
+    let t1 = n.cross(&e).normalize();
+    (t1, n.cross(&t1))
+}
+
+/// The bounding box of the triangles `faces`: the smaller in volume of the axis-aligned box
+/// and the box along their mean normal (module docs).
+fn bound(
+    positions: &[Point3],
+    triangles: &[[u32; 3]],
+    crosses: &[(Vec3, Real)],
+    faces: &[u32],
+) -> Node {
+    let aligned = fit(positions, triangles, faces, &Vec3::zeros());
+    let mut sum = Vec3::zeros();
+    let mut total = 0.0;
+    for &f in faces {
+        let (n, len) = crosses[f as usize];
+        sum += n;
+        total += len;
+    }
+    if sum.norm() < 0.5 * total {
+        return aligned;
+    }
+    let oriented = fit(positions, triangles, faces, &sum.normalize());
+    let volume = |n: &Node| n.half.x * n.half.y * n.half.z;
+    if volume(&oriented) < volume(&aligned) {
+        oriented
+    } else {
+        aligned
+    }
+}
+
+/// The box of the triangles `faces` along `axis` (zero: axis-aligned).
+fn fit(positions: &[Point3], triangles: &[[u32; 3]], faces: &[u32], axis: &Vec3) -> Node {
+    let mut frame = Node {
+        centre: Point3::origin(),
+        half: Vec3::zeros(),
+        axis: *axis,
+        first: 0,
+        count: 0,
+    };
+    let (mut lo, mut hi) = (
+        Vec3::repeat(Real::INFINITY),
+        Vec3::repeat(Real::NEG_INFINITY),
+    );
+    let aligned = *axis == Vec3::zeros();
+    let (t1, t2) = if aligned {
+        (Vec3::zeros(), Vec3::zeros())
+    } else {
+        tangents(axis)
+    };
+    for &f in faces {
+        for &v in &triangles[f as usize] {
+            let p = positions[v as usize].coords;
+            let l = if aligned {
+                p
+            } else {
+                Vec3::new(p.dot(axis), p.dot(&t1), p.dot(&t2))
+            };
+            lo = lo.inf(&l);
+            hi = hi.sup(&l);
+        }
+    }
+    let mid = (lo + hi) * 0.5;
+    // back from the frame: centre = sum of the frame axes weighted by the local mid point
+    frame.centre = if aligned {
+        Point3::from(mid)
+    } else {
+        Point3::from(axis * mid.x + t1 * mid.y + t2 * mid.z)
+    };
+    // a little slack against the rounding of the frame change
+    let scale = lo.abs().sup(&hi.abs()).max();
+    frame.half = (hi - lo) * 0.5 + Vec3::repeat(1e-12 * scale);
+    frame
 }
 
 /// The nearest surface point found by [`TriangleBvh::nearest`].
@@ -139,27 +272,26 @@ impl TriangleBvh {
                 Point3::from((a + b + c) / 3.0)
             })
             .collect();
-        bvh.nodes.push(Node {
-            min: Point3::origin(),
-            max: Point3::origin(),
-            first: 0,
-            count: 0,
-        });
+        // each face's side cross product (twice its area along its normal) and its length
+        let crosses: Vec<(Vec3, Real)> = triangles
+            .iter()
+            .map(|tri| {
+                let [a, b, c] = tri.map(|i| positions[i as usize]);
+                let n = (b - a).cross(&(c - a));
+                (n, n.norm())
+            })
+            .collect();
+        bvh.nodes
+            .push(bound(positions, triangles, &crosses, &bvh.order));
         // (node, lo, hi, depth) still to build
         let mut todo = vec![(0usize, 0usize, t, 1u32)]; // rt-ok: sized once in new
         while let Some((node, lo, hi, depth)) = todo.pop() {
             bvh.depth = bvh.depth.max(depth);
-            let (mut min, mut max) = (
+            let (mut cmin, mut cmax) = (
                 Point3::from(Vec3::repeat(Real::INFINITY)),
                 Point3::from(Vec3::repeat(Real::NEG_INFINITY)),
             );
-            let (mut cmin, mut cmax) = (min, max);
             for &f in &bvh.order[lo..hi] {
-                for &v in &triangles[f as usize] {
-                    let p = positions[v as usize];
-                    min = min.inf(&p);
-                    max = max.sup(&p);
-                }
                 let c = centroids[f as usize];
                 cmin = cmin.inf(&c);
                 cmax = cmax.sup(&c);
@@ -167,12 +299,8 @@ impl TriangleBvh {
             let extent = cmax - cmin;
             let axis = extent.imax();
             if hi - lo <= LEAF || extent[axis].is_nan() || extent[axis] <= 0.0 {
-                bvh.nodes[node] = Node {
-                    min,
-                    max,
-                    first: lo as u32,
-                    count: (hi - lo) as u32,
-                };
+                bvh.nodes[node].first = lo as u32;
+                bvh.nodes[node].count = (hi - lo) as u32;
                 continue;
             }
             let mid = lo + (hi - lo) / 2;
@@ -180,15 +308,12 @@ impl TriangleBvh {
                 centroids[*a as usize][axis].total_cmp(&centroids[*b as usize][axis])
             });
             let left = bvh.nodes.len();
-            let placeholder = bvh.nodes[node];
-            bvh.nodes.push(placeholder);
-            bvh.nodes.push(placeholder);
-            bvh.nodes[node] = Node {
-                min,
-                max,
-                first: left as u32,
-                count: 0,
-            };
+            bvh.nodes
+                .push(bound(positions, triangles, &crosses, &bvh.order[lo..mid]));
+            bvh.nodes
+                .push(bound(positions, triangles, &crosses, &bvh.order[mid..hi]));
+            bvh.nodes[node].first = left as u32;
+            bvh.nodes[node].count = 0;
             todo.push((left, lo, mid, depth + 1));
             todo.push((left + 1, mid, hi, depth + 1));
         }
@@ -230,16 +355,25 @@ impl TriangleBvh {
         let mid = Point3::from((a0.coords + a1.coords) * 0.5);
         let half = 0.5 * (a1 - a0).norm();
         let bound = |n: &Node| -> Real {
-            let boxes = box_box_distance(&n.min, &n.max, &seg_min, &seg_max);
-            boxes.max(point_box_distance(&mid, &n.min, &n.max) - half)
+            let from_mid = n.distance(&mid) - half;
+            if n.axis == Vec3::zeros() {
+                let (lo, hi) = (n.centre - n.half, n.centre + n.half);
+                from_mid.max(box_box_distance(&lo, &hi, &seg_min, &seg_max))
+            } else {
+                from_mid
+            }
         };
         let mut best_d = max_distance;
+        // a box is skipped when it cannot be nearer than the best by more than this relative
+        // margin: exact ties (the fan of triangles around a pole vertex, all at the same
+        // distance) are not all visited, and the answer moves by at most 1e-12 of the distance
+        let keep = |lb: Real, best: Real| lb < best * (1.0 - 1e-12);
         let mut best: Option<(u32, SegmentTriangle)> = None;
         let mut stack = [(0u32, 0.0); STACK];
         let mut top = 0;
         work.nodes += 1;
         let root_bound = bound(&self.nodes[0]);
-        if root_bound >= best_d {
+        if !keep(root_bound, best_d) {
             return None;
         }
         stack[0] = (0, root_bound);
@@ -247,7 +381,7 @@ impl TriangleBvh {
         while top > 0 {
             top -= 1;
             let (i, lb) = stack[top];
-            if lb >= best_d {
+            if !keep(lb, best_d) {
                 continue;
             }
             let node = self.nodes[i as usize];
@@ -281,7 +415,7 @@ impl TriangleBvh {
                 ((r, br), (l, bl))
             };
             for (child, b) in [far, near] {
-                if b < best_d && top < STACK {
+                if keep(b, best_d) && top < STACK {
                     stack[top] = (child, b);
                     top += 1;
                 }
@@ -321,7 +455,8 @@ impl TriangleBvh {
             top -= 1;
             let node = self.nodes[stack[top] as usize];
             work.nodes += 1;
-            match segment_box_entry(a0, &dir, &node.min, &node.max) {
+            let (p, d) = (node.local(a0), node.local_dir(&dir));
+            match segment_box_entry(&p, &d, &node.half) {
                 Some(t) if t <= best_t => {}
                 _ => continue,
             }
@@ -355,16 +490,6 @@ impl TriangleBvh {
     }
 }
 
-/// Distance from `p` to the box `[min, max]` (0 inside).
-fn point_box_distance(p: &Point3, min: &Point3, max: &Point3) -> Real {
-    let mut d2 = 0.0;
-    for k in 0..3 {
-        let e = (min[k] - p[k]).max(p[k] - max[k]).max(0.0);
-        d2 += e * e;
-    }
-    d2.sqrt()
-}
-
 /// Distance between the boxes `[a0, a1]` and `[b0, b1]` (0 if they overlap).
 fn box_box_distance(a0: &Point3, a1: &Point3, b0: &Point3, b1: &Point3) -> Real {
     let mut d2 = 0.0;
@@ -375,9 +500,11 @@ fn box_box_distance(a0: &Point3, a1: &Point3, b0: &Point3, b1: &Point3) -> Real 
     d2.sqrt()
 }
 
-/// The parameter in `[0, 1]` where the segment `p + t dir` enters the box (slab test,
-/// Ericson §5.3.3); `None` if it misses it.
-fn segment_box_entry(p: &Point3, dir: &Vec3, min: &Point3, max: &Point3) -> Option<Real> {
+/// The parameter in `[0, 1]` where the segment `p + t dir` (in a box's frame, relative to
+/// its centre) enters the box of half extents `half` (slab test, Ericson §5.3.3); `None` if it
+/// misses it.
+fn segment_box_entry(p: &Vec3, dir: &Vec3, half: &Vec3) -> Option<Real> {
+    let (min, max) = (-half, *half);
     let (mut t0, mut t1) = (0.0 as Real, 1.0 as Real);
     for k in 0..3 {
         if dir[k].abs() < 1e-300 {
