@@ -1,6 +1,8 @@
 //! One full servo tick (read simulated device -> contact -> force -> skeleton -> anchors ->
-//! limit -> write -> hand-off of the frames) for the paper's three objects, and the same loop
-//! body without physics ("empty tick", `NoPhysics`) for comparison.
+//! limit -> write -> hand-off of the frames) for the paper's three objects, the ellipsoid at
+//! its shipped 2 258 vertices and refined to 200 258 (the contact detection goes through the
+//! triangles' bounding-volume hierarchy: its cost should not follow the vertex count), and the
+//! same loop body without physics ("empty tick", `NoPhysics`) for comparison.
 //!
 //! Inputs are deterministic: the mock clock advances 1 ms per iteration, so the simulated
 //! PHANTOM plays its press-hold-release (1.5 s cycle) and iterations cycle through free
@@ -12,8 +14,8 @@ use std::sync::Arc;
 use deform_core::contact::Probe;
 use deform_core::mesh::ElasticObject;
 use deform_core::mesh::generators::{
-    HalfShellParameters, HoledCylinderParameters, RingParameters, half_ellipse_shell,
-    holed_cylinder, ring,
+    EllipsoidParameters, HalfShellParameters, HoledCylinderParameters, RingParameters, ellipsoid,
+    half_ellipse_shell, holed_cylinder, ring,
 };
 use deform_core::model::{BeamSkeletonModel, ModelParameters};
 use deform_core::physics::NoPhysics;
@@ -40,6 +42,28 @@ fn scene(name: &str) -> (ElasticObject, Iso3) {
             half_ellipse_shell(&HalfShellParameters::default()).unwrap(),
             Iso3::translation(0.0, 0.0, 0.110),
         ),
+        // the ellipsoid (120 x 120 x 80 mm): its equator at x = 0.06 m, pressed along -x
+        // (the flank: the poles of a latitude-longitude mesh are fans of 48 or 448 slivers)
+        "ellipsoid" => (
+            ellipsoid(&EllipsoidParameters::default()).unwrap(),
+            Iso3::new(
+                Vec3::new(0.070, 0.0, 0.040),
+                Vec3::new(0.0, std::f64::consts::FRAC_PI_2, 0.0),
+            ),
+        ),
+        // the same refined to 448 x 448 segments (200 258 vertices, issue 13's size)
+        "ellipsoid-200k" => (
+            ellipsoid(&EllipsoidParameters {
+                longitude_segments: 448,
+                latitude_segments: 448,
+                ..EllipsoidParameters::default()
+            })
+            .unwrap(),
+            Iso3::new(
+                Vec3::new(0.070, 0.0, 0.040),
+                Vec3::new(0.0, std::f64::consts::FRAC_PI_2, 0.0),
+            ),
+        ),
         // S3 tube: outer wall at x = 0.04 m, mid-height, pressed along -x
         // (device z rotated onto world x)
         _ => (
@@ -52,7 +76,7 @@ fn scene(name: &str) -> (ElasticObject, Iso3) {
     }
 }
 
-#[divan::bench(args = ["ring", "shell", "cylinder"], sample_count = 30, sample_size = 100)]
+#[divan::bench(args = ["ring", "shell", "cylinder", "ellipsoid", "ellipsoid-200k"], sample_count = 30, sample_size = 100)]
 fn full_tick(bencher: divan::Bencher, name: &str) {
     let (object, world_t_device) = scene(name);
     let model = BeamSkeletonModel::new(object, &ModelParameters::default()).unwrap();
