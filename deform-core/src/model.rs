@@ -40,10 +40,11 @@
 //!
 //! # Cost
 //!
-//! A tick with one region held (no rebuild) is dominated by the signed-distance test of every
-//! vertex, O(V x tools); the gains add O(anchors x regions). A tick that (re)builds a skeleton
-//! adds the build cost of one skeleton, O(anchors) sections and arc tests. Measured costs:
-//! docs/performance-notes.md §2-3.
+//! A tick with one region held (no rebuild) costs the contact queries - O(log T) per tool
+//! through the triangles' bounding-volume hierarchy, independent of the vertex count (see
+//! [`contact`](crate::contact), "Cost") - plus the gains, O(anchors x regions). A tick that
+//! (re)builds a skeleton adds the build cost of one skeleton, O(anchors) sections and arc
+//! tests. Measured costs: docs/performance-notes.md §2-3 and docs/model.md §3.10.
 //!
 //! # Units
 //!

@@ -74,7 +74,12 @@
 //! Per tool and tick: one crossing query and one nearest query (a capsule: one per piece, and
 //! one more for a patch that several pieces share), O(log T) each, plus O(regions^2) for the
 //! identity. Nothing depends on the vertex count; [`ContactTracker::work`] counts the boxes and
-//! triangles the queries visited. Allocation-free after [`ContactTracker::new`].
+//! triangles the queries visited: a 10 mm sphere pressing and sliding on the ellipsoid's flank
+//! visits at most 35 triangles at 2 258 vertices and 46 at 1 001 002
+//! (tests/model/issue_13_contact_cost.rs). Where many slivers meet at one vertex (the pole of a
+//! latitude-longitude mesh) they tie for nearest and the count follows that vertex's valence.
+//! The hierarchy is built with the tracker, when the scene loads, never on the servo thread;
+//! [`ContactTracker::update`] allocates nothing.
 //!
 //! # Units and conventions
 //!

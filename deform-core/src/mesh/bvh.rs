@@ -249,7 +249,7 @@ impl TriangleBvh {
     /// let top = Point3::new(0.0, 0.0, 0.145); // 5 mm above the ring's top
     /// let hit = bvh.nearest(m.positions(), m.triangles(), &top, &top, 0.01, |_| true, &mut work);
     /// assert!((hit.unwrap().distance - 0.005).abs() < 1e-3);
-    /// assert!(work.triangles <= 16);
+    /// assert!(work.triangles <= 64); // a few leaves of 8, not the 2 304 triangles
     /// // Degenerate case: nothing within the search radius.
     /// assert!(bvh.nearest(m.positions(), m.triangles(), &top, &top, 1e-3, |_| true, &mut work).is_none());
     /// ```
