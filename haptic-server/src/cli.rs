@@ -210,8 +210,8 @@ pub struct RunArgs {
     /// k < END counted from the first tick, or KIND@START for one tick. Kinds: nan, inf,
     /// frozen, jump, read-error, write-error, deadline-miss, stall, scheduler-stop (the device,
     /// through the fault-injecting driver that wraps every driver; scheduler-stop only acts on
-    /// device-clocked drivers), panic (the servo thread),
-    /// panic-publisher (after START frames), panic-supervisor (once START ticks ran).
+    /// device-clocked drivers), panic (the servo thread), hang (the servo thread spins up
+    /// to 2 s; the device's amplifier lease ramps the force out), panic-publisher (after START frames), panic-supervisor (once START ticks ran).
     #[arg(long = "inject-fault", value_name = "KIND@START..END", value_parser = parse_fault)]
     pub inject_fault: Vec<FaultWindow>,
     /// With --device openhaptics: open the device (calibration included), print its model,

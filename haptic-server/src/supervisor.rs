@@ -396,6 +396,8 @@ fn serve<D: HapticDevice + 'static, F: Physics + 'static>(
         await_worker(&services, limit, &control);
     }
     let publisher_stop = AtomicBool::new(false);
+    let amplifier_stop = AtomicBool::new(false);
+    let amplifier = device.amplifier();
     let queue = frame_queue();
     let publisher_panic_after = first_tick_of(&config.inject, FaultKind::PanicPublisher);
     let supervisor_panic_at = first_tick_of(&config.inject, FaultKind::PanicSupervisor);
@@ -407,6 +409,12 @@ fn serve<D: HapticDevice + 'static, F: Physics + 'static>(
             control: &control,
             publisher_stop: &publisher_stop,
         };
+        // the device's amplifier lease, stepped at the device rate until the scope ends (the
+        // flag is set on every way out of this closure, before the scope joins)
+        let _amplifier_guard = SetOnDrop(&amplifier_stop);
+        if let Some(amp) = amplifier {
+            spawn_amplifier(scope, amp, (1e9 / rate).round() as u64, &amplifier_stop)?;
+        }
         let sink = HandoffSink::new(&queue)
             .ok_or_else(|| RunError::Ipc("hand-off producer taken".into()))?;
         let consumer = queue
@@ -536,6 +544,62 @@ fn first_tick_of(schedule: &[FaultWindow], kind: FaultKind) -> Option<u64> {
         .filter(|w| w.kind == kind)
         .map(|w| w.start)
         .min()
+}
+
+/// Sets its flag when dropped.
+struct SetOnDrop<'a>(&'a AtomicBool);
+
+impl Drop for SetOnDrop<'_> {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Release);
+    }
+}
+
+/// The device side of a self-clocked driver's output ([`crate::device::amplifier`]): steps its
+/// lease once a device tick (`period_ns`, absolute deadlines on `CLOCK_MONOTONIC`) until `stop`,
+/// so a servo thread that hangs ends in zero force; each lease that runs out is logged with the
+/// device ticks it took to reach zero.
+fn spawn_amplifier<'scope>(
+    scope: &'scope std::thread::Scope<'scope, '_>,
+    amp: crate::device::amplifier::Amplifier,
+    period_ns: u64,
+    stop: &'scope AtomicBool,
+) -> Result<(), RunError> {
+    let period = Duration::from_nanos(period_ns.max(1));
+    let _ = std::thread::Builder::new()
+        .name("amplifier".into())
+        .spawn_scoped(scope, move || {
+            let mut next = Instant::now();
+            let mut trips = 0;
+            let mut zeroed = 0;
+            while !stop.load(Ordering::Acquire) {
+                // a late thread skips the ticks it missed (no burst of steps that would
+                // age the lease faster than the device's time)
+                next = (next + period).max(Instant::now());
+                let now = Instant::now();
+                if next > now {
+                    std::thread::sleep(next - now);
+                }
+                amp.step();
+                let r = amp.report();
+                if r.trips > trips {
+                    trips = r.trips;
+                    tracing::error!(
+                        lease_ticks = crate::device::amplifier::LEASE_TICKS,
+                        "device amplifier: no force command for the lease (the servo thread hangs); ramping the force to zero"
+                    );
+                }
+                if r.trips > 0 && r.zero_tick != 0 && r.zero_tick != zeroed {
+                    zeroed = r.zero_tick;
+                    tracing::warn!(
+                        device_ticks = r.zero_tick - r.last_renewal_tick,
+                        "device amplifier: zero force; output held off until the servo commands zero"
+                    );
+                }
+            }
+        })
+        .map_err(|e| RunError::ServoStart(e.to_string()))?;
+    Ok(())
 }
 
 /// Tells the servo and the publisher to stop if dropped while panicking.

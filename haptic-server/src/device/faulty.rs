@@ -14,6 +14,10 @@
 //!            stall          the read blocks STALL_NS once per tick of the window
 //!                           (kill -STOP / -CONT, a debugger, a preempted VM)
 //!            panic          the read panics (a bug in a driver or the tick)
+//!            hang           the first read of the window spins (a busy loop, no sleep) until
+//!                           `hang_release()` is set or HANG_NS of CLOCK_MONOTONIC have passed:
+//!                           a servo thread stuck in a loop; the device's amplifier lease
+//!                           (`device::amplifier`) ramps the force out meanwhile
 //! wait k     scheduler-stop wait_frame (device-clocked drivers) times out: it takes
 //!                           `timeout_ns` and fails with DeviceFault::SchedulerStopped
 //! write k    write-error    Err(DeviceFault::Io), the inner device not written (it keeps
@@ -25,7 +29,7 @@
 //! has ticked N times). Everything here is allocation-free after construction; the wrapper
 //! runs on the servo thread and passes every other call through.
 use std::sync::Arc;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use super::{
     DeviceCalibrateError, DeviceFault, DeviceInfo, DeviceOpenError, DeviceState, ForceCommand,
@@ -39,6 +43,10 @@ pub const JUMP_M: f64 = 0.02;
 pub const DEADLINE_MISS_PERIODS: u64 = 3;
 /// How long one `stall` read blocks \[ns\] (0.3 s: the stall of issue 12).
 pub const STALL_NS: u64 = 300_000_000;
+
+/// Longest an injected `hang` lasts \[ns\] (2 s: long enough for any lease to run out,
+/// bounded so that a stop request still ends the process).
+pub const HANG_NS: u64 = 2_000_000_000;
 
 /// What is injected.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -63,6 +71,8 @@ pub enum FaultKind {
     Panic,
     /// `wait_frame` times out (device-clocked drivers: a stopped device scheduler).
     SchedulerStop,
+    /// The read spins until released or [`HANG_NS`] (a hung servo thread).
+    Hang,
     /// The publisher thread panics (handled by the supervisor).
     PanicPublisher,
     /// The supervisor panics (handled by the supervisor).
@@ -71,7 +81,7 @@ pub enum FaultKind {
 
 impl FaultKind {
     /// Every kind, in the order of the module docs.
-    pub const ALL: [FaultKind; 12] = [
+    pub const ALL: [FaultKind; 13] = [
         FaultKind::Nan,
         FaultKind::Inf,
         FaultKind::Frozen,
@@ -82,6 +92,7 @@ impl FaultKind {
         FaultKind::Stall,
         FaultKind::Panic,
         FaultKind::SchedulerStop,
+        FaultKind::Hang,
         FaultKind::PanicPublisher,
         FaultKind::PanicSupervisor,
     ];
@@ -99,6 +110,7 @@ impl FaultKind {
             FaultKind::Stall => "stall",
             FaultKind::Panic => "panic",
             FaultKind::SchedulerStop => "scheduler-stop",
+            FaultKind::Hang => "hang",
             FaultKind::PanicPublisher => "panic-publisher",
             FaultKind::PanicSupervisor => "panic-supervisor",
         }
@@ -136,7 +148,7 @@ pub enum FaultSpecError {
     Syntax,
     /// Unknown kind. Fix: one of the listed kinds.
     #[error(
-        "unknown fault kind {0:?}; use nan, inf, frozen, jump, read-error, write-error, deadline-miss, stall, panic, scheduler-stop, panic-publisher or panic-supervisor"
+        "unknown fault kind {0:?}; use nan, inf, frozen, jump, read-error, write-error, deadline-miss, stall, panic, scheduler-stop, hang, panic-publisher or panic-supervisor"
     )]
     Kind(String),
     /// A tick is not a whole number. Fix: ticks are counted from 0.
@@ -214,6 +226,7 @@ pub struct FaultInjecting<D: HapticDevice> {
     period_ns: u64,
     delay: Delay,
     injected_ticks: u64,
+    hang_release: Arc<AtomicBool>,
 }
 
 impl<D: HapticDevice> FaultInjecting<D> {
@@ -231,7 +244,13 @@ impl<D: HapticDevice> FaultInjecting<D> {
             period_ns,
             delay,
             injected_ticks: 0,
+            hang_release: Arc::new(AtomicBool::new(false)),
         }
+    }
+
+    /// Setting this ends an injected `hang` (tests; a hang also ends after [`HANG_NS`]).
+    pub fn hang_release(&self) -> Arc<AtomicBool> {
+        Arc::clone(&self.hang_release)
     }
 
     /// The wrapped device.
@@ -300,6 +319,15 @@ impl<D: HapticDevice> HapticDevice for FaultInjecting<D> {
         if self.active(k, FaultKind::Panic) {
             panic!("fault injection: servo thread panic");
         }
+        if self.active(k, FaultKind::Hang) && (k == 0 || !self.active(k - 1, FaultKind::Hang)) {
+            any = true;
+            let until = crate::rt::sys::monotonic_now_ns().saturating_add(HANG_NS);
+            while !self.hang_release.load(Ordering::Acquire)
+                && crate::rt::sys::monotonic_now_ns() < until
+            {
+                std::hint::spin_loop();
+            }
+        }
         if self.active(k, FaultKind::Stall) {
             any = true;
             self.delay_ns(STALL_NS, false);
@@ -358,6 +386,10 @@ impl<D: HapticDevice> HapticDevice for FaultInjecting<D> {
 
     fn measured_velocity(&self) -> Option<Vec3> {
         self.inner.measured_velocity()
+    }
+
+    fn amplifier(&self) -> Option<super::amplifier::Amplifier> {
+        self.inner.amplifier()
     }
 
     fn continuous_force_window_s(&self) -> Option<crate::math::Real> {

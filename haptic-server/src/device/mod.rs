@@ -19,6 +19,7 @@ use crate::math::{Iso3, Point3, Real, Vec3};
 #[cfg(feature = "openhaptics")]
 pub mod openhaptics;
 
+pub mod amplifier;
 pub mod conformance;
 pub mod faulty;
 pub mod limiter;
@@ -325,6 +326,13 @@ pub trait HapticDevice: Send {
     /// mean square of the force stays under the rating squared). `None` (the default): no
     /// continuous limit (the simulated device has no motors to heat).
     fn continuous_force_window_s(&self) -> Option<Real> {
+        None
+    }
+    /// The device-side output stage with a command lease ([`amplifier`]), when the driver's
+    /// motors sit behind one: the server steps it at the device rate from its own thread, so a
+    /// hung servo thread still ends in zero force. `None` (the default): the device has its
+    /// own (the OpenHaptics scheduler's watchdog) or none.
+    fn amplifier(&self) -> Option<amplifier::Amplifier> {
         None
     }
     /// Releases the device (force output off first). Idempotent.

@@ -300,18 +300,37 @@ impl XorShift {
     }
 }
 
-/// The simulated device.
-#[derive(Debug, Clone)]
+/// The simulated device. Its motors are an [`Amplifier`](super::amplifier::Amplifier) (a
+/// clone gets motors of its own, holding the same force).
+#[derive(Debug)]
 pub struct SimulatedDevice {
     params: SimulatedParameters,
     rng: XorShift,
     open: bool,
     enabled: bool,
     t0_ns: Option<u64>,
-    last_force: Vec3,
+    motors: super::amplifier::Amplifier,
     max_force_seen: Real,
     writes: u64,
     violations: u64,
+}
+
+impl Clone for SimulatedDevice {
+    fn clone(&self) -> Self {
+        let motors = super::amplifier::Amplifier::new(5.0);
+        let _ = motors.apply(self.motors.force());
+        Self {
+            params: self.params.clone(),
+            rng: self.rng.clone(),
+            open: self.open,
+            enabled: self.enabled,
+            t0_ns: self.t0_ns,
+            motors,
+            max_force_seen: self.max_force_seen,
+            writes: self.writes,
+            violations: self.violations,
+        }
+    }
 }
 
 impl SimulatedDevice {
@@ -352,7 +371,8 @@ impl SimulatedDevice {
             open: false,
             enabled: false,
             t0_ns: None,
-            last_force: Vec3::zeros(),
+            // one slew step of the default limiter at 1 kHz (5000 N/s x 1 ms)
+            motors: super::amplifier::Amplifier::new(5.0),
             max_force_seen: 0.0,
             writes: 0,
             violations: 0,
@@ -361,7 +381,7 @@ impl SimulatedDevice {
 
     /// The last force written \[N\].
     pub fn last_force(&self) -> Vec3 {
-        self.last_force
+        self.motors.force()
     }
 
     /// The largest force magnitude written \[N\].
@@ -409,7 +429,7 @@ impl HapticDevice for SimulatedDevice {
         }
         self.enabled = on;
         if !on {
-            self.last_force = Vec3::zeros();
+            self.motors.cut();
         }
         Ok(())
     }
@@ -464,14 +484,18 @@ impl HapticDevice for SimulatedDevice {
         if n.is_finite() {
             self.max_force_seen = self.max_force_seen.max(n);
         }
-        self.last_force = f;
-        Ok(())
+        // the lease ran out (a hung servo): not applied until a zero command re-arms it
+        self.motors.apply(f).map_err(|()| DeviceFault::Io)
+    }
+
+    fn amplifier(&self) -> Option<super::amplifier::Amplifier> {
+        Some(self.motors.clone())
     }
 
     fn close(&mut self) {
         self.enabled = false;
         self.open = false;
-        self.last_force = Vec3::zeros();
+        self.motors.cut();
     }
 }
 
