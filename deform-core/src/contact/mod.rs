@@ -411,8 +411,10 @@ const NONE: u32 = u32::MAX;
 struct Proxy {
     /// The centre of the previous tick, if the tool was valid then.
     last: Option<Point3>,
-    /// While held: the outward normal of the face the held point is on.
-    held: Option<Vec3>,
+    /// While held: the outward normal of the face the held point is on, and the point (a
+    /// point of a face facing the entry side: the next tick's search starts within its
+    /// distance).
+    held: Option<(Vec3, Point3)>,
     /// How far the centre moved in this tick \[m\].
     moved: Real,
 }
@@ -690,24 +692,26 @@ impl ContactTracker {
         {
             let nf = face_cross(positions, triangles, x.face);
             if (centre - last).dot(&nf) < 0.0 {
-                proxy.held = Some(nf);
+                proxy.held = Some((nf, x.point));
             }
         }
-        if let Some(entry) = proxy.held {
+        if let Some((entry, point)) = proxy.held {
             proxy.held = None;
-            let accept = |f: u32| face_cross(positions, triangles, f).dot(&entry) > 0.0;
+            // the held point of the last tick (or the crossing) faces the entry side: the
+            // nearest such point is no farther
+            let within = (centre - point).norm() * (1.0 + 1e-9) + 1e-12 * self.bbox_diagonal;
             if let Some(near) = self.bvh.nearest(
                 positions,
                 triangles,
                 &centre,
                 &centre,
-                2.0 * self.bbox_diagonal,
-                accept,
+                within,
+                Some(&entry),
                 &mut self.work,
             ) {
                 let nf = face_cross(positions, triangles, near.face);
                 if (centre - near.point).dot(&nf) < 0.0 {
-                    proxy.held = Some(nf);
+                    proxy.held = Some((nf, near.point));
                     self.push_candidate(object, t, tool, near, true);
                 }
             }
@@ -732,7 +736,7 @@ impl ContactTracker {
             let (a0, a1) = (c0 + (c1 - c0) * s0, c0 + (c1 - c0) * s1);
             if let Some(near) =
                 self.bvh
-                    .nearest(positions, triangles, &a0, &a1, r, |_| true, &mut self.work)
+                    .nearest(positions, triangles, &a0, &a1, r, None, &mut self.work)
             {
                 self.push_candidate(object, t, tool, near, false);
             }
@@ -778,15 +782,10 @@ impl ContactTracker {
             return;
         }
         let mid = c0 + axis * (0.5 * (lo + hi));
-        if let Some(near) = self.bvh.nearest(
-            positions,
-            triangles,
-            &mid,
-            &mid,
-            r,
-            |_| true,
-            &mut self.work,
-        ) && let Some(c) = self.measure(object, tool, near, false)
+        if let Some(near) =
+            self.bvh
+                .nearest(positions, triangles, &mid, &mid, r, None, &mut self.work)
+            && let Some(c) = self.measure(object, tool, near, false)
         {
             self.candidates[best] = Candidate {
                 tool: t as u16,

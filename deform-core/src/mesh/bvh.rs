@@ -6,7 +6,7 @@
 //!
 //! ```text
 //! build (once, when the contact tracker is built, O(T log T)):
-//!   a node of more than LEAF = 8 triangles splits at the median of the triangle centroids
+//!   a node of more than LEAF = 4 triangles splits at the median of the triangle centroids
 //!   along the longest axis of their box -> depth <= ceil(log2(T / LEAF)) + 1, T triangles
 //!   (median split: both halves differ by at most one)
 //!   bound of a node = the smaller in volume of
@@ -47,7 +47,7 @@ use super::closest::{SegmentTriangle, closest_segment_triangle, segment_crosses_
 use crate::math::{Point3, Real, Vec3};
 
 /// Triangles per leaf at most (the split stops below it).
-const LEAF: usize = 8;
+const LEAF: usize = 4;
 /// Entries of a query's traversal stack: the depth bound of the median split for any mesh of
 /// fewer than 2^60 triangles.
 const STACK: usize = 64;
@@ -68,8 +68,13 @@ struct Node {
     centre: Point3,
     /// Its half extents along its axes \[m\].
     half: Vec3,
-    /// Zero: the box is axis-aligned; else the unit normal its first axis is along.
-    axis: Vec3,
+    /// Unit area-weighted mean normal of the node's triangles (zero when they cancel out).
+    mean: Vec3,
+    /// The cosine of the widest angle between `mean` and a triangle's normal, rounded down
+    /// (-1 without a mean): the normals lie in this cone.
+    cone: f32,
+    /// Whether the box is oriented along `mean` (else axis-aligned).
+    oriented: bool,
     /// Leaf: the first index into `order`; internal: the left child (the right is `first + 1`).
     first: u32,
     /// Leaf: its triangle count (> 0); internal: 0.
@@ -80,21 +85,21 @@ impl Node {
     /// `p` in the box's frame, relative to its centre.
     fn local(&self, p: &Point3) -> Vec3 {
         let d = p - self.centre;
-        if self.axis == Vec3::zeros() {
-            d
+        if self.oriented {
+            let (t1, t2) = tangents(&self.mean);
+            Vec3::new(d.dot(&self.mean), d.dot(&t1), d.dot(&t2))
         } else {
-            let (t1, t2) = tangents(&self.axis);
-            Vec3::new(d.dot(&self.axis), d.dot(&t1), d.dot(&t2))
+            d
         }
     }
 
     /// A direction in the box's frame.
     fn local_dir(&self, v: &Vec3) -> Vec3 {
-        if self.axis == Vec3::zeros() {
-            *v
+        if self.oriented {
+            let (t1, t2) = tangents(&self.mean);
+            Vec3::new(v.dot(&self.mean), v.dot(&t1), v.dot(&t2))
         } else {
-            let (t1, t2) = tangents(&self.axis);
-            Vec3::new(v.dot(&self.axis), v.dot(&t1), v.dot(&t2))
+            *v
         }
     }
 
@@ -140,16 +145,30 @@ fn bound(
         sum += n;
         total += len;
     }
-    if sum.norm() < 0.5 * total {
-        return aligned;
-    }
-    let oriented = fit(positions, triangles, faces, &sum.normalize());
-    let volume = |n: &Node| n.half.x * n.half.y * n.half.z;
-    if volume(&oriented) < volume(&aligned) {
-        oriented
+    let mean = sum.try_normalize(1e-300).unwrap_or_else(Vec3::zeros);
+    let cone = if mean == Vec3::zeros() {
+        -1.0
     } else {
-        aligned
+        faces
+            .iter()
+            .map(|&f| {
+                let (n, len) = crosses[f as usize];
+                if len > 0.0 { n.dot(&mean) / len } else { 1.0 }
+            })
+            .fold(1.0, Real::min)
+    };
+    let mut best = aligned;
+    if sum.norm() >= 0.5 * total {
+        let oriented = fit(positions, triangles, faces, &mean);
+        let volume = |n: &Node| n.half.x * n.half.y * n.half.z;
+        if volume(&oriented) < volume(&aligned) {
+            best = oriented;
+        }
     }
+    best.mean = mean;
+    // rounded down so that the cone still holds every normal
+    best.cone = ((cone as f32) - 1e-6).max(-1.0);
+    best
 }
 
 /// The box of the triangles `faces` along `axis` (zero: axis-aligned).
@@ -157,7 +176,9 @@ fn fit(positions: &[Point3], triangles: &[[u32; 3]], faces: &[u32], axis: &Vec3)
     let mut frame = Node {
         centre: Point3::origin(),
         half: Vec3::zeros(),
-        axis: *axis,
+        mean: *axis,
+        cone: -1.0,
+        oriented: *axis != Vec3::zeros(),
         first: 0,
         count: 0,
     };
@@ -247,11 +268,11 @@ impl TriangleBvh {
     /// let bvh = TriangleBvh::new(m.positions(), m.triangles());
     /// let mut work = BvhWork::default();
     /// let top = Point3::new(0.0, 0.0, 0.145); // 5 mm above the ring's top
-    /// let hit = bvh.nearest(m.positions(), m.triangles(), &top, &top, 0.01, |_| true, &mut work);
+    /// let hit = bvh.nearest(m.positions(), m.triangles(), &top, &top, 0.01, None, &mut work);
     /// assert!((hit.unwrap().distance - 0.005).abs() < 1e-3);
     /// assert!(work.triangles <= 64); // a few leaves of 8, not the 2 304 triangles
     /// // Degenerate case: nothing within the search radius.
-    /// assert!(bvh.nearest(m.positions(), m.triangles(), &top, &top, 1e-3, |_| true, &mut work).is_none());
+    /// assert!(bvh.nearest(m.positions(), m.triangles(), &top, &top, 1e-3, None, &mut work).is_none());
     /// ```
     #[must_use]
     pub fn new(positions: &[Point3], triangles: &[[u32; 3]]) -> Self {
@@ -332,9 +353,11 @@ impl TriangleBvh {
         self.triangle_count
     }
 
-    /// The nearest point of the triangles accepted by `accept` to the segment `a0 a1` (a point
-    /// when `a0 == a1`), closer than `max_distance` \[m\]; `None` if there is none (or an input
-    /// is not finite). Adds the work to `work`; allocation-free.
+    /// The nearest point of the triangles to the segment `a0 a1` (a point when `a0 == a1`),
+    /// closer than `max_distance` \[m\]; with `facing`, only among the triangles whose outward
+    /// normal has a positive component along it (nodes whose normal cone faces away are not
+    /// entered). `None` if there is none (or an input is not finite). Adds the work to
+    /// `work`; allocation-free.
     #[allow(clippy::too_many_arguments)] // the mesh's two slices, the segment, the bound, the filter, the counter
     pub fn nearest(
         &self,
@@ -343,7 +366,7 @@ impl TriangleBvh {
         a0: &Point3,
         a1: &Point3,
         max_distance: Real,
-        accept: impl Fn(u32) -> bool,
+        facing: Option<&Vec3>,
         work: &mut BvhWork,
     ) -> Option<BvhNearest> {
         let finite = a0.iter().chain(a1.iter()).all(|x| x.is_finite());
@@ -355,12 +378,17 @@ impl TriangleBvh {
         let mid = Point3::from((a0.coords + a1.coords) * 0.5);
         let half = 0.5 * (a1 - a0).norm();
         let bound = |n: &Node| -> Real {
+            if let Some(e) = facing
+                && faces_away(n, e)
+            {
+                return Real::INFINITY;
+            }
             let from_mid = n.distance(&mid) - half;
-            if n.axis == Vec3::zeros() {
+            if n.oriented {
+                from_mid
+            } else {
                 let (lo, hi) = (n.centre - n.half, n.centre + n.half);
                 from_mid.max(box_box_distance(&lo, &hi, &seg_min, &seg_max))
-            } else {
-                from_mid
             }
         };
         let mut best_d = max_distance;
@@ -388,11 +416,11 @@ impl TriangleBvh {
             if node.count > 0 {
                 let (lo, hi) = (node.first as usize, (node.first + node.count) as usize);
                 for &f in &self.order[lo..hi] {
-                    if !accept(f) {
-                        continue;
-                    }
                     work.triangles += 1;
                     let [a, b, c] = triangles[f as usize].map(|v| positions[v as usize]);
+                    if facing.is_some_and(|e| (b - a).cross(&(c - a)).dot(e) <= 0.0) {
+                        continue;
+                    }
                     let st = closest_segment_triangle(a0, a1, &a, &b, &c);
                     let d = st.distance_squared.sqrt();
                     if d < best_d {
@@ -488,6 +516,17 @@ impl TriangleBvh {
         }
         best
     }
+}
+
+/// Whether every triangle of `n` has its outward normal at 90 degrees or more from `e` (the
+/// node's normal cone lies in the half space `x . e <= 0`).
+fn faces_away(n: &Node, e: &Vec3) -> bool {
+    if n.cone <= -1.0 {
+        return false;
+    }
+    let to_e = (n.mean.dot(e) / e.norm()).clamp(-1.0, 1.0).acos();
+    let widest = Real::from(n.cone).clamp(-1.0, 1.0).acos();
+    to_e - widest >= std::f64::consts::FRAC_PI_2
 }
 
 /// Distance between the boxes `[a0, a1]` and `[b0, b1]` (0 if they overlap).

@@ -102,3 +102,54 @@ fn the_contact_work_per_tick_is_bounded_independently_of_the_vertex_count() {
         "{large_nodes} boxes at depth {depth}"
     );
 }
+
+/// The proxy's query is bounded too: a 4 mm sphere crosses the half shell's 10 mm wall in one
+/// tick (20 mm at 2 m/s in a 10 ms tick) at 45 degrees up its flank, ends 2 mm past the inner
+/// surface, is held there for 5 ticks and pulled back out; at the shell's 5 428 triangles and
+/// refined to about 1 000 000 vertices (release; 50 000 in debug). The held query skips the
+/// far side's triangles by the normal cones of the hierarchy's nodes.
+#[test]
+fn the_proxy_of_a_probe_through_a_thin_wall_costs_the_same_at_any_mesh_size() {
+    use deform_core::math::Point3;
+    use deform_core::mesh::generators::{HalfShellParameters, half_ellipse_shell};
+    let segments = if cfg!(debug_assertions) { 160 } else { 707 };
+    for shell in [
+        half_ellipse_shell(&HalfShellParameters::default()).unwrap(),
+        half_ellipse_shell(&HalfShellParameters {
+            longitude_segments: segments,
+            latitude_segments: segments,
+            ..HalfShellParameters::default()
+        })
+        .unwrap(),
+    ] {
+        let (a, c, r) = (0.130, 0.100, 0.004);
+        let phi = std::f64::consts::FRAC_PI_4;
+        let on = Point3::new(a * phi.cos(), 0.0, c * phi.sin());
+        let n = Vec3::new(on.x / (a * a), 0.0, on.z / (c * c)).normalize();
+        let start = on + n * (r + 0.001);
+        let end = start - n * 0.020;
+        let mut t = ContactTracker::new(&shell, 4).unwrap();
+        let mut worst = 0;
+        let mut path = vec![start];
+        path.extend([end; 6]);
+        path.push(start);
+        for (i, c) in path.iter().enumerate() {
+            let tool = ToolState {
+                world_t_tool: Iso3::translation(c.x, c.y, c.z),
+                probe: Probe::Sphere { radius: r },
+                velocity: Vec3::zeros(),
+            };
+            let _ = t.update(&shell, &[tool]);
+            worst = worst.max(t.work().triangles);
+            if (1..7).contains(&i) {
+                assert!(t.is_held(0), "tick {i}: not held");
+                let g = t.regions()[0];
+                assert!(g.normal.dot(&n) > 0.9, "tick {i}: felt from the far side");
+                assert!(g.depth > 0.015, "tick {i}: depth {}", g.depth);
+            }
+        }
+        println!("{} vertices: {worst} triangles", shell.vertex_count());
+        assert!(t.regions().is_empty() && !t.is_held(0));
+        assert!(worst <= TRIANGLES_PER_TICK, "{worst} triangles in one tick");
+    }
+}
