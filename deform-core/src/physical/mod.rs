@@ -921,9 +921,10 @@ const RING_STATIONS: usize = 64;
 
 /// The ring's world compliance at `point` and the responses at `targets`, handed to `sink`
 /// (module docs), `None` when P lies on the clamp. `tabulate`: the beam field of each half ring
-/// at `RING_STATIONS + 1` stations, interpolated linearly in the arc parameter (the field is
-/// smooth along the arc: the relative difference to the integral per target is below 1e-4 on the
-/// shipped ring), for the surface field's thousands of targets.
+/// at `RING_STATIONS + 1` stations from one sweep ([`Arc::station_fields`]), interpolated
+/// linearly in the arc parameter (the field is smooth along the arc: within 1e-3 of the integral
+/// per target on the shipped ring, which the tests check), for the surface field's thousands of
+/// targets.
 fn ring_responses(
     frame: &RingFrame,
     targets: impl Iterator<Item = (Point3, Vec3)>,
@@ -954,9 +955,12 @@ fn ring_responses(
     };
     let mut table = [[(Mat3::zeros(), Vec3::zeros()); RING_STATIONS + 1]; 2];
     if tabulate {
+        let mut w = [Mat3::zeros(); RING_STATIONS + 1];
+        let mut w_o = [Mat3::zeros(); RING_STATIONS + 1];
         for (b, stations) in table.iter_mut().enumerate() {
-            for (i, w) in stations.iter_mut().enumerate() {
-                *w = field(b, i as Real / RING_STATIONS as Real);
+            beams[b].station_fields(&mut w, &mut w_o);
+            for (i, f) in stations.iter_mut().enumerate() {
+                *f = (w[i] * k[b] * force_in, w_o[i] * ko[b] * force_out);
             }
         }
     }

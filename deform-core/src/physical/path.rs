@@ -195,6 +195,80 @@ impl Arc {
     }
 }
 
+impl Arc {
+    /// `W(t_i, 0)` and `W_o(t_i, 0)` at the `n + 1` stations `t_i = i / n` (`w.len()` and
+    /// `w_o.len()` must be `n + 1`), by one sweep from the clamp: `B_s(a)` is affine in `a`, so
+    /// both integrals are running sums of `a`-free terms (midpoint rule, [`STATION_PIECES`]
+    /// pieces between stations). What the surface field evaluates thousands of targets from.
+    pub fn station_fields(&self, w: &mut [Mat3], w_o: &mut [Mat3]) {
+        let n = w.len().min(w_o.len()).saturating_sub(1);
+        if n == 0 {
+            return;
+        }
+        let b = self.point(0.0);
+        let sweep = self.to - self.from;
+        let pieces = n * STATION_PIECES;
+        let dt = 1.0 / pieces as Real;
+        let ds = self.radius * sweep.abs() * dt;
+        let sec = &self.section;
+        let d =
+            Mat3::from_diagonal(&nalgebra::Vector3::new(sec.bending, sec.axial, sec.shear)) * ds;
+        let d_o =
+            Mat3::from_diagonal(&nalgebra::Vector3::new(sec.bending, sec.torsion, sec.shear)) * ds;
+        let origin = Vec2::zeros();
+        let mut sums = StationSums::default();
+        let station = |i: usize| self.point(i as Real / n as Real);
+        (w[n], w_o[n]) = sums.at(&station(n));
+        for k in (0..pieces).rev() {
+            let t = (k as Real + 0.5) * dt;
+            let (sin, cos) = self.angle(t).sin_cos();
+            let x = Vec2::new(cos, sin) * self.radius;
+            let tau = Vec2::new(-sin, cos) * sweep.signum();
+            let nu = Vec2::new(-tau.y, tau.x);
+            let db = d * influence(&b, &x, &tau, &nu);
+            sums.s += influence(&origin, &x, &tau, &nu).transpose() * db;
+            sums.r += db.row(0);
+            let db_o = d_o * out_of_plane_influence(&b, &x, &tau, &nu);
+            sums.s_o += out_of_plane_influence(&origin, &x, &tau, &nu).transpose() * db_o;
+            sums.p_o += Row3::new(nu.x, tau.x, 0.0) * db_o;
+            sums.q_o += Row3::new(nu.y, tau.y, 0.0) * db_o;
+            if k % STATION_PIECES == 0 {
+                let i = k / STATION_PIECES;
+                (w[i], w_o[i]) = sums.at(&station(i));
+            }
+        }
+    }
+}
+
+type Row3 = nalgebra::RowVector3<Real>;
+
+/// The running sums of [`Arc::station_fields`], from the clamp to the current station: `B_s(a)`
+/// is `B_s(0)` plus `a` in its first row (in the plane) or its first column (out of it), so
+/// `W(a) = S + (-a_2, a_1, 0)^T R` and `W_o(a) = S_o + e_0 (a_2 P_o - a_1 Q_o)`.
+#[derive(Default)]
+struct StationSums {
+    s: Mat3,
+    r: Row3,
+    s_o: Mat3,
+    p_o: Row3,
+    q_o: Row3,
+}
+
+impl StationSums {
+    fn at(&self, a: &Vec2) -> (Mat3, Mat3) {
+        let w = self.s + nalgebra::Vector3::new(-a.y, a.x, 0.0) * self.r;
+        let mut w_o = self.s_o;
+        let row = self.p_o * a.y - self.q_o * a.x;
+        for j in 0..3 {
+            w_o[(0, j)] += row[j];
+        }
+        (w, w_o)
+    }
+}
+
+/// Midpoint pieces between two stations of [`Arc::station_fields`].
+pub const STATION_PIECES: usize = 4;
+
 /// `B_o(a)` of the module docs: the bending moment about `nu`, the torque about `tau` and the
 /// shear at `x` per unit out-of-plane load `(F, M_1, M_2)` at `a`.
 fn out_of_plane_influence(a: &Vec2, x: &Vec2, tau: &Vec2, nu: &Vec2) -> Mat3 {
@@ -280,6 +354,40 @@ mod tests {
         let ba = arc.out_of_plane_flexibility(0.7, 0.3);
         assert!((ab - ba.transpose()).norm() < 1e-9 * ab.norm());
         assert!(w.symmetric_eigenvalues().iter().all(|e| *e > 0.0));
+    }
+
+    /// The stations of one sweep are the per-point integrals (to the midpoint rule's error).
+    #[test]
+    fn station_fields_match_the_direct_integrals() {
+        let arc = Arc {
+            radius: 0.06,
+            from: 0.4,
+            to: 2.0 * PI - 0.3,
+            section: BeamSection::circle(0.01, 3.0e6, 0.47),
+        };
+        let n = 16;
+        let (mut w, mut w_o) = (vec![Mat3::zeros(); n + 1], vec![Mat3::zeros(); n + 1]);
+        arc.station_fields(&mut w, &mut w_o);
+        for i in 0..=n {
+            let t = i as Real / n as Real;
+            let (d, d_o) = (
+                arc.flexibility(t, 0.0),
+                arc.out_of_plane_flexibility(t, 0.0),
+            );
+            let scale = arc.flexibility(0.0, 0.0).norm();
+            let scale_o = arc.out_of_plane_flexibility(0.0, 0.0).norm();
+            assert!(
+                (w[i] - d).norm() < 1e-3 * scale,
+                "station {i}: {} vs {d}",
+                w[i]
+            );
+            assert!(
+                (w_o[i] - d_o).norm() < 1e-3 * scale_o,
+                "station {i}: {} vs {d_o}",
+                w_o[i]
+            );
+        }
+        assert_eq!(w[n], Mat3::zeros(), "nothing loads the clamp");
     }
 
     #[test]

@@ -18,8 +18,8 @@ use crate::mesh::io::{self, MeshLoadError};
 use crate::mesh::{ElasticObject, ObjectBuildError, SurfaceKind};
 use crate::model::{AnchorChoice, BeamSkeletonModel, ModelBuildError, ModelParameters};
 use crate::physical::{
-    Calibration, PhysicalBuildError, PhysicalParameters, PhysicalSkeletonModel, RingGeometry,
-    Structure, TubeGeometry,
+    Calibration, FieldLoad, PhysicalBuildError, PhysicalParameters, PhysicalSkeletonModel,
+    RingGeometry, Structure, TubeGeometry,
 };
 use crate::physics::{Physics, TickOutput};
 use crate::pipeline::{EffectCoefficients, ServoPipeline};
@@ -404,7 +404,7 @@ fn nearest_vertex(object: &ElasticObject, p: &Point3) -> u32 {
 }
 
 /// A scene played headless: every tool follows its script, the model steps, and the mesh is
-/// interpolated on demand. What the figures, the scene tests and the benchmarks run; the
+/// moved on demand as the worker moves it. What the figures, the scene tests and the benchmarks run; the
 /// haptic server runs the same model on its servo thread with a real or simulated device.
 pub struct HeadlessRun {
     scene: Scene,
@@ -413,6 +413,7 @@ pub struct HeadlessRun {
     out: TickOutput,
     tools: Vec<ToolState>,
     contacts: Vec<ContactInfluence>,
+    loads: Vec<FieldLoad>,
     displacements: Vec<Vec3>,
     time: Real,
 }
@@ -458,6 +459,7 @@ impl HeadlessRun {
             out,
             tools,
             contacts: Vec::with_capacity(2 * scene.tools.len()),
+            loads: Vec::with_capacity(2 * scene.tools.len()),
             displacements: vec![Vec3::zeros(); n],
             time: 0.0,
         })
@@ -476,8 +478,20 @@ impl HeadlessRun {
         self.pipeline.step(&self.tools, &mut self.out);
     }
 
-    /// Interpolates the whole mesh from the latest step; the vertex displacements \[m\].
+    /// The whole mesh from the latest step, as the worker draws it: the tier's own surface
+    /// field where it has one (`skeleton`), else the anchors interpolated; the vertex
+    /// displacements \[m\].
     pub fn interpolate(&mut self) -> &[Vec3] {
+        self.loads.clear();
+        self.loads
+            .extend(self.out.regions.iter().map(|r| r.field_load()));
+        if self
+            .pipeline
+            .model()
+            .surface_field(&self.loads, &mut self.displacements)
+        {
+            return &self.displacements;
+        }
         self.contacts.clear();
         self.contacts
             .extend(self.out.regions.iter().map(|r| r.influence()));
