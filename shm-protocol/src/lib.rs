@@ -40,6 +40,7 @@
 pub mod names;
 pub mod payload;
 pub mod qos;
+pub mod range;
 pub mod record;
 pub mod scene;
 pub mod service;

@@ -386,8 +386,9 @@ fn export_forces_limits_absurd_forces_and_oversized_frames() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
-/// A publisher of `anchors` whose every 10th frame has another layout hash, and of a `scene`
-/// whose blob's name claims 2^40 bytes (with a matching hash).
+/// A publisher of `anchors` whose every 10th frame has another layout hash (or, with
+/// `out_of_range`, a 1e300 m displacement), and of a `scene` whose blob's name claims 2^40
+/// bytes (with a matching hash).
 struct FaultyPublisher {
     stop: Arc<AtomicBool>,
     handle: Option<std::thread::JoinHandle<()>>,
@@ -395,6 +396,10 @@ struct FaultyPublisher {
 
 impl FaultyPublisher {
     fn start(names: &ServiceNames) -> Self {
+        Self::start_with(names, false)
+    }
+
+    fn start_with(names: &ServiceNames, out_of_range: bool) -> Self {
         let stop = Arc::new(AtomicBool::new(false));
         let (tx, rx) = std::sync::mpsc::channel();
         let (names, s2) = (names.clone(), stop.clone());
@@ -431,7 +436,9 @@ impl FaultyPublisher {
                 f.header.sequence = seq;
                 f.header.device_time_ns = monotonic_ns();
                 f.header.publish_time_ns = monotonic_ns();
-                if seq % 10 == 5 {
+                if seq % 10 == 5 && out_of_range {
+                    f.displacement[1] = [0.0, 1e300, 0.0];
+                } else if seq % 10 == 5 {
                     f.header.layout_hash ^= 1;
                 }
                 publ.send_copy(f).unwrap();
@@ -514,6 +521,38 @@ fn one_wrong_layout_sample_does_not_end_echo_stats_or_record() {
         _ => false,
     }));
     let _ = std::fs::remove_dir_all(&d);
+}
+
+/// Frames with a value out of its physical range (`shm_protocol::range`) are skipped by the
+/// inspectors, counted and said once: `echo` prints only the valid ones, `stats` counts the
+/// rejects.
+#[test]
+fn out_of_range_frames_are_skipped_counted_and_said_once() {
+    let names = names();
+    let _p = FaultyPublisher::start_with(&names, true);
+    let mut args = vec!["echo", "anchors", "--count", "40", "--json"];
+    args.extend(ns(&names));
+    let o = run(DEFORM, &args);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(out.lines().count(), 40);
+    for l in out.lines() {
+        let v: Value = serde_json::from_str(l).unwrap();
+        assert_ne!(
+            v["sample"]["header"]["sequence"].as_u64().unwrap() % 10,
+            5,
+            "an out-of-range frame was printed: {l}"
+        );
+    }
+    let err = stderr(&o);
+    assert_eq!(err.matches("skipping a sample on").count(), 1, "{err}");
+    assert!(err.contains("out of range: displacement[1]"), "{err}");
+    let mut args = vec!["stats", "anchors", "--seconds", "0.5", "--json"];
+    args.extend(ns(&names));
+    let o = run(DEFORM, &args);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let v: Value = serde_json::from_str(String::from_utf8_lossy(&o.stdout).trim()).unwrap();
+    assert!(v["rejected_samples"].as_u64().unwrap() >= 1, "{v}");
 }
 
 #[test]

@@ -29,7 +29,9 @@
 //! `blob_len` that disagrees with its payload or a blob that does not decode within its own
 //! length is skipped, counted (`rejected_scenes`) and logged once; a frame whose interpolated
 //! shape is not finite in `f32` (huge or non-finite displacements) is dropped, the in-memory
-//! shape reset to rest, counted (`non_finite_frames`) and logged once; export file names keep
+//! shape reset to rest, counted (`non_finite_frames`) and logged once; a frame with a count or
+//! value out of its physical range (`shm_protocol::range`) is never used, counted
+//! (`out_of_range_frames`) and logged once; export file names keep
 //! only `[A-Za-z0-9._-]` of the snapshot's name (`export::file_stem`).
 //!
 //! `skipped` counts graphics deadlines the worker missed because a frame took longer than
@@ -151,6 +153,9 @@ pub struct WorkerSummary {
     pub rejected_scenes: u64,
     /// Frames dropped because their interpolated shape was not finite in `f32`.
     pub non_finite_frames: u64,
+    /// Anchor frames rejected because a count or value was out of its physical range
+    /// (`shm_protocol::range`: non-finite, a displacement over 1 m, a negative depth, ...).
+    pub out_of_range_frames: u64,
     /// Subscriber slots refused (other readers held them all); the worker retried.
     pub port_refusals: u64,
     /// Files exported.
@@ -336,6 +341,7 @@ pub async fn run(
             rejected_frames: 0,
             rejected_scenes: 0,
             non_finite_frames: 0,
+            out_of_range_frames: 0,
             port_refusals: 0,
             exported: 0,
             vertices: 0,
@@ -712,6 +718,16 @@ impl Worker {
                 let f = sample.payload();
                 if f.header.check::<AnchorFrame>(None).is_err() {
                     self.summary.rejected_frames += 1;
+                    continue;
+                }
+                if let Err(e) = shm_protocol::range::check_anchors(f) {
+                    self.summary.out_of_range_frames += 1;
+                    if self.summary.out_of_range_frames == 1 {
+                        tracing::warn!(
+                            "anchor frame {} rejected: {e} (such frames are counted in out_of_range_frames and never used; said once)",
+                            f.header.sequence
+                        );
+                    }
                     continue;
                 }
                 let hash = f.header.scene_hash;

@@ -413,7 +413,9 @@ fn hostile_blob() -> Vec<u8> {
 
 /// Hostile scene samples (a huge inner length, a `blob_len` that lies) are skipped and
 /// counted; the good scene after them loads; a frame of 1e300 m displacements (finite in
-/// f64, infinite in f32) is dropped and counted, never published as infinities.
+/// f64, infinite in f32) is out of range (`shm_protocol::range`): rejected, counted and said
+/// once, never used (the mesh keeps the last valid frame's shape), never published as
+/// infinities.
 #[test]
 fn hostile_scene_samples_and_non_finite_frames_are_counted_and_survived() {
     use iceoryx2::port::update_connections::UpdateConnections;
@@ -482,7 +484,7 @@ fn hostile_scene_samples_and_non_finite_frames_are_counted_and_survived() {
         std::thread::sleep(Duration::from_millis(2)); // the publisher's pace
     }
     frame.displacement[0] = [1e300, -1e300, 1e300];
-    while !worker.has("not finite in f32") {
+    while !worker.has("out_of_range_frames") {
         assert!(Instant::now() < deadline, "no drop:\n{}", worker.log());
         frame.header.sequence = seq;
         seq += 1;
@@ -492,17 +494,22 @@ fn hostile_scene_samples_and_non_finite_frames_are_counted_and_survived() {
     }
     check_meshes(&mut meshes);
     let said = worker_log_count(&worker, "scene sample rejected");
+    let said_range = worker_log_count(&worker, "out_of_range_frames");
     worker.signal("-TERM");
     let (code, json) = worker.finish_json(Duration::from_secs(10));
+    // a good frame drained with the first bad one is published after the log line
+    check_meshes(&mut meshes);
     assert_eq!(code, 0);
     assert_eq!(said, 1, "said once");
     assert_eq!(json["rejected_scenes"], 2, "{json}");
     assert_eq!(json["scenes_loaded"], 1, "{json}");
-    assert!(json["non_finite_frames"].as_u64().unwrap() >= 1, "{json}");
+    assert!(json["out_of_range_frames"].as_u64().unwrap() >= 1, "{json}");
+    assert_eq!(said_range, 1, "said once");
     assert_eq!(json["frames"].as_u64().unwrap(), meshes, "{json}");
-    assert_eq!(
-        json["max_displacement_m"], 0.0,
-        "the dropped frame reset the shape"
+    let kept = json["max_displacement_m"].as_f64().unwrap();
+    assert!(
+        kept > 0.0 && kept < 0.01,
+        "the rejected frame was never used: the shape is the last valid one's 1 mm press ({kept} m)"
     );
 }
 

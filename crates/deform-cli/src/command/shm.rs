@@ -397,7 +397,8 @@ impl TopicReader {
         })
     }
 
-    /// Samples skipped so far (wrong protocol or layout, too large, inconsistent lengths).
+    /// Samples skipped so far (wrong protocol or layout, too large, inconsistent lengths,
+    /// values out of their physical range: `shm_protocol::range`).
     pub fn rejected(&self) -> u64 {
         self.rejected.get()
     }
@@ -430,8 +431,12 @@ impl TopicReader {
                         .payload()
                         .header
                         .check::<AnchorFrame>(None)
-                        .map(|()| AnySample::Anchors(Box::new(*x.payload())))
-                        .map_err(|e| e.to_string()),
+                        .map_err(|e| e.to_string())
+                        .and_then(|()| {
+                            shm_protocol::range::check_anchors(x.payload())
+                                .map_err(|e| format!("out of range: {e}"))
+                        })
+                        .map(|()| AnySample::Anchors(Box::new(*x.payload()))),
                 },
                 Port::Device(_, s) => match s.receive().map_err(|e| rx(&e))? {
                     None => return Ok(None),
@@ -439,8 +444,12 @@ impl TopicReader {
                         .payload()
                         .header
                         .check::<DeviceFrame>(None)
-                        .map(|()| AnySample::Device(Box::new(*x.payload())))
-                        .map_err(|e| e.to_string()),
+                        .map_err(|e| e.to_string())
+                        .and_then(|()| {
+                            shm_protocol::range::check_device(x.payload())
+                                .map_err(|e| format!("out of range: {e}"))
+                        })
+                        .map(|()| AnySample::Device(Box::new(*x.payload()))),
                 },
                 Port::Telemetry(_, s) => match s.receive().map_err(|e| rx(&e))? {
                     None => return Ok(None),
@@ -448,8 +457,12 @@ impl TopicReader {
                         .payload()
                         .header
                         .check::<TelemetryFrame>(None)
-                        .map(|()| AnySample::Telemetry(Box::new(*x.payload())))
-                        .map_err(|e| e.to_string()),
+                        .map_err(|e| e.to_string())
+                        .and_then(|()| {
+                            shm_protocol::range::check_telemetry(x.payload())
+                                .map_err(|e| format!("out of range: {e}"))
+                        })
+                        .map(|()| AnySample::Telemetry(Box::new(*x.payload()))),
                 },
                 Port::Scene(_, s) => match s.receive().map_err(|e| rx(&e))? {
                     None => return Ok(None),
