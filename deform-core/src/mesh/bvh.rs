@@ -7,8 +7,11 @@
 //! ```text
 //! build (once, when the contact tracker is built, O(T log T)):
 //!   a node of more than LEAF = 4 triangles splits at the median of the triangle centroids
-//!   along the longest axis of their box -> depth <= ceil(log2(T / LEAF)) + 1, T triangles
-//!   (median split: both halves differ by at most one)
+//!   along the longest axis of their box; a node whose normals disagree (one more than 90
+//!   degrees from their mean: a closed surface, both sides of a thin wall) splits at the
+//!   median of the normals' component of widest spread instead, down to single triangles
+//!   -> depth <= ceil(log2 T) + 1, T triangles (median split: both halves differ by at most
+//!   one)
 //!   bound of a node = the smaller in volume of
 //!     its axis-aligned box, and
 //!     its box oriented along m = the unit mean normal of its triangles (kept where the
@@ -308,26 +311,40 @@ impl TriangleBvh {
         let mut todo = vec![(0usize, 0usize, t, 1u32)]; // rt-ok: sized once in new
         while let Some((node, lo, hi, depth)) = todo.pop() {
             bvh.depth = bvh.depth.max(depth);
-            let (mut cmin, mut cmax) = (
-                Point3::from(Vec3::repeat(Real::INFINITY)),
-                Point3::from(Vec3::repeat(Real::NEG_INFINITY)),
+            // a node whose normals disagree (a closed surface, both sides of a thin wall) is
+            // split by orientation, so that nodes face one way and the proxy's facing query
+            // can skip the far side; the others by position
+            let mixed = bvh.nodes[node].cone < 0.0;
+            let by_normal = mixed;
+            let key = |f: u32, k: usize| {
+                if by_normal {
+                    let (n, len) = crosses[f as usize];
+                    if len > 0.0 { n[k] / len } else { 0.0 }
+                } else {
+                    centroids[f as usize][k]
+                }
+            };
+            let (mut kmin, mut kmax) = (
+                Vec3::repeat(Real::INFINITY),
+                Vec3::repeat(Real::NEG_INFINITY),
             );
             for &f in &bvh.order[lo..hi] {
-                let c = centroids[f as usize];
-                cmin = cmin.inf(&c);
-                cmax = cmax.sup(&c);
+                for k in 0..3 {
+                    kmin[k] = kmin[k].min(key(f, k));
+                    kmax[k] = kmax[k].max(key(f, k));
+                }
             }
-            let extent = cmax - cmin;
+            let extent = kmax - kmin;
             let axis = extent.imax();
-            if hi - lo <= LEAF || extent[axis].is_nan() || extent[axis] <= 0.0 {
+            let small = hi - lo <= LEAF && !mixed;
+            if hi - lo <= 1 || small || extent[axis].is_nan() || extent[axis] <= 0.0 {
                 bvh.nodes[node].first = lo as u32;
                 bvh.nodes[node].count = (hi - lo) as u32;
                 continue;
             }
             let mid = lo + (hi - lo) / 2;
-            let _ = bvh.order[lo..hi].select_nth_unstable_by(mid - lo, |a, b| {
-                centroids[*a as usize][axis].total_cmp(&centroids[*b as usize][axis])
-            });
+            let _ = bvh.order[lo..hi]
+                .select_nth_unstable_by(mid - lo, |a, b| key(*a, axis).total_cmp(&key(*b, axis)));
             let left = bvh.nodes.len();
             bvh.nodes
                 .push(bound(positions, triangles, &crosses, &bvh.order[lo..mid]));
@@ -474,20 +491,22 @@ impl TriangleBvh {
             return None;
         }
         let dir = a1 - a0;
+        let entry = |n: &Node| segment_box_entry(&n.local(a0), &n.local_dir(&dir), &n.half);
         let mut best_t = Real::INFINITY;
         let mut best: Option<BvhCrossing> = None;
-        let mut stack = [0u32; STACK];
-        stack[0] = 0;
+        // (node, where the segment enters its box): the earlier entry is popped first
+        let mut stack = [(0u32, 0.0); STACK];
+        work.nodes += 1;
+        let t0 = entry(&self.nodes[0])?;
+        stack[0] = (0, t0);
         let mut top = 1;
         while top > 0 {
             top -= 1;
-            let node = self.nodes[stack[top] as usize];
-            work.nodes += 1;
-            let (p, d) = (node.local(a0), node.local_dir(&dir));
-            match segment_box_entry(&p, &d, &node.half) {
-                Some(t) if t <= best_t => {}
-                _ => continue,
+            let (i, t_in) = stack[top];
+            if t_in > best_t {
+                continue;
             }
+            let node = self.nodes[i as usize];
             if node.count > 0 {
                 let (lo, hi) = (node.first as usize, (node.first + node.count) as usize);
                 for &f in &self.order[lo..hi] {
@@ -507,9 +526,22 @@ impl TriangleBvh {
                 }
                 continue;
             }
-            for child in [node.first + 1, node.first] {
-                if top < STACK {
-                    stack[top] = child;
+            let (l, r) = (node.first, node.first + 1);
+            work.nodes += 2;
+            let (tl, tr) = (
+                entry(&self.nodes[l as usize]),
+                entry(&self.nodes[r as usize]),
+            );
+            let mut children = [(l, tl), (r, tr)];
+            if tl.unwrap_or(Real::INFINITY) < tr.unwrap_or(Real::INFINITY) {
+                children.swap(0, 1);
+            }
+            for (child, t) in children {
+                if let Some(t) = t
+                    && t <= best_t
+                    && top < STACK
+                {
+                    stack[top] = (child, t);
                     top += 1;
                 }
             }
