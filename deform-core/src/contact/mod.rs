@@ -75,7 +75,8 @@
 //! one more for a patch that several pieces share), O(log T) each, plus O(regions^2) for the
 //! identity. Nothing depends on the vertex count; [`ContactTracker::work`] counts the boxes and
 //! triangles the queries visited: a 10 mm sphere pressing and sliding on the ellipsoid's flank
-//! visits at most 35 triangles at 2 258 vertices and 46 at 1 001 002
+//! visits at most 28 triangles at 2 258 vertices and 30 at 1 001 002; a 4 mm sphere crossing
+//! the half shell's 10 mm wall in one tick, held, at most 10 at 2 716 and 34 at 999 700
 //! (tests/model/issue_13_contact_cost.rs). Where many slivers meet at one vertex (the pole of a
 //! latitude-longitude mesh) they tie for nearest and the count follows that vertex's valence.
 //! The hierarchy is built with the tracker, when the scene loads, never on the servo thread;
