@@ -187,8 +187,12 @@ fn check(file: &Path, json: bool) -> Result<()> {
         "write device".into(),
         "publish".into(),
     ]);
-    let worker = vec![
-        format!(
+    let surface = match run.model().physical_parameters() {
+        Some(p) => format!(
+            "the {} load paths' displacement at each of {v} vertices, plus the Hertz dent",
+            p.structure.name()
+        ),
+        None => format!(
             "interpolate {v} vertices x {k} anchors, {} falloff near contacts",
             if fx.log_falloff {
                 "logarithmic"
@@ -196,6 +200,9 @@ fn check(file: &Path, json: bool) -> Result<()> {
                 "linear"
             }
         ),
+    };
+    let worker = vec![
+        surface,
         "support fixed".to_string(),
         "publish mesh".to_string(),
     ];
