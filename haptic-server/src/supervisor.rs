@@ -222,7 +222,12 @@ pub fn run(config: &ServerConfig) -> Result<RunSummary, RunError> {
         }
         #[cfg(feature = "openhaptics")]
         DeviceChoice::OpenHaptics(name) => {
-            let dev = crate::device::openhaptics::OpenHapticsDevice::new(name.clone());
+            use crate::device::openhaptics::{OpenHapticsDevice, OpenHapticsParameters, frame};
+            // the scene's `[device] axes` overrides the rotation the device's model implies
+            let dev = OpenHapticsDevice::with_parameters(OpenHapticsParameters {
+                device_name: name.clone(),
+                frame_r_hd: config.scene.device.axes.map(frame::axes_rotation),
+            });
             run_with_device(config, dev)
         }
         #[cfg(not(feature = "openhaptics"))]
@@ -637,12 +642,20 @@ fn create_services(names: &ServiceNames, blob_len: usize) -> Result<Services, Ru
         .create::<ipc::Service>()
         .map_err(ipc_err)?;
     let _ = node.wait(Duration::ZERO);
+    // a server killed just before (SIGKILL) leaves its node behind: free what it held
+    let _ = node.try_cleanup_dead_nodes();
     // `anchors` last: a reader that finds it finds every other topic of the server too
-    let device = service::create::<_, DeviceFrame>(&node, names)?;
-    let telemetry = service::create::<_, TelemetryFrame>(&node, names)?;
-    let scene = service::create_scene(&node, names)?;
-    let mesh = service::create_mesh(&node, names)?;
-    let anchors = service::create::<_, AnchorFrame>(&node, names)?;
+    let device = retry_served(|| service::create::<_, DeviceFrame>(&node, names))?;
+    let telemetry = retry_served(|| service::create::<_, TelemetryFrame>(&node, names))?;
+    let scene = retry_served(|| service::create_scene(&node, names))?;
+    // the mesh topic is the worker's: one that outlived a killed server still holds it
+    let mesh = match service::create_mesh(&node, names) {
+        Err(ServiceCreateError::AlreadyServed { .. }) => {
+            service::open_mesh(&node, names).map_err(|e| RunError::Ipc(e.to_string()))?
+        }
+        other => other?,
+    };
+    let anchors = retry_served(|| service::create::<_, AnchorFrame>(&node, names))?;
     let telemetry_pub = telemetry.publisher_builder().create().map_err(ipc_err)?;
     let scene_pub = scene
         .publisher_builder()
@@ -659,6 +672,35 @@ fn create_services(names: &ServiceNames, blob_len: usize) -> Result<Services, Ru
         _telemetry: telemetry,
         node,
     })
+}
+
+/// How long a starting server waits for services another live process still holds (a worker
+/// holds a killed server's topics until it notices, after its `--stale-ms`, 500 ms by default).
+pub const SERVED_WAIT: Duration = Duration::from_secs(5);
+
+/// Runs `create` until it no longer fails with `AlreadyServed` or [`SERVED_WAIT`] passes
+/// (then that error: a second server really runs), saying once that it waits.
+fn retry_served<T>(
+    mut create: impl FnMut() -> Result<T, ServiceCreateError>,
+) -> Result<T, ServiceCreateError> {
+    let until = Instant::now() + SERVED_WAIT;
+    let mut said = false;
+    loop {
+        match create() {
+            Err(ServiceCreateError::AlreadyServed { service }) if Instant::now() < until => {
+                if !said {
+                    said = true;
+                    tracing::info!(
+                        %service,
+                        wait_s = SERVED_WAIT.as_secs_f64(),
+                        "service still held (a killed server's readers let go after their stale time); waiting"
+                    );
+                }
+                std::thread::sleep(Duration::from_millis(50));
+            }
+            other => return other,
+        }
+    }
 }
 
 /// Publishes the encoded scene snapshot once (late joiners get it from the history).

@@ -69,6 +69,18 @@ pub enum ReplayLoadError {
         /// Index of the sample among the device samples.
         index: usize,
     },
+    /// A recorded device sample holds a value out of its physical range
+    /// (`shm_protocol::range`: a position over 10 m, a speed over 100 m/s, a tool count over
+    /// the capacity). Fix: record again; the file is damaged or not from this system.
+    #[error("{path}: device sample {index} is out of range: {why}; the recording is damaged")]
+    OutOfRange {
+        /// The file.
+        path: PathBuf,
+        /// Index of the sample among the device samples.
+        index: usize,
+        /// The first value out of range.
+        why: shm_protocol::range::RangeError,
+    },
 }
 
 /// One recorded device reading.
@@ -119,6 +131,11 @@ impl ReplayDevice {
                 path: path.to_owned(),
                 index,
             },
+            ReplayLoadError::OutOfRange { index, why, .. } => ReplayLoadError::OutOfRange {
+                path: path.to_owned(),
+                index,
+                why,
+            },
             other => other,
         })
     }
@@ -149,6 +166,19 @@ impl ReplayDevice {
                 return Err(ReplayLoadError::NonFinite {
                     path: PathBuf::new(),
                     index,
+                });
+            }
+            // every value in its physical range (the orientation aside: it is renormalised
+            // below, as older recordings carry an all-zero one)
+            let ranged = DeviceFrame {
+                orientation: [0.0, 0.0, 0.0, 1.0],
+                ..*f
+            };
+            if let Err(why) = shm_protocol::range::check_device(&ranged) {
+                return Err(ReplayLoadError::OutOfRange {
+                    path: PathBuf::new(),
+                    index,
+                    why,
                 });
             }
             let [x, y, z, w] = f.orientation;
@@ -380,6 +410,20 @@ mod tests {
         assert!(matches!(
             ReplayDevice::from_frames(&f),
             Err(ReplayLoadError::NonFinite { index: 2, .. })
+        ));
+        // out of its physical range: a position 1e6 m away, a speed of 1e4 m/s
+        let mut f = frames(4);
+        f[1].position[0] = 1e6;
+        let e = ReplayDevice::from_frames(&f).unwrap_err();
+        assert!(
+            matches!(e, ReplayLoadError::OutOfRange { index: 1, .. }),
+            "{e}"
+        );
+        let mut f = frames(4);
+        f[3].velocity = [0.0, 0.0, -1e4];
+        assert!(matches!(
+            ReplayDevice::from_frames(&f),
+            Err(ReplayLoadError::OutOfRange { index: 3, .. })
         ));
     }
 }
