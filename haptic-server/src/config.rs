@@ -153,11 +153,14 @@ impl ServerConfig {
             .get(device_tool)
             .copied()
             .ok_or_else(|| unsupported("a scene without a tool"))?;
-        let origin = scene
-            .device
-            .motion
-            .as_ref()
-            .map_or([0.0; 3], |m| m.position(0.0));
+        // the workspace's centre: the scene's `workspace_centre_m`, else the motion's start
+        let origin = scene.device.workspace_centre_m.unwrap_or_else(|| {
+            scene
+                .device
+                .motion
+                .as_ref()
+                .map_or([0.0; 3], |m| m.position(0.0))
+        });
         let origin = Point3::new(origin[0], origin[1], origin[2]);
         let device = match scene.device.driver {
             DriverKind::Simulated => {
@@ -283,5 +286,34 @@ mod tests {
         assert_eq!(built_in.servo, shipped.servo);
         assert_eq!(built_in.device, shipped.device);
         assert_eq!(built_in.scene_name, "ring");
+    }
+
+    /// `[device] workspace_centre_m` places the device's workspace centre in the scene (else the
+    /// motion's start does), and `axes` parses; a non-finite centre is a scene error.
+    #[test]
+    fn the_scene_places_the_devices_workspace() {
+        let text = DEFAULT_SCENE_TOML.replace(
+            "[device]\n",
+            "[device]\nworkspace_centre_m = [0.01, 0.02, 0.2]\naxes = \"z_up\"\n",
+        );
+        assert_ne!(
+            text, DEFAULT_SCENE_TOML,
+            "the ring scene has a [device] table"
+        );
+        let dir = std::env::temp_dir().join(format!("hs-workspace-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("ring.toml");
+        std::fs::write(&file, &text).unwrap();
+        let c = ServerConfig::from_scene(&file).unwrap();
+        let t = c.servo.world_t_device.translation.vector;
+        assert!((t - crate::math::Vec3::new(0.01, 0.02, 0.2)).norm() < 1e-15, "{t:?}");
+        assert_eq!(
+            c.scene.device.axes,
+            Some(deform_core::scene::DeviceAxes::ZUp)
+        );
+        std::fs::write(&file, text.replace("[0.01, 0.02, 0.2]", "[0.01, nan, 0.2]")).unwrap();
+        let e = ServerConfig::from_scene(&file).unwrap_err().to_string();
+        assert!(e.contains("workspace_centre_m"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

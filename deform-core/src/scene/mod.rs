@@ -15,7 +15,8 @@
 //! [support]   bottom_height_m                 vertices this close to the lowest point are fixed
 //! [[tools]]   name, shape = "sphere" | "capsule", radius_m, half_length_m, driven_by = "device" | "script",
 //!             motion = { ... } (for driven_by = "script": a finger of a scripted hand)
-//! [device]    driver = "simulated" | "replay" | "openhaptics", noise_m, quantisation_m, motion = { ... }
+//! [device]    driver = "simulated" | "replay" | "openhaptics", noise_m, quantisation_m, motion = { ... },
+//!             axes = "y_up" | "z_up", workspace_centre_m
 //! [rates]     servo_hz (100 ..= 10000), graphics_hz (1 ..= 240)
 //! [model]     anchor_motion, depth_share_gamma, rebuild_tolerance_m, beam_width_fraction, epsilon_m,
 //!             damping_ns_per_m, friction_coefficient

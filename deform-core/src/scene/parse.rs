@@ -642,6 +642,9 @@ fn validate(s: &Scene) -> Check {
     let d = KeyPath::new("device");
     non_negative(d.clone().key("noise_m"), s.device.noise_m)?;
     non_negative(d.clone().key("quantisation_m"), s.device.quantisation_m)?;
+    if let Some(c) = s.device.workspace_centre_m {
+        vector(d.clone().key("workspace_centre_m"), c, false)?;
+    }
     let device_tools = s.tools.iter().any(|t| t.driven_by == DrivenBy::Device);
     match (s.device.driver, &s.device.motion) {
         (DriverKind::Simulated, Some(mo)) => validate_motion(d.key("motion"), mo)?,

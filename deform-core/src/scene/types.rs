@@ -271,6 +271,25 @@ pub struct DeviceSpec {
     /// driven by the device).
     #[serde(default)]
     pub motion: Option<MotionSpec>,
+    /// A real device's axes (`openhaptics`; default: by the device's model, the HD API's
+    /// y-up frame).
+    #[serde(default)]
+    pub axes: Option<DeviceAxes>,
+    /// Where the centre of the device's workspace sits in the scene \[m\] (default: the device
+    /// motion's start, else the scene's origin).
+    #[serde(default)]
+    pub workspace_centre_m: Option<[f64; 3]>,
+}
+
+/// How a real device's own axes sit in the scene (z up).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DeviceAxes {
+    /// The OpenHaptics HD frame: y up, z towards the user, x to the user's right (mapped to the
+    /// scene's z up, -y towards the user).
+    YUp,
+    /// Already the scene's axes (z up): no rotation.
+    ZUp,
 }
 
 /// A scripted motion of a tool centre, in the object frame \[m, s\].

@@ -34,6 +34,15 @@ pub fn frame_r_hd_for_model(model: &str) -> UnitQuaternion<Real> {
     y_up_to_z_up()
 }
 
+/// The rotation a scene's `[device] axes` asks for: `y_up` the HD frame turned to z up
+/// ([`y_up_to_z_up`]), `z_up` none.
+pub fn axes_rotation(axes: deform_core::scene::DeviceAxes) -> UnitQuaternion<Real> {
+    match axes {
+        deform_core::scene::DeviceAxes::YUp => y_up_to_z_up(),
+        deform_core::scene::DeviceAxes::ZUp => UnitQuaternion::identity(),
+    }
+}
+
 /// The rotation of +90° about x: HD's y-up frame to a z-up frame.
 pub fn y_up_to_z_up() -> UnitQuaternion<Real> {
     UnitQuaternion::from_matrix(&Matrix3::new(
@@ -134,6 +143,18 @@ mod tests {
         // an upward force in the scene pushes the stylus up in HD
         let up = f.force_to_hd(&Vec3::new(0.0, 0.0, 2.0));
         assert!((up - Vec3::new(0.0, 2.0, 0.0)).norm() < 1e-12, "{up:?}");
+    }
+
+    /// A scene's `[device] axes`: `y_up` is the HD frame turned to z up (HD -y is the scene's
+    /// down), `z_up` leaves the device's axes alone.
+    #[test]
+    fn the_scenes_axes_choose_the_rotation() {
+        use deform_core::scene::DeviceAxes;
+        let down_hd = Vec3::new(0.0, -1.0, 0.0);
+        assert!(
+            (axes_rotation(DeviceAxes::YUp) * down_hd - Vec3::new(0.0, 0.0, -1.0)).norm() < 1e-12
+        );
+        assert_eq!(axes_rotation(DeviceAxes::ZUp) * down_hd, down_hd);
     }
 
     #[test]
