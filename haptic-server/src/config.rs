@@ -153,14 +153,13 @@ impl ServerConfig {
             .get(device_tool)
             .copied()
             .ok_or_else(|| unsupported("a scene without a tool"))?;
-        // the workspace's centre: the scene's `workspace_centre_m`, else the motion's start
-        let origin = scene.device.workspace_centre_m.unwrap_or_else(|| {
-            scene
-                .device
-                .motion
-                .as_ref()
-                .map_or([0.0; 3], |m| m.position(0.0))
-        });
+        // the workspace's centre: the scene's `workspace_centre_m`, else the motion's start,
+        // else (a real device's scene without either) over the object's top
+        let origin = match (&scene.device.workspace_centre_m, &scene.device.motion) {
+            (Some(c), _) => *c,
+            (None, Some(m)) => m.position(0.0),
+            (None, None) => hover_over_object(&scene, &base_dir, &probe),
+        };
         let origin = Point3::new(origin[0], origin[1], origin[2]);
         let device = match scene.device.driver {
             DriverKind::Simulated => {
@@ -273,6 +272,32 @@ impl Default for ServerConfig {
     }
 }
 
+/// A point 10 mm above the object's top with the probe's clearance, centred on it
+/// horizontally (the scene's origin when the object cannot be built: the server reports that
+/// error itself when it builds the object).
+fn hover_over_object(
+    scene: &Scene,
+    base_dir: &Path,
+    probe: &deform_core::contact::Probe,
+) -> [Real; 3] {
+    let Ok(object) = scene.build_object(base_dir) else {
+        return [0.0; 3];
+    };
+    let (lo, hi) = object.bbox();
+    let reach = match probe {
+        deform_core::contact::Probe::Sphere { radius } => *radius,
+        deform_core::contact::Probe::Capsule {
+            radius,
+            half_length,
+        } => radius + half_length,
+    };
+    [
+        0.5 * (lo.x + hi.x),
+        0.5 * (lo.y + hi.y),
+        hi.z + reach + 0.010,
+    ]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -306,7 +331,10 @@ mod tests {
         std::fs::write(&file, &text).unwrap();
         let c = ServerConfig::from_scene(&file).unwrap();
         let t = c.servo.world_t_device.translation.vector;
-        assert!((t - crate::math::Vec3::new(0.01, 0.02, 0.2)).norm() < 1e-15, "{t:?}");
+        assert!(
+            (t - crate::math::Vec3::new(0.01, 0.02, 0.2)).norm() < 1e-15,
+            "{t:?}"
+        );
         assert_eq!(
             c.scene.device.axes,
             Some(deform_core::scene::DeviceAxes::ZUp)
@@ -314,6 +342,21 @@ mod tests {
         std::fs::write(&file, text.replace("[0.01, 0.02, 0.2]", "[0.01, nan, 0.2]")).unwrap();
         let e = ServerConfig::from_scene(&file).unwrap_err().to_string();
         assert!(e.contains("workspace_centre_m"), "{e}");
+        // a real device's scene without a centre or a motion hovers over the object's top
+        // (the ring's top at 0.14 m, the 10 mm sphere, 10 mm clearance)
+        let real = DEFAULT_SCENE_TOML
+            .replace("driver = \"simulated\"", "driver = \"openhaptics\"")
+            .lines()
+            .filter(|l| !l.starts_with("motion"))
+            .collect::<Vec<_>>()
+            .join("\n");
+        std::fs::write(&file, &real).unwrap();
+        let c = ServerConfig::from_scene(&file).unwrap();
+        let t = c.servo.world_t_device.translation.vector;
+        assert!(
+            (t - crate::math::Vec3::new(0.0, 0.0, 0.16)).norm() < 1e-6,
+            "{t:?}"
+        );
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -276,7 +276,7 @@ pub struct DeviceSpec {
     #[serde(default)]
     pub axes: Option<DeviceAxes>,
     /// Where the centre of the device's workspace sits in the scene \[m\] (default: the device
-    /// motion's start, else the scene's origin).
+    /// motion's start, else 10 mm plus the probe's reach above the object's top, centred on it).
     #[serde(default)]
     pub workspace_centre_m: Option<[f64; 3]>,
 }
