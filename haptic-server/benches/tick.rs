@@ -19,9 +19,9 @@ use deform_core::mesh::generators::{
 };
 use deform_core::model::{BeamSkeletonModel, ModelParameters};
 use deform_core::physics::NoPhysics;
-use haptic_server::device::{SimulatedDevice, SimulatedParameters};
+use haptic_server::device::{Script, SimulatedDevice, SimulatedParameters};
 use haptic_server::ipc::{HandoffSink, frame_queue};
-use haptic_server::math::{Iso3, Vec3};
+use haptic_server::math::{Iso3, Point3, Vec3};
 use haptic_server::rt::stats::ServoStats;
 use haptic_server::rt::{MockClock, Servo, ServoConfig};
 
@@ -81,6 +81,39 @@ fn full_tick(bencher: divan::Bencher, name: &str) {
     let (object, world_t_device) = scene(name);
     let model = BeamSkeletonModel::new(object, &ModelParameters::default()).unwrap();
     let device = SimulatedDevice::new(SimulatedParameters::default()).unwrap();
+    let queue = frame_queue();
+    let mut consumer = queue.acquire_consumer().unwrap();
+    let sink = HandoffSink::new(&queue).unwrap();
+    let config = ServoConfig {
+        world_t_device,
+        probe: Probe::Sphere { radius: 0.010 },
+        ..ServoConfig::default()
+    };
+    let mut servo =
+        Servo::new(config, device, model, sink, Arc::new(ServoStats::default())).unwrap();
+    servo.start().unwrap();
+    let clock = MockClock::new(1_000_000_000);
+    bencher.bench_local(|| {
+        clock.advance(1_000_000);
+        let r = servo.tick(&clock, 0, false);
+        let _ = consumer.pop();
+        divan::black_box(r)
+    });
+}
+
+/// The same tick with the probe held 2 mm into the surface all along (the device scripted to
+/// hold 2 mm below its origin): every tick has a contact region, one skeleton build at the
+/// first. The median of `full_tick` is a tick of the free part of the press cycle when the
+/// contact test costs little; this one is the contact tick.
+#[divan::bench(args = ["ring", "shell", "cylinder", "ellipsoid", "ellipsoid-200k"], sample_count = 30, sample_size = 100)]
+fn pressed_tick(bencher: divan::Bencher, name: &str) {
+    let (object, world_t_device) = scene(name);
+    let model = BeamSkeletonModel::new(object, &ModelParameters::default()).unwrap();
+    let held = SimulatedParameters {
+        script: Script::Hold(Point3::new(0.0, 0.0, -0.002)),
+        ..SimulatedParameters::default()
+    };
+    let device = SimulatedDevice::new(held).unwrap();
     let queue = frame_queue();
     let mut consumer = queue.acquire_consumer().unwrap();
     let sink = HandoffSink::new(&queue).unwrap();
