@@ -418,7 +418,12 @@ fn serve<D: HapticDevice + 'static, F: Physics + 'static>(
         // flag is set on every way out of this closure, before the scope joins)
         let _amplifier_guard = SetOnDrop(&amplifier_stop);
         if let Some(amp) = amplifier {
-            spawn_amplifier(scope, amp, (1e9 / rate).round() as u64, &amplifier_stop)?;
+            spawn_amplifier(
+                scope,
+                amp,
+                crate::device::amplifier::TICK_NS,
+                &amplifier_stop,
+            )?;
         }
         let sink = HandoffSink::new(&queue)
             .ok_or_else(|| RunError::Ipc("hand-off producer taken".into()))?;

@@ -4,7 +4,7 @@
 //! the command timeout of industrial drives.
 //!
 //! ```text
-//! servo thread (RT, atomics only)            device side (its own clock: `step` once a device tick)
+//! servo thread (RT, atomics only)            device side (its own clock: `step` every TICK_NS)
 //!  write F: ARMED -> WRITING (CAS)             ARMED: renewed since the last step, or zero on the
 //!                                                motors? stale = 0 : stale + 1
 //!           store F, renewed = true             stale >= LEASE_TICKS -> ARMED -> TRIPPED (CAS; a write
@@ -19,8 +19,9 @@
 //!
 //! Bound: a servo that stops writing leaves the motors at zero within
 //! `LEASE_TICKS + max(RAMP_TICKS, ceil(|F| / (slew * period)))` device ticks (`LEASE_TICKS +
-//! RAMP_TICKS` = 50 for any force up to the PHANTOM's 8.5 N at 5000 N/s and 1 kHz). The stage counts its own ticks, the renewal and the
-//! first zero, so tests assert the bound in device ticks, never in wall-clock time.
+//! RAMP_TICKS` = 70 for any force up to the PHANTOM's 8.5 N at 5000 N/s and 1 kHz). The stage
+//! counts its own ticks, the renewal and the first zero, so tests assert the bound in device
+//! ticks, never in wall-clock time.
 //!
 //! [`super::SimulatedDevice`] holds its motors here; the server steps the stage from its own
 //! thread at the device rate ([`crate::supervisor`]). Drivers with a device-side scheduler do
@@ -30,9 +31,13 @@ use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
 
 use crate::math::{Real, Vec3};
 
-/// Device ticks without a new command before the stage ramps the force out (30 ms at 1 kHz,
-/// the OpenHaptics watchdog's 30 frames).
-pub const LEASE_TICKS: u64 = 30;
+/// Device ticks without a new command before the stage ramps the force out (50 ms at the
+/// stage's 1 kHz: the supervisor watchdog's `STALL_PERIODS` at 1 kHz; shorter leases trip on
+/// this VM's 10-20 ms host preemptions of a debug build).
+pub const LEASE_TICKS: u64 = 50;
+/// The stage's device tick \[ns\] (1 kHz: the PHANTOM's own servo rate), whatever the
+/// server's rate.
+pub const TICK_NS: u64 = 1_000_000;
 /// Device ticks of the stage's ramp from the force at the trip to zero (the OpenHaptics
 /// watchdog's 20 frames), unless the slew step makes it longer.
 pub const RAMP_TICKS: u64 = 20;
