@@ -731,13 +731,23 @@ impl ContactTracker {
                 .ceil()
                 .clamp(1.0, CAPSULE_PIECES as Real) as usize
         };
+        // warm start: the face of this tool's previous region bounds the search (a sphere
+        // that stays in contact finds its face again without leaving the path to it)
+        let mut within = r;
+        if pieces == 1
+            && let Some(prev) = self.regions.iter().find(|g| g.tool as usize == t)
+        {
+            let [a, b, c] = triangles[prev.face as usize].map(|v| positions[v as usize]);
+            let d = (closest_point_on_triangle(&c0, &a, &b, &c) - c0).norm();
+            within = within.min(d * (1.0 + 1e-9) + 1e-12 * r);
+        }
         let first = self.candidates.len();
         for i in 0..pieces {
             let (s0, s1) = (i as Real / pieces as Real, (i + 1) as Real / pieces as Real);
             let (a0, a1) = (c0 + (c1 - c0) * s0, c0 + (c1 - c0) * s1);
             if let Some(near) =
                 self.bvh
-                    .nearest(positions, triangles, &a0, &a1, r, None, &mut self.work)
+                    .nearest(positions, triangles, &a0, &a1, within, None, &mut self.work)
             {
                 self.push_candidate(object, t, tool, near, false);
             }
