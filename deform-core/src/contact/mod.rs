@@ -418,6 +418,9 @@ struct Proxy {
     held: Option<(Vec3, Point3)>,
     /// How far the centre moved in this tick \[m\].
     moved: Real,
+    /// A lower bound of the last centre's distance to the surface \[m\] (0: unknown): a
+    /// centre that moved less than this cannot have crossed the surface.
+    clearance: Real,
 }
 
 /// The discs `(P, a_c)` of a region's candidates: what the next update's regions overlap.
@@ -687,6 +690,7 @@ impl ContactTracker {
         // the sweep: did the centre's path cross the surface inwards since the last tick?
         if proxy.held.is_none()
             && let Some(last) = proxy.last
+            && proxy.moved >= proxy.clearance
             && let Some(x) =
                 self.bvh
                     .first_crossing(positions, triangles, &last, &centre, &mut self.work)
@@ -718,6 +722,7 @@ impl ContactTracker {
             }
         }
         proxy.last = Some(centre);
+        proxy.clearance = 0.0;
         self.proxies[t] = proxy;
         if proxy.held.is_some() {
             return;
@@ -742,6 +747,7 @@ impl ContactTracker {
             within = within.min(d * (1.0 + 1e-9) + 1e-12 * r);
         }
         let first = self.candidates.len();
+        let mut clearance = within;
         for i in 0..pieces {
             let (s0, s1) = (i as Real / pieces as Real, (i + 1) as Real / pieces as Real);
             let (a0, a1) = (c0 + (c1 - c0) * s0, c0 + (c1 - c0) * s1);
@@ -749,9 +755,12 @@ impl ContactTracker {
                 self.bvh
                     .nearest(positions, triangles, &a0, &a1, within, None, &mut self.work)
             {
+                clearance = clearance.min(near.distance);
                 self.push_candidate(object, t, tool, near, false);
             }
         }
+        // the centre lies on the core: no nearer to the surface than its nearest piece
+        self.proxies[t].clearance = clearance;
         if self.candidates.len() > first + 1 {
             self.centre_shared_patch(object, t, tool, first);
         }
