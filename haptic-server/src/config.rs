@@ -71,7 +71,8 @@ pub struct ServerConfig {
     /// (`haptic-server launch` asks for it). Default `None`: start at once. Startup only:
     /// once running, the loop never waits on anyone.
     pub await_worker_s: Option<Real>,
-    /// Faults to inject (`--inject-fault KIND@START..END`): the device wraps every driver in
+    /// Faults to inject (the scene's `[[faults]]` at its servo rate, then every
+    /// `--inject-fault KIND@START..END`): the device wraps every driver in
     /// `device::FaultInjecting` with them; `panic-publisher` and `panic-supervisor` are the
     /// supervisor's. Default none.
     pub inject: Vec<crate::device::FaultWindow>,
@@ -190,6 +191,7 @@ impl ServerConfig {
             scene: Arc::new(scene.clone()),
             device_tool,
         });
+        let inject = crate::device::faulty::scene_windows(&scene.faults, scene.rates.servo_hz);
         Ok(Self {
             scene_name: scene.name.clone(),
             prefix: shm_protocol::names::DEFAULT_PREFIX.to_owned(),
@@ -207,7 +209,7 @@ impl ServerConfig {
             base_dir,
             telemetry_period_s: 0.1,
             await_worker_s: None,
-            inject: Vec::new(),
+            inject,
         })
     }
 }

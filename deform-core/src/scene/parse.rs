@@ -709,6 +709,35 @@ fn validate(s: &Scene) -> Check {
         md.friction_coefficient,
     )?;
 
+    // faults
+    for (i, f) in s.faults.iter().enumerate() {
+        let p = KeyPath::new("faults").index(i);
+        if !FAULT_KINDS.contains(&f.kind.as_str()) {
+            return Err((
+                p.key("kind"),
+                SceneProblem::Invalid(format!(
+                    "unknown fault kind `{}`; use one of {}",
+                    f.kind,
+                    FAULT_KINDS.join(", ")
+                )),
+            ));
+        }
+        check(
+            p.clone().key("start_s"),
+            f.start_s,
+            (0.0..=1e6).contains(&f.start_s),
+            "must be a finite number of seconds in 0 ..= 1e6",
+        )?;
+        if let Some(end) = f.end_s {
+            check(
+                p.key("end_s"),
+                end,
+                end > f.start_s && end <= 1e6,
+                "must be a finite number of seconds > start_s and <= 1e6",
+            )?;
+        }
+    }
+
     // effects: combinations
     let e = KeyPath::new("effects");
     let fx = &s.effects;

@@ -34,6 +34,41 @@ pub struct Scene {
     pub model: ModelSpec,
     /// The effects this scene calls for.
     pub effects: EffectSpec,
+    /// Faults the haptic server injects while serving the scene (the scene-file twin of
+    /// `haptic-server run --inject-fault`; docs/reliability.md). Default: none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub faults: Vec<FaultSpec>,
+}
+
+/// The fault kinds a [`FaultSpec`] may name (the haptic server's fault-injecting driver; its
+/// tests check that this list is its list).
+pub const FAULT_KINDS: [&str; 13] = [
+    "nan",
+    "inf",
+    "frozen",
+    "jump",
+    "read-error",
+    "write-error",
+    "deadline-miss",
+    "stall",
+    "panic",
+    "scheduler-stop",
+    "hang",
+    "panic-publisher",
+    "panic-supervisor",
+];
+
+/// One scheduled fault: `kind` from `start_s` to `end_s` of servo time (`[[faults]]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FaultSpec {
+    /// One of [`FAULT_KINDS`].
+    pub kind: String,
+    /// Servo time at which it starts \[s\], 0 ..= 1e6.
+    pub start_s: f64,
+    /// Servo time at which it ends \[s\], > `start_s`; absent: one tick.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub end_s: Option<f64>,
 }
 
 /// Which object, with its dimensions \[m\]. Absent dimensions take the paper's values

@@ -89,6 +89,13 @@ fn serde_names() -> BTreeSet<String> {
     all.extend(fields::<RateSpec>(None));
     all.extend(fields::<ModelSpec>(None));
     all.extend(fields::<EffectSpec>(None));
+    all.extend(fields::<deform_core::scene::FaultSpec>(None));
+    // the fault kinds are string values the parser checks, named like variants
+    all.extend(
+        deform_core::scene::FAULT_KINDS
+            .iter()
+            .map(|k| (*k).to_owned()),
+    );
     let objects = variants::<ObjectSpec>(true);
     for kind in &objects {
         all.extend(fields::<ObjectSpec>(Some(kind)));
@@ -188,6 +195,14 @@ fn example_scenes() -> Vec<Scene> {
         .collect();
     let mut full = scenes[0].clone();
     full.material.density_kg_m3 = Some(1100.0);
+    full.faults = deform_core::scene::FAULT_KINDS
+        .iter()
+        .map(|k| deform_core::scene::FaultSpec {
+            kind: (*k).to_owned(),
+            start_s: 0.5,
+            end_s: Some(0.7),
+        })
+        .collect();
     full.anchors = AnchorSpec {
         outer: Some(6),
         inner: Some(4),

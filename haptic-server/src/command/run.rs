@@ -33,7 +33,9 @@ pub fn config_from(args: &RunArgs) -> Result<ServerConfig, RunError> {
     if args.rt {
         c.rt = RtRequest::full();
     }
-    c.inject.clone_from(&args.inject_fault);
+    // the scene's faults at the rate served (a --rate-hz moves their ticks), then the flags'
+    c.inject = crate::device::faulty::scene_windows(&c.scene.faults, c.servo.rate_hz);
+    c.inject.extend(args.inject_fault.iter().copied());
     let device = match (args.device, &args.recording) {
         (None, Some(_)) => Some(DeviceArg::Replay),
         (d, _) => d,

@@ -1,7 +1,7 @@
 //! The device side of the force output: an amplifier stage with a command lease, so that a
-//! servo thread that hangs (stuck in a loop or blocked, not panicked) still ends in zero force
-//! (issue 12). Modelled on the OpenHaptics HD-thread watchdog ([`super::openhaptics`]) and on
-//! the command timeout of industrial drives.
+//! servo thread that hangs (stuck in a loop or blocked, not panicked) still ends in zero force.
+//! Modelled on the OpenHaptics HD-thread watchdog (`device::openhaptics`, feature
+//! `openhaptics`) and on the command timeout of industrial drives.
 //!
 //! ```text
 //! servo thread (RT, atomics only)            device side (its own clock: `step` every TICK_NS)

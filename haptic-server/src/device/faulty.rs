@@ -208,6 +208,28 @@ impl core::fmt::Display for FaultWindow {
     }
 }
 
+/// The scene's `[[faults]]` (seconds of servo time) as tick windows at `rate_hz`: tick
+/// `round(start_s * rate)` up to `round(end_s * rate)` (at least one tick). Kinds the scene
+/// parser accepted are this module's ([`deform_core::scene::FAULT_KINDS`] is
+/// [`FaultKind::ALL`]'s names, tested); an unknown one is skipped.
+pub fn scene_windows(faults: &[deform_core::scene::FaultSpec], rate_hz: f64) -> Vec<FaultWindow> {
+    let rate = if rate_hz.is_finite() && rate_hz > 0.0 {
+        rate_hz
+    } else {
+        1000.0
+    };
+    let tick = |s: f64| (s * rate).round().clamp(0.0, u64::MAX as f64) as u64;
+    faults
+        .iter()
+        .filter_map(|f| {
+            let kind = FaultKind::ALL.into_iter().find(|k| k.name() == f.kind)?;
+            let start = tick(f.start_s);
+            let end = f.end_s.map_or(start + 1, tick).max(start + 1);
+            Some(FaultWindow { kind, start, end })
+        })
+        .collect() // rt-ok: configuration, before start
+}
+
 /// How an injected delay (`deadline-miss`, `stall`) passes.
 #[derive(Debug, Clone)]
 pub enum Delay {
@@ -426,6 +448,27 @@ mod tests {
             "nan@9..3".parse::<FaultWindow>(),
             Err(FaultSpecError::Empty { start: 9, end: 3 })
         );
+    }
+
+    #[test]
+    fn the_scene_parser_knows_exactly_these_kinds_and_seconds_become_ticks() {
+        let names: Vec<&str> = FaultKind::ALL.iter().map(|k| k.name()).collect();
+        assert_eq!(names, deform_core::scene::FAULT_KINDS);
+        let spec = |kind: &str, start_s, end_s| deform_core::scene::FaultSpec {
+            kind: kind.into(),
+            start_s,
+            end_s,
+        };
+        let w = scene_windows(
+            &[spec("nan", 0.5, Some(0.7)), spec("panic", 1.2, None)],
+            1000.0,
+        );
+        assert_eq!(
+            w.iter().map(ToString::to_string).collect::<Vec<_>>(),
+            ["nan@500..700", "panic@1200..1201"]
+        );
+        let w = scene_windows(&[spec("hang", 0.25, Some(0.2501))], 4000.0);
+        assert_eq!((w[0].start, w[0].end), (1000, 1001)); // at least one tick
     }
 
     #[test]
