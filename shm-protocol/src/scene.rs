@@ -194,7 +194,26 @@ impl SceneSnapshot {
                 found,
             });
         }
-        let s = decode_limited(blob)?;
+        let s = match decode_limited(blob) {
+            Ok(s) => s,
+            // a snapshot of another schema version does not decode as this one: name the
+            // version (its first field) rather than the bytes bincode tripped over
+            Err(e) => {
+                let version: Option<u32> = bincode::serde::decode_from_slice(
+                    blob,
+                    bincode::config::standard().with_limit::<16>(),
+                )
+                .ok()
+                .map(|(v, _)| v);
+                return Err(match version {
+                    Some(found) if found != SNAPSHOT_VERSION => SceneDecodeError::VersionMismatch {
+                        expected: SNAPSHOT_VERSION,
+                        found,
+                    },
+                    _ => SceneDecodeError::Bincode(e),
+                });
+            }
+        };
         if s.snapshot_version != SNAPSHOT_VERSION {
             return Err(SceneDecodeError::VersionMismatch {
                 expected: SNAPSHOT_VERSION,
@@ -334,6 +353,47 @@ mod tests {
         #[test]
         fn random_blobs_never_panic(bytes in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..2048)) {
             let _ = SceneSnapshot::decode(&bytes, blob_hash(&bytes));
+        }
+    }
+
+    /// A snapshot written by another schema version (here: version 2, before the field
+    /// section) is a version mismatch naming both versions, not a bincode error.
+    #[test]
+    fn a_snapshot_of_another_version_names_the_version() {
+        #[derive(Serialize)]
+        struct V2 {
+            snapshot_version: u32,
+            name: String,
+            positions: Vec<[f64; 3]>,
+            triangles: Vec<[u32; 3]>,
+            surface: Vec<u8>,
+            support: Vec<bool>,
+            anchors: Vec<SceneAnchor>,
+            interp: SnapshotInterp,
+            effects: Vec<String>,
+            rate_hz: f64,
+            parameters: Vec<(String, String)>,
+        }
+        let s = sample();
+        let old = V2 {
+            snapshot_version: 2,
+            name: s.name,
+            positions: s.positions,
+            triangles: s.triangles,
+            surface: s.surface,
+            support: s.support,
+            anchors: s.anchors,
+            interp: s.interp,
+            effects: s.effects,
+            rate_hz: s.rate_hz,
+            parameters: s.parameters,
+        };
+        let blob = bincode::serde::encode_to_vec(&old, bincode::config::standard()).unwrap();
+        match SceneSnapshot::decode(&blob, blob_hash(&blob)) {
+            Err(SceneDecodeError::VersionMismatch { expected, found }) => {
+                assert_eq!((expected, found), (SNAPSHOT_VERSION, 2));
+            }
+            other => panic!("{other:?}"),
         }
     }
 
