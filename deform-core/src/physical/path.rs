@@ -136,62 +136,64 @@ impl Arc {
     /// beyond the clamp.
     #[must_use]
     pub fn flexibility(&self, t_a: Real, t_b: Real) -> Mat3 {
-        let start = t_a.max(t_b).max(0.0);
-        if start >= 1.0 {
-            return Mat3::zeros();
-        }
-        let (a, b) = (self.point(t_a), self.point(t_b));
-        let sweep = self.to - self.from;
-        let dt = (1.0 - start) / SEGMENTS as Real;
-        let ds = self.radius * sweep.abs() * dt;
         let s = &self.section;
-        let d = Mat3::from_diagonal(&nalgebra::Vector3::new(s.bending, s.axial, s.shear)) * ds;
-        let mut w = Mat3::zeros();
-        for i in 0..SEGMENTS {
-            let t = start + (i as Real + 0.5) * dt;
-            let psi = self.angle(t);
-            let (sin, cos) = psi.sin_cos();
-            let x = Vec2::new(cos, sin) * self.radius;
-            // unit tangent towards the clamp
-            let tau = Vec2::new(-sin, cos) * sweep.signum();
-            let nu = Vec2::new(-tau.y, tau.x);
-            let ba = influence(&a, &x, &tau, &nu);
-            let bb = influence(&b, &x, &tau, &nu);
-            w += ba.transpose() * d * bb;
-        }
-        w
+        self.unit_load(t_a, t_b, [s.bending, s.axial, s.shear], influence)
     }
-}
 
-impl Arc {
     /// `W_o(t_a, t_b)` (module docs, "Out of the plane"): the deflection out of the plane and
     /// the rotations about the plane's axes `(w, theta_1, theta_2)` at `x(t_a)` per unit load
     /// `(F, M_1, M_2)` at `x(t_b)` (force along the plane's normal, couples about its axes). Zero
     /// when either point lies at or beyond the clamp.
     #[must_use]
     pub fn out_of_plane_flexibility(&self, t_a: Real, t_b: Real) -> Mat3 {
+        let s = &self.section;
+        self.unit_load(
+            t_a,
+            t_b,
+            [s.bending, s.torsion, s.shear],
+            out_of_plane_influence,
+        )
+    }
+
+    /// `int_{max(t_a, t_b)}^1 B(x_a)^T diag(flex) B(x_b) ds` by the midpoint rule over
+    /// [`SEGMENTS`] pieces, for the section-force influence `B` (in or out of the plane).
+    fn unit_load(
+        &self,
+        t_a: Real,
+        t_b: Real,
+        flex: [Real; 3],
+        b_of: fn(&Vec2, &Vec2, &Vec2, &Vec2) -> Mat3,
+    ) -> Mat3 {
         let start = t_a.max(t_b).max(0.0);
         if start >= 1.0 {
             return Mat3::zeros();
         }
         let (a, b) = (self.point(t_a), self.point(t_b));
-        let sweep = self.to - self.from;
         let dt = (1.0 - start) / SEGMENTS as Real;
-        let ds = self.radius * sweep.abs() * dt;
-        let s = &self.section;
-        let d = Mat3::from_diagonal(&nalgebra::Vector3::new(s.bending, s.torsion, s.shear)) * ds;
+        let d = Mat3::from_diagonal(&nalgebra::Vector3::from(flex)) * self.piece_length(dt);
         let mut w = Mat3::zeros();
         for i in 0..SEGMENTS {
-            let t = start + (i as Real + 0.5) * dt;
-            let (sin, cos) = self.angle(t).sin_cos();
-            let x = Vec2::new(cos, sin) * self.radius;
-            let tau = Vec2::new(-sin, cos) * sweep.signum();
-            let nu = Vec2::new(-tau.y, tau.x);
-            let ba = out_of_plane_influence(&a, &x, &tau, &nu);
-            let bb = out_of_plane_influence(&b, &x, &tau, &nu);
-            w += ba.transpose() * d * bb;
+            let (x, tau, nu) = self.section_at(start + (i as Real + 0.5) * dt);
+            w += b_of(&a, &x, &tau, &nu).transpose() * d * b_of(&b, &x, &tau, &nu);
         }
         w
+    }
+
+    /// The section at parameter `t`: its centre `x`, the unit tangent `tau` towards the clamp and
+    /// `nu` (`tau` turned by +90 degrees).
+    fn section_at(&self, t: Real) -> (Vec2, Vec2, Vec2) {
+        let (sin, cos) = self.angle(t).sin_cos();
+        let tau = Vec2::new(-sin, cos) * (self.to - self.from).signum();
+        (
+            Vec2::new(cos, sin) * self.radius,
+            tau,
+            Vec2::new(-tau.y, tau.x),
+        )
+    }
+
+    /// The arc length of a parameter step `dt` \[m\].
+    fn piece_length(&self, dt: Real) -> Real {
+        self.radius * (self.to - self.from).abs() * dt
     }
 }
 
@@ -206,10 +208,9 @@ impl Arc {
             return;
         }
         let b = self.point(0.0);
-        let sweep = self.to - self.from;
         let pieces = n * STATION_PIECES;
         let dt = 1.0 / pieces as Real;
-        let ds = self.radius * sweep.abs() * dt;
+        let ds = self.piece_length(dt);
         let sec = &self.section;
         let d =
             Mat3::from_diagonal(&nalgebra::Vector3::new(sec.bending, sec.axial, sec.shear)) * ds;
@@ -220,11 +221,7 @@ impl Arc {
         let station = |i: usize| self.point(i as Real / n as Real);
         (w[n], w_o[n]) = sums.at(&station(n));
         for k in (0..pieces).rev() {
-            let t = (k as Real + 0.5) * dt;
-            let (sin, cos) = self.angle(t).sin_cos();
-            let x = Vec2::new(cos, sin) * self.radius;
-            let tau = Vec2::new(-sin, cos) * sweep.signum();
-            let nu = Vec2::new(-tau.y, tau.x);
+            let (x, tau, nu) = self.section_at((k as Real + 0.5) * dt);
             let db = d * influence(&b, &x, &tau, &nu);
             sums.s += influence(&origin, &x, &tau, &nu).transpose() * db;
             sums.r += db.row(0);
