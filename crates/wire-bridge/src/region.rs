@@ -43,15 +43,10 @@ pub fn influence(c: &ContactRegion) -> ContactInfluence {
 /// becomes NaN, which the field skips.
 #[must_use]
 pub fn field_load(c: &ContactRegion) -> FieldLoad {
-    let normal = Vec3::from(c.normal);
     FieldLoad {
         point: Point3::from(c.point),
-        normal: if (normal.norm() - 1.0).abs() <= 1e-9 {
-            UnitVec3::new_unchecked(normal) // the server's unit normal, bit for bit
-        } else {
-            UnitVec3::try_new(normal, 1e-12)
-                .unwrap_or_else(|| UnitVec3::new_unchecked(Vec3::repeat(f64::NAN)))
-        },
+        normal: crate::snapshot::unit(c.normal)
+            .unwrap_or_else(|| UnitVec3::new_unchecked(Vec3::repeat(f64::NAN))),
         depth: c.depth,
         radius: c.radius,
         force: Vec3::from(c.force),

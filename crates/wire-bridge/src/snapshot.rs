@@ -168,7 +168,7 @@ pub fn physical_of(s: &SceneSnapshot) -> Option<PhysicalParameters> {
 }
 
 /// The unit vector of `v`, the server's bit for bit when it is one already.
-fn unit(v: [f64; 3]) -> Option<UnitVec3> {
+pub(crate) fn unit(v: [f64; 3]) -> Option<UnitVec3> {
     let v = Vec3::from(v);
     if (v.norm() - 1.0).abs() <= 1e-9 {
         Some(UnitVec3::new_unchecked(v))
