@@ -953,8 +953,10 @@ fn ring_responses(
             beams[b].out_of_plane_flexibility(t, 0.0) * ko[b] * force_out,
         )
     };
-    let mut table = [[(Mat3::zeros(), Vec3::zeros()); RING_STATIONS + 1]; 2];
-    if tabulate {
+    // the stations only for the surface field: the anchors' builds on the servo thread
+    // integrate per anchor and skip them
+    let table = tabulate.then(|| {
+        let mut table = [[(Mat3::zeros(), Vec3::zeros()); RING_STATIONS + 1]; 2];
         let mut w = [Mat3::zeros(); RING_STATIONS + 1];
         let mut w_o = [Mat3::zeros(); RING_STATIONS + 1];
         for (b, stations) in table.iter_mut().enumerate() {
@@ -963,7 +965,8 @@ fn ring_responses(
                 *f = (w[i] * k[b] * force_in, w_o[i] * ko[b] * force_out);
             }
         }
-    }
+        table
+    });
     let axis = frame.ring.axis.into_inner();
     for (j, (position, _)) in targets.enumerate() {
         let psi_j = frame.angle(&position);
@@ -977,7 +980,7 @@ fn ring_responses(
             continue;
         };
         // the load beam b carries, its field at the target's centre-line point, to world
-        let (w, o) = if tabulate {
+        let (w, o) = if let Some(table) = &table {
             let x = t * RING_STATIONS as Real;
             let i = (x.floor() as usize).min(RING_STATIONS - 1);
             let f = x - i as Real;
