@@ -36,9 +36,14 @@ fn topics_echo_and_stats_read_the_running_server() {
                         && r["publishers"].as_u64().unwrap_or(0) >= 1
                 })
             };
-            ["anchors", "device", "telemetry", "scene"]
+            // the scene row names the tier once the snapshot is readable
+            let tier_shown = rows
+                .iter()
+                .any(|r| r["name"] == format!("{prefix}/ring/scene") && !r["tier"].is_null());
+            (["anchors", "device", "telemetry", "scene"]
                 .iter()
                 .all(|t| published(t))
+                && tier_shown)
                 .then_some((out, rows))
         },
     );
@@ -67,6 +72,10 @@ fn topics_echo_and_stats_read_the_running_server() {
         );
     }
     assert_eq!(row("mesh")["publishers"], 0, "no worker runs");
+    // the scene topic names the tier the server runs (the built-in scene's default); the others
+    // carry none
+    assert_eq!(row("scene")["tier"], "skeleton", "{out}");
+    assert!(row("anchors")["tier"].is_null(), "{out}");
 
     let mut args = vec!["echo", "anchors", "--count", "5", "--json"];
     args.extend(ns);

@@ -1,11 +1,12 @@
 //! `deform topics`: every iceoryx2 service on this machine; ours (payload type names
-//! `beamskel.*`) with publisher and subscriber counts, others marked.
+//! `beamskel.*`) with publisher and subscriber counts, others marked. A scene topic with a
+//! publisher also names the model tier its snapshot says the server runs (`tier`).
 use anyhow::Result;
 use iceoryx2::prelude::{CallbackProgression, Config, PortFactory as _, Service};
 use iceoryx2::service::static_config::messaging_pattern::MessagingPattern;
 use serde::Serialize;
 use shm_protocol::service::{self as svc};
-use shm_protocol::{AnchorFrame, DeviceFrame, ServiceNames, TelemetryFrame, Topic};
+use shm_protocol::{AnchorFrame, DeviceFrame, SceneSnapshot, ServiceNames, TelemetryFrame, Topic};
 
 use super::shm::{self, S};
 use crate::cli::TopicsArgs;
@@ -21,6 +22,9 @@ struct Row {
     history: Option<usize>,
     nodes: Option<usize>,
     ours: bool,
+    /// The model tier of the scene's snapshot (`paper`, `skeleton`, `precomputed`): scene topics
+    /// with a publisher only.
+    tier: Option<String>,
 }
 
 pub fn run(args: &TopicsArgs) -> Result<()> {
@@ -65,6 +69,7 @@ pub fn run(args: &TopicsArgs) -> Result<()> {
             history,
             nodes: d.dynamic_details.as_ref().map(|x| x.nodes.len()),
             ours,
+            tier: None,
         });
         CallbackProgression::Continue
     })
@@ -77,6 +82,9 @@ pub fn run(args: &TopicsArgs) -> Result<()> {
         if let Some((pubs, subs)) = counts(&node, &r.name) {
             r.publishers = Some(pubs);
             r.subscribers = Some(subs);
+            if pubs > 0 && r.name.ends_with(&format!("/{}", Topic::Scene.as_str())) {
+                r.tier = tier(&node, &r.name);
+            }
         }
     }
     rows.sort_by(|a, b| b.ours.cmp(&a.ours).then_with(|| a.name.cmp(&b.name)));
@@ -105,7 +113,11 @@ pub fn run(args: &TopicsArgs) -> Result<()> {
             n(r.publishers),
             n(r.subscribers),
             n(r.history),
-            if r.ours { "" } else { "(not ours)" }
+            match (&r.tier, r.ours) {
+                (_, false) => "(not ours)".to_owned(),
+                (Some(t), true) => format!("tier {t}"),
+                (None, true) => String::new(),
+            }
         );
     }
     Ok(())
@@ -118,6 +130,33 @@ fn pattern_name(p: &MessagingPattern) -> &'static str {
         MessagingPattern::RequestResponse(_) => "request-response",
         _ => "other",
     }
+}
+
+/// The model tier a scene topic's snapshot names (its history sample, waited for briefly: a
+/// server publishes it when the topic is created), `None` when no snapshot arrives or it does
+/// not decode.
+fn tier(node: &iceoryx2::node::Node<S>, full: &str) -> Option<String> {
+    let (ns, _) = full.rsplit_once('/')?;
+    let (prefix, scene) = ns.rsplit_once('/')?;
+    let names = ServiceNames::new(prefix, scene).ok()?;
+    let reader = shm::TopicReader::open(node, &names, Topic::Scene, "topics").ok()?;
+    let deadline = std::time::Instant::now() + std::time::Duration::from_millis(500);
+    while std::time::Instant::now() < deadline {
+        match reader.receive() {
+            Ok(Some(shm::AnySample::Scene(header, blob))) => {
+                let snapshot = SceneSnapshot::decode(&blob, header.scene_hash).ok()?;
+                return snapshot
+                    .parameters
+                    .into_iter()
+                    .find(|(k, _)| k == "model_tier")
+                    .map(|(_, v)| v);
+            }
+            Ok(Some(_)) => return None,
+            Ok(None) => std::thread::sleep(std::time::Duration::from_millis(10)),
+            Err(_) => return None,
+        }
+    }
+    None
 }
 
 /// Publisher and subscriber counts of one of our services, opened with its real type.
