@@ -213,6 +213,7 @@ fn json_has_every_row_and_key_the_report_needs() {
             "cos_mean",
             "cos_max",
             "surface_rel_l2",
+            "surface_same_depth_rel_l2",
             "surface_max_rel",
         ] {
             assert!(num(g, key).is_finite(), "global lacks `{key}`: {g}");

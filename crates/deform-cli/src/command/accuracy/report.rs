@@ -255,13 +255,13 @@ fn tier_table(report: &Report) -> String {
     );
     let _ = writeln!(
         s,
-        "`[model] kind` of docs/tiers.md, each with the scene's own parameters (the paper tier is the baseline row). Goals: `skeleton` felt force within 20 % at 0.2-2 mm, compared anchors with cosine >= 0.95 and magnitude within 25 %, surface L2 <= 0.30, tick <= 1.2x the paper tier's; `precomputed` within 5 %, cosine >= 0.99, magnitude within 5 %, L2 <= 0.05, tick <= 5 us, precompute <= 60 s. The surface field is the worker's interpolation from the anchors and the dent in every tier.\n"
+        "`[model] kind` of docs/tiers.md, each with the scene's own parameters (the paper tier is the baseline row). Goals: `skeleton` felt force within 20 % at 0.2-2 mm, compared anchors with cosine >= 0.95 and magnitude within 25 %, surface L2 <= 0.30, tick <= 1.2x the paper tier's; `precomputed` within 5 %, cosine >= 0.99, magnitude within 5 %, L2 <= 0.05, tick <= 5 us, precompute <= 60 s. The surface field is what the worker draws: the `skeleton` tier's own field, the anchors' interpolation with the dent in the other tiers. Two surface errors: against the FEM under a patch load of the model's force (per newton: the field's shape), and against the FEM's surface under the same sphere at the same depth (what the eye sees: the probe's imprint and the FEM's own force); the goal is judged on the second where the report has it.\n"
     );
     let _ = writeln!(
         s,
-        "| object | load | tier | worst force error | anchors compared | magnitude min-max | cos min | surface L2 | tick | precompute | goals missed |"
+        "| object | load | tier | worst force error | anchors compared | magnitude min-max | cos min | surface L2 per newton | surface L2 same depth | tick | precompute | goals missed |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|");
     for o in &report.objects {
         for case in ["normal", "oblique"] {
             let rows: Vec<_> = report
@@ -303,8 +303,13 @@ fn tier_table(report: &Report) -> String {
                     if gl.compared > 0 && !within(mag, goal.magnitude) {
                         missed.push(format!("magnitude {}", g(mag)));
                     }
-                    if !within(gl.surface_rel_l2, goal.l2) {
-                        missed.push(format!("L2 {}", g(gl.surface_rel_l2)));
+                    let surface = if gl.surface_same_depth_rel_l2.is_finite() {
+                        gl.surface_same_depth_rel_l2
+                    } else {
+                        gl.surface_rel_l2
+                    };
+                    if !within(surface, goal.l2) {
+                        missed.push(format!("L2 {}", g(surface)));
                     }
                     match (tier, paper_tick) {
                         ("skeleton", Some(p)) if r.time.tick_median_s > 1.2 * p => {
@@ -321,7 +326,7 @@ fn tier_table(report: &Report) -> String {
                 }
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {} | {} | {} | {} - {} | {} | {} | {} | {} | {} |",
+                    "| {} | {} | {} | {} | {} | {} - {} | {} | {} | {} | {} | {} | {} |",
                     o.name,
                     case,
                     tier,
@@ -331,6 +336,7 @@ fn tier_table(report: &Report) -> String {
                     g(gl.ratio_max),
                     g(gl.cos_min),
                     g(gl.surface_rel_l2),
+                    g(gl.surface_same_depth_rel_l2),
                     us(r.time.tick_median_s),
                     if r.time.precompute_s > 0.5 {
                         format!("{:.1} s", r.time.precompute_s)

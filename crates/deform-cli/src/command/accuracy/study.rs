@@ -12,6 +12,9 @@
 //!               interpolation), against the FEM under the patch load F
 //!               at the model's contact point P; linear, so the FEM solves the three unit loads
 //!               e_i once and u_FEM = sum_i F_i u_i
+//! same depth    the vertex field u(x) against the FEM's surface under the same sphere at the same
+//!               depth (the shape the eye sees: the probe's own imprint, not a pressure patch's,
+//!               and the FEM's own force)
 //! cost          model tick (median of a ramp to GLOBAL_DEPTH), skeleton build (a tick that forms
 //!               the region), worker frame (the interpolation of every vertex), precomputation;
 //!               FEM mesh, assembly + factorisation, a new load's solve and one more re-solve
@@ -84,6 +87,9 @@ mod nan {
 
     fn n(x: Option<f64>) -> f64 {
         x.unwrap_or(f64::NAN)
+    }
+    pub fn missing() -> f64 {
+        f64::NAN
     }
     pub fn f64<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
         Ok(n(Option::<f64>::deserialize(d)?))
@@ -487,9 +493,15 @@ pub struct Global {
     /// Largest direction cosine.
     #[serde(deserialize_with = "nan::f64")]
     pub cos_max: f64,
-    /// Area-weighted relative L2 error of the surface field.
+    /// Area-weighted relative L2 error of the surface field against the FEM under the patch load
+    /// of the model's force (per newton: the field's shape).
     #[serde(deserialize_with = "nan::f64")]
     pub surface_rel_l2: f64,
+    /// Area-weighted relative L2 error of the surface field against the FEM's surface under the
+    /// same sphere at the same depth (what the eye sees; NaN in reports from before it was
+    /// measured).
+    #[serde(default = "nan::missing", deserialize_with = "nan::f64")]
+    pub surface_same_depth_rel_l2: f64,
     /// Largest vertex error over the largest FEM vertex displacement.
     #[serde(deserialize_with = "nan::f64")]
     pub surface_max_rel: f64,
@@ -1157,11 +1169,14 @@ struct CaseFem {
     query_index: HashMap<u32, usize>,
     // per level
     sphere: Vec<Vec<[f64; 3]>>,
+    /// The FEM's displacement at the queries under the sphere at GLOBAL_DEPTH.
+    sphere_q: Vec<Vec<[f64; 3]>>,
     unit_p: Vec<[[f64; 3]; 3]>,
     unit_q: Vec<[Vec<[f64; 3]>; 3]>,
     // estimate
     est_sphere: Vec<[f64; 3]>,
     est_unit_q: [Vec<[f64; 3]>; 3],
+    est_sphere_q: Vec<[f64; 3]>,
 }
 
 impl CaseFem {
@@ -1293,10 +1308,12 @@ pub fn study_object(
             queries,
             query_index,
             sphere: Vec::new(),
+            sphere_q: Vec::new(),
             unit_p: Vec::new(),
             unit_q: Vec::new(),
             est_sphere: Vec::new(),
             est_unit_q: [Vec::new(), Vec::new(), Vec::new()],
+            est_sphere_q: Vec::new(),
         });
     }
     // the FEM levels
@@ -1346,10 +1363,19 @@ pub fn study_object(
             let c = &mut cf[ci];
             let mut sph = Vec::new();
             let mut forces = Vec::new();
-            for &(_, at, depth) in &c.sphere_points {
+            let global = c.sphere_index(GLOBAL_DEPTH);
+            let mut at_queries = vec![[f64::NAN; 3]; c.queries.len()];
+            for (si, &(_, at, depth)) in c.sphere_points.iter().enumerate() {
                 // A contact that does not settle loses one point, not the study.
                 match fm.solve(&fem::Load::Sphere { at, radius, depth }) {
                     Ok(sol) => {
+                        if Some(si) == global {
+                            at_queries = c
+                                .queries
+                                .iter()
+                                .map(|&x| sol.displacement_at(x).unwrap_or([f64::NAN; 3]))
+                                .collect();
+                        }
                         forces.push(sol.reaction_n);
                         sph.push(SphereSolve {
                             depth_m: depth,
@@ -1400,6 +1426,7 @@ pub fn study_object(
                     .collect();
             }
             c.sphere.push(forces);
+            c.sphere_q.push(at_queries);
             c.unit_p.push(up);
             c.unit_q.push(uq);
             let _ = case;
@@ -1439,6 +1466,16 @@ pub fn study_object(
             let prev = if k >= 2 { c.sphere[k - 2][si] } else { last };
             let f = extrap(cc, prev, last);
             c.est_sphere.push(f);
+            if Some(si) == c.sphere_index(GLOBAL_DEPTH) {
+                // the surface under the sphere, extrapolated as its force is
+                let last = &c.sphere_q[k - 1];
+                let prev = if k >= 2 { &c.sphere_q[k - 2] } else { last };
+                c.est_sphere_q = last
+                    .iter()
+                    .zip(prev)
+                    .map(|(l, p)| extrap(cc, *p, *l))
+                    .collect();
+            }
             sph.push(SphereEstimate {
                 depth_m: c.sphere_points[si].2,
                 force_n: f,
@@ -1644,6 +1681,17 @@ fn compare(run: &ModelRun, c: &CaseFem, samples: &[u32], area: &[f64], f_fem: Ve
         emax = emax.max((um - uf).norm());
         umax = umax.max(uf.norm());
     }
+    // the same probe at the same depth in the FEM (NaN without that sphere's solution)
+    let (mut num_s, mut den_s) = (0.0, 0.0);
+    for &v in samples {
+        let Some(us) = c.est_sphere_q.get(c.query_index[&v]).map(|x| v3(*x)) else {
+            num_s = f64::NAN;
+            break;
+        };
+        let w = area[v as usize];
+        num_s += w * (run.field[v as usize] - us).norm_squared();
+        den_s += w * us.norm_squared();
+    }
     Global {
         depth_m: GLOBAL_DEPTH,
         force_n: arr(&f_fem),
@@ -1657,6 +1705,7 @@ fn compare(run: &ModelRun, c: &CaseFem, samples: &[u32], area: &[f64], f_fem: Ve
         cos_mean: coss.iter().sum::<f64>() / coss.len().max(1) as f64,
         cos_max: coss.iter().copied().fold(f64::NEG_INFINITY, f64::max),
         surface_rel_l2: (num / den).sqrt(),
+        surface_same_depth_rel_l2: (num_s / den_s).sqrt(),
         surface_max_rel: emax / umax,
         surface_samples: samples.len(),
     }
