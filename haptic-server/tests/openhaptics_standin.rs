@@ -13,9 +13,13 @@ use std::time::Duration;
 
 use deform_core::mesh::generators::{RingParameters, ring};
 use deform_core::model::{BeamSkeletonModel, ModelParameters};
-use haptic_server::device::openhaptics::callback::{WATCHDOG_RAMP_FRAMES, WATCHDOG_STALE_FRAMES};
+use haptic_server::device::openhaptics::callback::{
+    CALLBACK_PANICKED, WATCHDOG_RAMP_FRAMES, WATCHDOG_STALE_FRAMES,
+};
 use haptic_server::device::openhaptics::standin::{Calibration, Event, Pose, StandIn, hd};
-use haptic_server::device::openhaptics::{CalibrationOutcome, OpenHapticsDevice};
+use haptic_server::device::openhaptics::{
+    CalibrationOutcome, CallbackFaultInjector, OpenHapticsDevice,
+};
 use haptic_server::device::{
     DeviceFault, DeviceOpenError, DeviceState, ForceCommand, ForceLimiter, HapticDevice,
     LimiterParameters, conformance,
@@ -611,4 +615,251 @@ fn the_check_command_prints_model_limits_calibration_and_rate() {
     ] {
         assert!(stdout.contains(want), "{want:?} in\n{stdout}");
     }
+}
+
+/// A panic inside the HD scheduler callback (injected after `hdBeginFrame`, before the force
+/// is set) is caught at the FFI boundary: the process goes on (no abort), the open frame
+/// ends with zero force, output goes off, the callback ends (unscheduled), and the driver
+/// latches the fault: every read is `Vendor { CALLBACK_PANICKED }` and `wait_frame`
+/// `SchedulerStopped`. Closing then stops the scheduler and releases the device in the usual
+/// order.
+#[test]
+fn a_panic_in_the_hd_callback_ends_it_with_zero_force_output_off_and_a_latched_fault() {
+    let hd = StandIn::exclusive();
+    let mut l = opened(no_ramp());
+    press(&mut l, Vec3::new(0.0, 0.0, 1.5), 50);
+    let before = hd.frames();
+    l.device().inject_callback_panic(1);
+    assert!(
+        hd.wait_for(WAIT, |ev, _| {
+            ev.contains(&Event::Disable(hd::HD_FORCE_OUTPUT))
+        }),
+        "the output was never disabled after the panic"
+    );
+    assert!(
+        hd.wait_for(WAIT, |_, _| hd.scheduled() == 0),
+        "the callback was not unscheduled"
+    );
+    assert_eq!(l.device().callback_panics(), 1);
+    let ev = hd.events();
+    let off = ev
+        .iter()
+        .position(|e| *e == Event::Disable(hd::HD_FORCE_OUTPUT))
+        .unwrap();
+    assert!(
+        matches!(ev[off - 1], Event::Frame { force, output: true, n } if norm(force) == 0.0 && n > before),
+        "the frame the panic was in ends with zero force: {:?}",
+        &ev[off.saturating_sub(3)..off + 1]
+    );
+    let pushed = motor_frames(&ev[..off - 1])
+        .iter()
+        .filter(|(_, f)| norm(*f) > 1.0)
+        .count();
+    assert!(
+        pushed > 10,
+        "it was pushing before the panic: {pushed} frames"
+    );
+    let mut s = DeviceState::default();
+    for _ in 0..3 {
+        assert_eq!(
+            l.read(1, &mut s),
+            Err(DeviceFault::Vendor {
+                code: CALLBACK_PANICKED
+            }),
+            "the fault is latched on every read"
+        );
+    }
+    assert_eq!(
+        l.wait_frame(5 * FRAME_NS),
+        Err(DeviceFault::SchedulerStopped)
+    );
+    // the servo goes on writing: nothing reaches the motors
+    let _ = l.write(2, &push(Vec3::new(0.0, 0.0, 1.5)));
+    assert!(!hd.output_enabled());
+    assert!(hd.initialized(), "the device is still ours until close");
+    l.shutdown();
+    assert_stop_order(&hd.events());
+    assert!(!hd.initialized() && !hd.scheduler_running());
+    assert_eq!(hd.pending_errors(), 0);
+}
+
+/// What the servo on the stand-in's frames hands out while it runs.
+struct Running {
+    join: std::thread::JoinHandle<Vec<DeviceFrame>>,
+    stats: Arc<ServoStats>,
+    injector: CallbackFaultInjector,
+    control: Arc<LoopControl>,
+}
+
+/// [`ring_servo`] until told to stop, handing out its statistics and the callback's fault
+/// injector once the device is open.
+fn ring_servo_running() -> Running {
+    let (tx, rx) = std::sync::mpsc::channel();
+    let control = Arc::new(LoopControl::new(0));
+    let ctl = Arc::clone(&control);
+    let join = std::thread::spawn(move || {
+        let object = ring(&RingParameters::default()).unwrap();
+        let model = BeamSkeletonModel::new(object, &ModelParameters::default()).unwrap();
+        let stats = Arc::new(ServoStats::default());
+        let config = ServoConfig {
+            world_t_device: Iso3::translation(0.0, 0.0, 0.155),
+            limiter: LimiterParameters {
+                ramp_in_s: 0.05,
+                ..LimiterParameters::default()
+            },
+            ..ServoConfig::default()
+        };
+        let mut servo = Servo::new(
+            config,
+            OpenHapticsDevice::new(None),
+            model,
+            Frames::default(),
+            Arc::clone(&stats),
+        )
+        .unwrap();
+        servo.start().unwrap();
+        tx.send((
+            Arc::clone(&stats),
+            servo.limiter().device().fault_injector(),
+        ))
+        .unwrap();
+        let mut clock = MonotonicClock;
+        let _ = run_loop(&mut servo, &mut clock, &ctl);
+        let (_dev, sink) = servo.stop_into_parts();
+        sink.0
+    });
+    let (stats, injector) = rx.recv_timeout(WAIT).expect("the servo started");
+    Running {
+        join,
+        stats,
+        injector,
+        control,
+    }
+}
+
+fn wait_until(mut pred: impl FnMut() -> bool) -> bool {
+    let deadline = std::time::Instant::now() + WAIT;
+    while std::time::Instant::now() < deadline {
+        if pred() {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    false
+}
+
+fn pushing_frames(ev: &[Event]) -> usize {
+    ev.iter()
+        .filter(|e| e.motor_force().is_some_and(|f| f[1] > 0.2))
+        .count()
+}
+
+/// The whole servo pressing the ring when the HD callback panics: the process lives, the
+/// motors get zero force and output off at once, the servo names the fault on its frames
+/// (`device_vendor_error`, then `device_scheduler_stopped`), latches it and stops cleanly
+/// when asked.
+#[test]
+fn a_panic_in_the_hd_callback_under_the_servo_is_named_and_leaves_zero_force() {
+    let hd = StandIn::exclusive();
+    let c = hd.usable_centre_mm();
+    hd.set_pose(Pose::at([c[0], c[1] - 5.5, c[2]]));
+    let run = ring_servo_running();
+    assert!(
+        hd.wait_for(WAIT, |ev, _| pushing_frames(ev) > 50),
+        "never pressed"
+    );
+    let i0 = hd.events().len();
+    run.injector.panic_in(1);
+    assert!(wait_until(|| run.injector.panics_caught() == 1));
+    assert!(hd.wait_for(WAIT, |ev, _| {
+        ev[i0..].contains(&Event::Disable(hd::HD_FORCE_OUTPUT))
+    }));
+    let stopped = wire_bridge::faults::DEVICE_SCHEDULER_STOPPED;
+    let vendor = wire_bridge::faults::DEVICE_VENDOR_ERROR;
+    assert!(
+        wait_until(|| {
+            let bits = run
+                .stats
+                .fault_bits
+                .load(std::sync::atomic::Ordering::Relaxed);
+            bits & stopped != 0 && bits & vendor != 0
+        }),
+        "the servo never named the fault"
+    );
+    let ev = hd.events();
+    let off = i0
+        + ev[i0..]
+            .iter()
+            .position(|e| *e == Event::Disable(hd::HD_FORCE_OUTPUT))
+            .unwrap();
+    assert!(
+        matches!(ev[off - 1], Event::Frame { force, .. } if norm(force) == 0.0),
+        "zero force in the panic's frame"
+    );
+    assert!(
+        !ev[off..]
+            .iter()
+            .any(|e| matches!(e, Event::Frame { .. } | Event::Enable(_))),
+        "no frame after the callback ended"
+    );
+    run.control.request_stop();
+    let frames = run.join.join().expect("the servo thread ends cleanly");
+    let named = frames.iter().filter(|d| d.faults & vendor != 0).count();
+    assert!(named > 0, "frames naming the vendor error: {named}");
+    assert!(
+        frames.iter().all(|d| d
+            .commanded_force
+            .iter()
+            .chain(&d.position)
+            .all(|x| x.is_finite())),
+        "nothing non-finite on the wire"
+    );
+    assert!(!hd.initialized() && !hd.scheduler_running());
+}
+
+/// The HD scheduler stops delivering frames for a while (paused: a hung HD thread) while the
+/// servo presses: the reading is not renewed, so it keeps its timestamp and the tick names a
+/// frozen reading (and the stopped scheduler) and latches; when frames come again the servo
+/// recovers and presses again, with no fault left.
+#[test]
+fn a_paused_hd_scheduler_is_a_frozen_reading_and_the_servo_recovers() {
+    let hd = StandIn::exclusive();
+    let c = hd.usable_centre_mm();
+    hd.set_pose(Pose::at([c[0], c[1] - 5.5, c[2]]));
+    let run = ring_servo_running();
+    assert!(
+        hd.wait_for(WAIT, |ev, _| pushing_frames(ev) > 50),
+        "never pressed"
+    );
+    let frozen = wire_bridge::faults::SERVO_FROZEN_READING;
+    let stopped = wire_bridge::faults::DEVICE_SCHEDULER_STOPPED;
+    hd.pause_scheduler(true);
+    let named = wait_until(|| {
+        let bits = run
+            .stats
+            .fault_bits
+            .load(std::sync::atomic::Ordering::Relaxed);
+        bits & frozen != 0 && bits & stopped != 0
+    });
+    hd.pause_scheduler(false);
+    assert!(named, "the servo never named the frozen reading");
+    let i1 = hd.events().len();
+    assert!(
+        hd.wait_for(WAIT, |ev, _| pushing_frames(&ev[i1..]) > 50),
+        "the force never came back"
+    );
+    run.control.request_stop();
+    let frames = run.join.join().unwrap();
+    let frozen_frames = frames.iter().filter(|d| d.faults & frozen != 0).count();
+    assert!(
+        frozen_frames > 0,
+        "frames naming the frozen reading: {frozen_frames}"
+    );
+    let first_frozen = frames.iter().position(|d| d.faults & frozen != 0).unwrap();
+    let recovered = frames[first_frozen..]
+        .iter()
+        .position(|d| d.faults == 0)
+        .expect("a fault-free frame after the pause");
+    assert!(recovered > 0);
+    assert_eq!(frames.last().unwrap().faults & (frozen | stopped), 0);
 }

@@ -85,7 +85,8 @@ pub fn conformance_lifecycle<Sut: HapticDevice>(make: impl FnOnce() -> Sut) -> O
     )
 }
 
-/// Readings are finite, time-stamped with the time asked for, inside the workspace (or
+/// Readings are finite, time-stamped with the time asked for (or, for a reading the device
+/// has not renewed since the previous read, that reading's time), inside the workspace (or
 /// flagged `OutOfWorkspace` and clamped) over `ticks` reads at 1 kHz.
 ///
 /// # Errors
@@ -96,13 +97,24 @@ pub fn conformance_readings<Sut: HapticDevice>(make: impl FnOnce() -> Sut, ticks
     d.open().map_err(|e| format!("open failed: {e}"))?;
     let r = d.info().workspace_radius_m;
     let mut s = DeviceState::default();
+    let mut prev_time = 0u64;
     for k in 0..ticks {
         let t = 1_000_000_000 + k * 1_000_000;
         match d.read(t, &mut s) {
             Ok(()) | Err(DeviceFault::OutOfWorkspace) => {}
             Err(e) => return Err(format!("read {k} failed: {e}")),
         }
-        ensure(s.time_ns == t, "state.time_ns must be the read time")?;
+        // a new reading carries the read time; a reading the device has not renewed since
+        // the last read keeps the time it was first read at (the tick's frozen-reading check)
+        ensure(
+            s.time_ns <= t && s.time_ns >= prev_time,
+            "state.time_ns must be a read time: never after this read's, never going back",
+        )?;
+        ensure(
+            s.time_ns == t || s.time_ns == prev_time,
+            "state.time_ns must be this read's time or the previous reading's",
+        )?;
+        prev_time = s.time_ns;
         let p = s.position();
         ensure(p.iter().all(|x| x.is_finite()), "positions must be finite")?;
         ensure(

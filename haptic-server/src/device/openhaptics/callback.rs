@@ -28,6 +28,15 @@
 //! hdSetDoublev(HD_CURRENT_FORCE); hdEndFrame; drain again (acted on in this or the next frame)
 //! publish the reading; frames += 1; unpark the servo thread; CONTINUE
 //! ```
+//!
+//! The frame runs inside `catch_unwind`: a panic may not unwind into the HD scheduler (C code;
+//! Rust would abort the process, and with it every guarantee the driver makes about the force).
+//! A caught panic ends the frame that was open with zero force (or sends one frame of zero
+//! force), disables output, latches [`CALLBACK_PANICKED`] as the driver's fatal code and
+//! returns `HD_CALLBACK_DONE`: the callback is never scheduled again, every `read` of the servo
+//! returns `Vendor { code: CALLBACK_PANICKED }` and `wait_frame` `SchedulerStopped`, and
+//! `close` stops the scheduler and releases the device as usual. A second panic while doing
+//! that is caught too and leaves only `hdDisable(HD_FORCE_OUTPUT)`.
 use std::sync::OnceLock;
 use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering, fence};
 
@@ -43,6 +52,10 @@ pub const ERROR_DRAIN_MAX: usize = 64;
 pub const SEQLOCK_TRIES: usize = 10_000;
 /// The watchdog re-arms on a write no larger than this \[N\].
 pub const REARM_FORCE_N: f64 = 1e-9;
+
+/// The driver's own fatal code for a panic caught in the HD callback (not an HD error code:
+/// those are below 0x1000).
+pub const CALLBACK_PANICKED: u32 = 0x00C0_FFEE;
 
 /// Watchdog states.
 pub const WD_ARMED: u32 = 0;
@@ -86,6 +99,8 @@ pub struct CallbackLocal {
     pub hold: AtomicU32,
     /// A fatal error seen after `hdEndFrame`, handled at the next frame.
     pub pending_fatal: AtomicU32,
+    /// Between `hdBeginFrame` and `hdEndFrame` (a panic in between must end the frame).
+    pub in_frame: AtomicBool,
 }
 
 /// State shared between the HD scheduler thread and the servo thread (atomics only).
@@ -101,6 +116,13 @@ pub struct Shared {
     pub buttons: AtomicU32,
     /// Frames completed.
     pub frames: AtomicU64,
+    /// The value of `frames` when the reading in the seqlock was taken (inside the seqlock).
+    pub reading_frame: AtomicU64,
+    /// Fault injection (tests, `OpenHapticsDevice::inject_callback_panic`): the callback
+    /// panics inside the frame numbered this (`frames` at its start; 0 = never).
+    pub panic_at_frame: AtomicU64,
+    /// Panics caught in the callback.
+    pub callback_panics: AtomicU64,
     /// Command seqlock counter (odd while the servo writes; `/ 2` = writes so far).
     pub cmd_seq: AtomicU64,
     /// Force to send \[N\] (HD frame), as f64 bits.
@@ -148,11 +170,19 @@ impl Shared {
         }
         store3(&self.velocity, *v);
         self.buttons.store(buttons, Ordering::Relaxed);
+        self.reading_frame
+            .store(self.frames.load(Ordering::Relaxed), Ordering::Relaxed);
         self.seq.store(s.wrapping_add(2), Ordering::Release);
     }
 
     /// Servo thread: the last reading, whole (`None` if the writer kept it busy).
     pub fn read_reading(&self) -> Option<([f64; 16], [f64; 3], u32)> {
+        self.read_reading_framed().map(|(m, v, b, _)| (m, v, b))
+    }
+
+    /// Servo thread: the last reading, whole, with the frame it was taken in (`None` if the
+    /// writer kept it busy).
+    pub fn read_reading_framed(&self) -> Option<([f64; 16], [f64; 3], u32, u64)> {
         for _ in 0..SEQLOCK_TRIES {
             let s1 = self.seq.load(Ordering::Acquire);
             if s1 % 2 == 1 {
@@ -165,9 +195,10 @@ impl Shared {
             }
             let v = load3(&self.velocity);
             let b = self.buttons.load(Ordering::Relaxed);
+            let frame = self.reading_frame.load(Ordering::Relaxed);
             fence(Ordering::Acquire);
             if self.seq.load(Ordering::Relaxed) == s1 {
-                return Some((m, v, b));
+                return Some((m, v, b, frame));
             }
         }
         None
@@ -214,6 +245,7 @@ pub use sdk::{calibration_check_callback, calibration_update_callback, servo_cal
 mod sdk {
     use super::*;
     use crate::device::openhaptics::ffi::{self, ErrorClass};
+    use std::panic::{AssertUnwindSafe, catch_unwind};
 
     const ZERO: [f64; 3] = [0.0; 3];
 
@@ -271,12 +303,33 @@ mod sdk {
             ffi::hdEndFrame(hhd);
             ffi::hdDisable(ffi::HD_FORCE_OUTPUT);
         }
+        sh.cb.in_frame.store(false, Ordering::Relaxed);
         sh.output_on.store(false, Ordering::Relaxed);
         store3(&sh.cb.last_sent, ZERO);
         let _ = drain(sh);
         sh.stopped.store(true, Ordering::Release);
         sh.wake();
         ffi::HD_CALLBACK_DONE
+    }
+
+    /// After a panic caught in the callback: the open frame (or a new one) ends with zero
+    /// force, output off, [`CALLBACK_PANICKED`] latched, the callback ends.
+    fn after_panic(sh: &Shared, hhd: ffi::Hhd) -> ffi::HdCallbackCode {
+        let _ = sh.callback_panics.fetch_add(1, Ordering::Relaxed);
+        let _ =
+            sh.ended
+                .compare_exchange(0, CALLBACK_PANICKED, Ordering::AcqRel, Ordering::Relaxed);
+        let in_frame = sh.cb.in_frame.load(Ordering::Relaxed);
+        let done = catch_unwind(AssertUnwindSafe(|| final_frame(sh, hhd, in_frame)));
+        done.unwrap_or_else(|_| {
+            // a second panic: at least switch the output off, and end
+            // SAFETY: toggles a capability of the current device, on the HD thread.
+            unsafe { ffi::hdDisable(ffi::HD_FORCE_OUTPUT) };
+            sh.output_on.store(false, Ordering::Relaxed);
+            sh.stopped.store(true, Ordering::Release);
+            sh.wake();
+            ffi::HD_CALLBACK_DONE
+        })
     }
 
     /// The HD scheduler callback: one device frame (see the module docs).
@@ -291,6 +344,19 @@ mod sdk {
         // SAFETY: see the function's contract: `user` points to a live `Shared`.
         let sh = unsafe { &*(user as *const Shared) };
         let hhd = sh.hhd.load(Ordering::Relaxed);
+        // the panic boundary: nothing unwinds into the HD scheduler
+        match catch_unwind(AssertUnwindSafe(|| frame(sh, hhd))) {
+            Ok(code) => code,
+            Err(payload) => {
+                // dropping the payload may itself panic (a payload with a panicking Drop)
+                let _ = catch_unwind(AssertUnwindSafe(move || drop(payload)));
+                after_panic(sh, hhd)
+            }
+        }
+    }
+
+    /// One frame of the callback (see the module docs).
+    fn frame(sh: &Shared, hhd: ffi::Hhd) -> ffi::HdCallbackCode {
         let cb = &sh.cb;
         let pending = cb.pending_fatal.swap(0, Ordering::Relaxed);
         if pending != 0 {
@@ -309,6 +375,7 @@ mod sdk {
         // the 16 of HD_CURRENT_TRANSFORM, `v` the 3 of HD_CURRENT_VELOCITY, `buttons` one int.
         unsafe {
             ffi::hdBeginFrame(hhd);
+            cb.in_frame.store(true, Ordering::Relaxed);
             ffi::hdGetDoublev(ffi::HD_CURRENT_POSITION, p.as_mut_ptr());
             ffi::hdGetDoublev(ffi::HD_CURRENT_TRANSFORM, m.as_mut_ptr());
             if has_velocity {
@@ -318,6 +385,11 @@ mod sdk {
         }
         // the position query is authoritative for the translation
         m[12..15].copy_from_slice(&p);
+        let at = sh.panic_at_frame.load(Ordering::Relaxed);
+        if at != 0 && sh.frames.load(Ordering::Relaxed) >= at {
+            sh.panic_at_frame.store(0, Ordering::Relaxed);
+            panic!("fault injection: panic in the HD callback");
+        }
         let pre = drain(sh);
         if pre.fatal != 0 {
             sh.ended.store(pre.fatal, Ordering::Release);
@@ -402,6 +474,7 @@ mod sdk {
             ffi::hdSetDoublev(ffi::HD_CURRENT_FORCE, f.as_ptr());
             ffi::hdEndFrame(hhd);
         }
+        cb.in_frame.store(false, Ordering::Relaxed);
         if !desired {
             output(sh, false);
         }

@@ -35,6 +35,14 @@
 //! Without it this module still compiles and [`OpenHapticsDevice::open`] returns
 //! [`DeviceOpenError::SdkMissing`].
 //!
+//! A panic inside the callback is caught there (it never unwinds into the HD scheduler): the
+//! frame ends with zero force, output off, the callback ends, and the servo's reads return
+//! `Vendor { code: CALLBACK_PANICKED }` ([`callback::CALLBACK_PANICKED`]).
+//!
+//! A reading carries the servo time it was first read at: one the callback has not renewed
+//! (the HD thread stopped or hung) keeps it, and the tick names a `frozen_reading` after
+//! `FROZEN_TICKS` such reads.
+//!
 //! Writes take effect in the next HD frame (one frame of latency).
 #![allow(unsafe_code)]
 #![warn(clippy::undocumented_unsafe_blocks)]
@@ -105,6 +113,8 @@ pub struct OpenHapticsDevice {
     open: bool,
     enabled: bool,
     last_frame: u64,
+    /// The HD frame of the last reading returned and the servo time it was first returned at.
+    last_reading: Option<(u64, u64)>,
     velocity: Option<Vec3>,
     calibration: CalibrationOutcome,
     #[cfg(openhaptics_sdk)]
@@ -146,6 +156,7 @@ impl OpenHapticsDevice {
             open: false,
             enabled: false,
             last_frame: 0,
+            last_reading: None,
             velocity: None,
             calibration: CalibrationOutcome::Unknown,
             #[cfg(openhaptics_sdk)]
@@ -181,6 +192,49 @@ impl OpenHapticsDevice {
     /// HD frames since open.
     pub fn frames(&self) -> u64 {
         self.shared.frames.load(Ordering::Acquire)
+    }
+
+    /// Panics caught in the HD callback since open (each ends the callback).
+    pub fn callback_panics(&self) -> u64 {
+        self.shared.callback_panics.load(Ordering::Relaxed)
+    }
+
+    /// Fault injection: the HD callback panics inside the frame `frames` from now (at least
+    /// the next one), after `hdBeginFrame` and before the force is set. See
+    /// [`callback::CALLBACK_PANICKED`] for what follows.
+    pub fn inject_callback_panic(&self, frames: u64) {
+        self.fault_injector().panic_in(frames);
+    }
+
+    /// A handle for injecting faults into the HD callback from another thread (tests; valid
+    /// until the device is closed: a new `open` makes a new callback state).
+    pub fn fault_injector(&self) -> CallbackFaultInjector {
+        CallbackFaultInjector {
+            shared: Arc::clone(&self.shared),
+        }
+    }
+}
+
+/// Injects faults into a running HD callback (from any thread; atomics only).
+#[derive(Debug, Clone)]
+pub struct CallbackFaultInjector {
+    shared: Arc<Shared>,
+}
+
+impl CallbackFaultInjector {
+    /// The callback panics inside the frame `frames` from now (at least the next one).
+    pub fn panic_in(&self, frames: u64) {
+        let sh = &self.shared;
+        let at = sh
+            .frames
+            .load(Ordering::Acquire)
+            .saturating_add(frames.max(1));
+        sh.panic_at_frame.store(at, Ordering::Relaxed);
+    }
+
+    /// Panics caught in the callback so far.
+    pub fn panics_caught(&self) -> u64 {
+        self.shared.callback_panics.load(Ordering::Relaxed)
     }
 }
 
@@ -434,6 +488,7 @@ mod sdk_impl {
             self.schedule = Some((handle, raw));
             self.open = true;
             self.last_frame = 0;
+            self.last_reading = None;
             let (code, _) = clear_errors();
             if code != 0 {
                 self.close();
@@ -558,8 +613,18 @@ impl HapticDevice for OpenHapticsDevice {
             return Err(DeviceFault::NotOpen);
         }
         let sh = &self.shared;
-        let Some((m, v, buttons)) = sh.read_reading() else {
+        let Some((m, v, buttons, frame)) = sh.read_reading_framed() else {
             return Err(DeviceFault::Io);
+        };
+        // the reading's time is the servo time it was first read at: a reading the callback
+        // has not renewed keeps its timestamp, so the tick sees a frozen reading when the HD
+        // thread stops publishing (a stopped or hung scheduler) while the servo goes on
+        let time_ns = match self.last_reading {
+            Some((f, t)) if f == frame && t <= t_ns => t,
+            _ => {
+                self.last_reading = Some((frame, t_ns));
+                t_ns
+            }
         };
         if m.iter().chain(v.iter()).any(|x| !x.is_finite()) {
             return Err(DeviceFault::NonFiniteReading);
@@ -568,7 +633,7 @@ impl HapticDevice for OpenHapticsDevice {
         let rot = nalgebra::Matrix3::new(m[0], m[4], m[8], m[1], m[5], m[9], m[2], m[6], m[10]);
         let r_hd = nalgebra::UnitQuaternion::from_matrix(&rot);
         let mut p = self.frame.position(&Vec3::new(m[12], m[13], m[14]));
-        state.time_ns = t_ns;
+        state.time_ns = time_ns;
         state.buttons = buttons;
         self.velocity = sh
             .has_velocity
