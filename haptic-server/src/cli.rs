@@ -135,7 +135,15 @@ pub struct LaunchArgs {
     /// An extra argument for mesh-worker (repeatable), e.g. --worker-arg=--export-dir=out.
     #[arg(long = "worker-arg", value_name = "ARG", allow_hyphen_values = true)]
     pub worker_args: Vec<String>,
+    /// Open the live view: the worker serves a page with the deforming object on ADDR
+    /// (mesh-worker --serve ADDR; default 127.0.0.1:8088) and launch prints its URL. Loopback
+    /// only unless --worker-arg=--serve-public.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = VIEW_ADDR)]
+    pub view: Option<String>,
 }
+
+/// The address `launch --view` serves on without a value (mesh-worker's `--serve` default).
+pub const VIEW_ADDR: &str = "127.0.0.1:8088";
 
 /// `haptic-server baseline` arguments.
 #[derive(Debug, clap::Args)]

@@ -48,6 +48,20 @@ pub struct WorkerArgs {
     /// Print the summary as one JSON object on the last stdout line.
     #[arg(long)]
     pub json: bool,
+    /// Serve the live view (a page with three.js and a WebSocket of the deformed mesh) on
+    /// ADDR: PORT, IP:PORT or localhost:PORT; without a value 127.0.0.1:8088; port 0 = any
+    /// free port (the log line "live view at http://..." names it). Loopback only unless
+    /// --serve-public.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = crate::serve::DEFAULT_ADDR, value_parser = serve_addr)]
+    pub serve: Option<std::net::SocketAddr>,
+    /// Allow --serve on an address other than loopback (anyone who can reach it can watch).
+    #[arg(long, requires = "serve")]
+    pub serve_public: bool,
+}
+
+/// `--serve`: an address (`crate::serve::parse_addr`).
+fn serve_addr(s: &str) -> Result<std::net::SocketAddr, String> {
+    crate::serve::parse_addr(s)
 }
 
 fn number(s: &str) -> Result<f64, String> {
@@ -122,6 +136,12 @@ pub enum WorkerArgsError {
     /// of seconds in [0, 1e6].
     #[error("--duration-s {0} must be a finite number of seconds in [0, 1e6]")]
     Duration(f64),
+    /// `--serve` names an address other than loopback without `--serve-public`. Fix: serve on
+    /// 127.0.0.1, or add `--serve-public` if the network may watch.
+    #[error(
+        "--serve {0} is not a loopback address: anyone who can reach it could watch; use 127.0.0.1:PORT, or add --serve-public to allow it"
+    )]
+    NotLoopback(std::net::SocketAddr),
 }
 
 impl WorkerArgs {
@@ -146,6 +166,13 @@ impl WorkerArgs {
             }
             Some(s) => return Err(WorkerArgsError::Duration(s)),
         };
+        if let Some(addr) = self.serve
+            && !crate::serve::is_loopback(&addr)
+            && !self.serve_public
+        {
+            return Err(WorkerArgsError::NotLoopback(addr));
+        }
+        p.serve = self.serve;
         Ok(p)
     }
 }

@@ -22,6 +22,7 @@ pub mod cli;
 pub use wire_bridge::clock;
 pub mod export;
 pub mod scene;
+pub mod serve;
 #[cfg(feature = "testing")]
 pub mod testing;
 pub mod worker;

@@ -105,6 +105,8 @@ pub struct WorkerParameters {
     pub duration: Option<Duration>,
     /// The iceoryx2 node name.
     pub node_name: String,
+    /// Serve the live view on this address (`--serve`; `crate::serve`). None = no view.
+    pub serve: Option<std::net::SocketAddr>,
 }
 
 impl WorkerParameters {
@@ -117,6 +119,7 @@ impl WorkerParameters {
             export: None,
             duration: None,
             node_name: "mesh_worker".to_owned(),
+            serve: None,
         }
     }
 }
@@ -194,6 +197,9 @@ pub enum WorkerRunError {
     /// An exported file could not be written. Fix: see the inner error.
     #[error(transparent)]
     Export(#[from] MeshExportError),
+    /// The live view could not start (`--serve`). Fix: see the inner error.
+    #[error(transparent)]
+    Serve(#[from] crate::serve::ServeError),
 }
 
 fn port_err(what: &'static str) -> impl FnOnce(&dyn core::fmt::Debug) -> WorkerRunError {
@@ -260,6 +266,8 @@ struct Worker {
     ready_hash: Option<u64>,
     first_publish: Option<Instant>,
     last_publish: Option<Instant>,
+    /// The live view (`--serve`), fed each published frame.
+    view: Option<crate::serve::ViewFeed>,
 }
 
 /// Runs the worker until `shutdown` resolves or the duration ends.
@@ -310,6 +318,7 @@ pub async fn run(
     // A worker killed earlier may have left its node behind; its mesh publisher would hold
     // one of the topic's two publisher slots.
     let cleaned = node.try_cleanup_dead_nodes();
+    let view = p.serve.map(crate::serve::ViewFeed::start).transpose()?;
     let period = Duration::from_secs_f64(1.0 / p.fps);
     let end = p.duration.and_then(|d| Instant::now().checked_add(d));
     let mut w = Worker {
@@ -352,6 +361,7 @@ pub async fn run(
         ready_hash: None,
         first_publish: None,
         last_publish: None,
+        view,
         p,
     };
     tracing::info!(
@@ -515,6 +525,9 @@ impl Worker {
             tracing::info!("scene {:#018x} unchanged; keeping the weights", hash);
             return;
         }
+        if let Some(v) = &mut self.view {
+            v.scene(&snapshot, hash);
+        }
         let started = Instant::now();
         let built =
             tokio::task::spawn_blocking(move || DeformedScene::new(&snapshot, hash, None)).await;
@@ -557,6 +570,9 @@ impl Worker {
     fn build_in_background(&mut self, snapshot: SceneSnapshot, hash: u64) {
         if self.has_scene(hash) || self.building.as_ref().is_some_and(|b| b.hash == hash) {
             return;
+        }
+        if let Some(v) = &mut self.view {
+            v.scene(&snapshot, hash);
         }
         if self.building.is_some() {
             self.queued = Some((snapshot, hash));
@@ -827,6 +843,17 @@ impl Worker {
             anchor_sequence: self.frame.header.sequence,
         };
         sample.send().map_err(|e| port_err("mesh send")(&e))?;
+        if let Some(v) = &mut self.view {
+            let sequence = self.mesh_sequence;
+            v.frame(
+                &self.node,
+                &self.p.names,
+                scene,
+                &self.frame,
+                sequence,
+                publish_time_ns,
+            );
+        }
         let now = Instant::now();
         self.first_publish.get_or_insert(now);
         self.last_publish = Some(now);
@@ -863,6 +890,9 @@ impl Worker {
             next_try: Instant::now() + RETRY,
         };
         self.mesh = None;
+        if let Some(v) = &mut self.view {
+            v.release();
+        }
         let c = self.node.try_cleanup_dead_nodes();
         self.summary.dead_nodes_cleaned += c.cleanups;
         tracing::info!(

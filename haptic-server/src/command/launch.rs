@@ -3,6 +3,8 @@
 //! ```text
 //! launch ── spawn ──> haptic-server run --json --await-worker-s 20 <run args>  (this exe)
 //!        └─ spawn ──> mesh-worker --prefix P --scene S --fps N --json  (next to this executable)
+//!                     [--serve ADDR with --view ADDR: the live view, docs/view.md; its URL
+//!                     is printed on stderr]
 //! every 20 ms   SIGINT/SIGTERM to launch -> the same signal to both children
 //!               the server exits 0 (its --duration-s ended) -> SIGTERM to the worker
 //!               a child exits otherwise -> "<child> exited early with code C: <its last
@@ -165,6 +167,21 @@ pub fn worker_binary() -> Result<PathBuf, LaunchError> {
     } else {
         Err(LaunchError::WorkerMissing { path })
     }
+}
+
+/// The URL of the live view served on `addr` (mesh-worker's `--serve` forms: `PORT`,
+/// `localhost:PORT`, `IP:PORT`), or None when the port is the OS's choice (0) or the address
+/// is not one of those forms (the worker then says what is wrong).
+pub fn view_url(addr: &str) -> Option<String> {
+    let addr = addr.trim();
+    let sock: std::net::SocketAddr = if let Ok(port) = addr.parse::<u16>() {
+        ([127, 0, 0, 1], port).into()
+    } else if let Some(port) = addr.strip_prefix("localhost:") {
+        ([127, 0, 0, 1], port.parse::<u16>().ok()?).into()
+    } else {
+        addr.parse().ok()?
+    };
+    (sock.port() != 0).then(|| format!("http://{sock}/"))
 }
 
 /// A running child: its process, its stdout (collected) and stderr (forwarded) readers.
@@ -361,6 +378,9 @@ pub fn execute(args: &LaunchArgs) -> Result<LaunchSummary, LaunchError> {
         .args(["--stale-ms", &args.stale_ms.to_string()])
         .arg("--json")
         .args(&args.worker_args);
+    if let Some(addr) = &args.view {
+        let _ = worker_cmd.args(["--serve", addr]);
+    }
 
     // The signal watcher: iceoryx2's handler catches SIGINT/SIGTERM from the first wait on.
     iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
@@ -378,6 +398,16 @@ pub fn execute(args: &LaunchArgs) -> Result<LaunchSummary, LaunchError> {
             return Err(e);
         }
     };
+    if let Some(addr) = &args.view {
+        match view_url(addr) {
+            Some(url) => eprintln!(
+                "haptic-server launch: live view: {url} (open it in a browser once the worker is up)"
+            ),
+            None => eprintln!(
+                "haptic-server launch: live view on {addr}: the worker's \"live view at\" line names the address"
+            ),
+        }
+    }
     tracing::info!(
         server = server.child.id(),
         worker = worker.child.id(),
@@ -515,5 +545,30 @@ impl LaunchSummary {
             self.latency_us.p99,
             self.latency_us.max
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::view_url;
+
+    #[test]
+    fn view_urls_follow_the_worker_s_address_forms() {
+        assert_eq!(
+            view_url("127.0.0.1:8088").as_deref(),
+            Some("http://127.0.0.1:8088/")
+        );
+        assert_eq!(view_url("9000").as_deref(), Some("http://127.0.0.1:9000/"));
+        assert_eq!(
+            view_url("localhost:9001").as_deref(),
+            Some("http://127.0.0.1:9001/")
+        );
+        assert_eq!(
+            view_url("[::1]:9002").as_deref(),
+            Some("http://[::1]:9002/")
+        );
+        assert_eq!(view_url("127.0.0.1:0"), None);
+        assert_eq!(view_url("0"), None);
+        assert_eq!(view_url("not an address"), None);
     }
 }
