@@ -91,16 +91,30 @@ impl GeodesicWorkspace {
 
     /// Single-source distances from `seed` (starting at `offset`) into `self.dist`.
     pub(crate) fn run(&mut self, graph: &EdgeGraph, seed: u32, offset: Real) {
+        self.run_from(graph, std::iter::once(seed), offset);
+    }
+
+    /// Distances from the nearest of `seeds` (each starting at `offset`) into `self.dist`;
+    /// seeds outside the graph are ignored. (More seeds than one may grow the heap: a build-time
+    /// use.)
+    pub(crate) fn run_from(
+        &mut self,
+        graph: &EdgeGraph,
+        seeds: impl Iterator<Item = u32>,
+        offset: Real,
+    ) {
         self.dist.fill(Real::INFINITY);
         self.heap.clear();
-        let Some(d0) = self.dist.get_mut(seed as usize) else {
-            return;
-        };
-        *d0 = offset;
-        self.heap.push(Item {
-            dist: offset,
-            vertex: seed,
-        });
+        for seed in seeds {
+            let Some(d0) = self.dist.get_mut(seed as usize) else {
+                continue;
+            };
+            *d0 = offset;
+            self.heap.push(Item {
+                dist: offset,
+                vertex: seed,
+            });
+        }
         while let Some(Item { dist, vertex }) = self.heap.pop() {
             let v = vertex as usize;
             if dist > self.dist[v] {

@@ -39,7 +39,7 @@
 //! Euclidean distance) and an O(V) nearest-vertex scan. Nothing is allocated after construction. The falloff is chosen once
 //! (a generic instantiation per kind), not branched over per vertex. Units: metres.
 
-mod geodesic;
+pub(crate) mod geodesic;
 
 use crate::anchors::AnchorSet;
 use crate::math::{Point3, Real, Vec3};

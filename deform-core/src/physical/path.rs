@@ -41,6 +41,12 @@
 //! giving `(w, theta_1, theta_2)` at `x(t_a)` (Roark table 10: a quarter ring clamped at one
 //! end deflects `F R^3 (pi/4 / EI + (3 pi/4 - 2) / GJ)` under an end load; the tests check it).
 //!
+//! **A clamp that gives.** A clamp held by a patch of an elastic body, not by a rigid wall,
+//! turns a little under the moment it carries: out of the plane, rotational compliances `c_b`
+//! (about `nu`) and `c_t` (about `tau`) at the clamp's section `x(1)` add the point term
+//! `B_o(x_a)^T diag(c_b, c_t, c_v) B_o(x_b)` at `s = x(1)` to `W_o`
+//! ([`BeamSection::clamp_out_of_plane`]; zero: a rigid clamp).
+//!
 //! For a circular arc of radius `R` with bending only this is the classical thin-ring theory
 //! (Timoshenko, *Strength of Materials* I §83-84; Roark, *Formulas for Stress and Strain*,
 //! table 9), which the tests check.
@@ -66,6 +72,10 @@ pub struct BeamSection {
     pub shear: Real,
     /// `1 / (G J)` \[1/(N m^2)\] (torsion, for loads out of the plane).
     pub torsion: Real,
+    /// The clamp's out-of-plane compliances `(c_b, c_t, c_v)`: rotation about `nu` and about
+    /// `tau` per moment \[1/(N m)\], deflection per shear force \[m/N\] (module docs, "A clamp
+    /// that gives"); zeros for a rigid clamp.
+    pub clamp_out_of_plane: [Real; 3],
 }
 
 impl BeamSection {
@@ -81,6 +91,7 @@ impl BeamSection {
             axial: 1.0 / (e * area),
             shear: 10.0 / 9.0 / (g * area),
             torsion: 1.0 / (g * 2.0 * inertia),
+            clamp_out_of_plane: [0.0; 3],
         }
     }
 
@@ -92,6 +103,7 @@ impl BeamSection {
             axial: 0.0,
             shear: 0.0,
             torsion: 0.0,
+            clamp_out_of_plane: [0.0; 3],
         }
     }
 }
@@ -137,7 +149,7 @@ impl Arc {
     #[must_use]
     pub fn flexibility(&self, t_a: Real, t_b: Real) -> Mat3 {
         let s = &self.section;
-        self.unit_load(t_a, t_b, [s.bending, s.axial, s.shear], influence)
+        self.unit_load(t_a, t_b, [s.bending, s.axial, s.shear], [0.0; 3], influence)
     }
 
     /// `W_o(t_a, t_b)` (module docs, "Out of the plane"): the deflection out of the plane and
@@ -151,17 +163,20 @@ impl Arc {
             t_a,
             t_b,
             [s.bending, s.torsion, s.shear],
+            s.clamp_out_of_plane,
             out_of_plane_influence,
         )
     }
 
     /// `int_{max(t_a, t_b)}^1 B(x_a)^T diag(flex) B(x_b) ds` by the midpoint rule over
-    /// [`SEGMENTS`] pieces, for the section-force influence `B` (in or out of the plane).
+    /// [`SEGMENTS`] pieces, plus the clamp's point term `B(x_a)^T diag(clamp) B(x_b)` at `x(1)`,
+    /// for the section-force influence `B` (in or out of the plane).
     fn unit_load(
         &self,
         t_a: Real,
         t_b: Real,
         flex: [Real; 3],
+        clamp: [Real; 3],
         b_of: fn(&Vec2, &Vec2, &Vec2, &Vec2) -> Mat3,
     ) -> Mat3 {
         let start = t_a.max(t_b).max(0.0);
@@ -171,7 +186,9 @@ impl Arc {
         let (a, b) = (self.point(t_a), self.point(t_b));
         let dt = (1.0 - start) / SEGMENTS as Real;
         let d = Mat3::from_diagonal(&nalgebra::Vector3::from(flex)) * self.piece_length(dt);
-        let mut w = Mat3::zeros();
+        let (x, tau, nu) = self.section_at(1.0);
+        let c = Mat3::from_diagonal(&nalgebra::Vector3::from(clamp));
+        let mut w = b_of(&a, &x, &tau, &nu).transpose() * c * b_of(&b, &x, &tau, &nu);
         for i in 0..SEGMENTS {
             let (x, tau, nu) = self.section_at(start + (i as Real + 0.5) * dt);
             w += b_of(&a, &x, &tau, &nu).transpose() * d * b_of(&b, &x, &tau, &nu);
@@ -220,6 +237,13 @@ impl Arc {
         let mut sums = StationSums::default();
         let station = |i: usize| self.point(i as Real / n as Real);
         (w[n], w_o[n]) = sums.at(&station(n));
+        // the clamp's point term (out of the plane), for every station before it
+        let (x, tau, nu) = self.section_at(1.0);
+        let db_o = Mat3::from_diagonal(&nalgebra::Vector3::from(sec.clamp_out_of_plane))
+            * out_of_plane_influence(&b, &x, &tau, &nu);
+        sums.s_o += out_of_plane_influence(&origin, &x, &tau, &nu).transpose() * db_o;
+        sums.p_o += Row3::new(nu.x, tau.x, 0.0) * db_o;
+        sums.q_o += Row3::new(nu.y, tau.y, 0.0) * db_o;
         for k in (0..pieces).rev() {
             let (x, tau, nu) = self.section_at((k as Real + 0.5) * dt);
             let db = d * influence(&b, &x, &tau, &nu);
@@ -351,6 +375,30 @@ mod tests {
         let ba = arc.out_of_plane_flexibility(0.7, 0.3);
         assert!((ab - ba.transpose()).norm() < 1e-9 * ab.norm());
         assert!(w.symmetric_eigenvalues().iter().all(|e| *e > 0.0));
+        // a clamp that turns: the end load's torque at the clamp is F R (the clamp at (0, R)
+        // with tangent -e_1, the load at (R, 0)), its bending moment about nu is F R too, so the
+        // end deflects by (c_b + c_t) F R^2 more; reciprocity still holds
+        let (c_b, c_t) = (0.3, 0.7);
+        let given = Arc {
+            section: BeamSection {
+                clamp_out_of_plane: [c_b, c_t, 0.0],
+                ..section
+            },
+            ..arc
+        };
+        let wg = given.out_of_plane_flexibility(0.0, 0.0);
+        let extra = wg[(0, 0)] - w[(0, 0)];
+        assert!(
+            (extra / ((c_b + c_t) * r * r) - 1.0).abs() < 1e-9,
+            "{extra} vs {}",
+            (c_b + c_t) * r * r
+        );
+        let ab = given.out_of_plane_flexibility(0.3, 0.7);
+        let ba = given.out_of_plane_flexibility(0.7, 0.3);
+        assert!((ab - ba.transpose()).norm() < 1e-9 * ab.norm());
+        assert!(wg.symmetric_eigenvalues().iter().all(|e| *e > 0.0));
+        // in the plane nothing changes
+        assert_eq!(given.flexibility(0.0, 0.0), arc.flexibility(0.0, 0.0));
     }
 
     /// The stations of one sweep are the per-point integrals (to the midpoint rule's error).
@@ -360,7 +408,10 @@ mod tests {
             radius: 0.06,
             from: 0.4,
             to: 2.0 * PI - 0.3,
-            section: BeamSection::circle(0.01, 3.0e6, 0.47),
+            section: BeamSection {
+                clamp_out_of_plane: [0.4, 0.9, 1e-4],
+                ..BeamSection::circle(0.01, 3.0e6, 0.47)
+            },
         };
         let n = 16;
         let (mut w, mut w_o) = (vec![Mat3::zeros(); n + 1], vec![Mat3::zeros(); n + 1]);

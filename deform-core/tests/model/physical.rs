@@ -199,16 +199,23 @@ fn the_anchors_move_as_the_converged_fem_does() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/accuracy/accuracy.json");
     let text = std::fs::read_to_string(&path).unwrap();
     let study: serde_json::Value = serde_json::from_str(&text).unwrap();
-    // (object, scene file, magnitude tolerance): the goal is 25 %; the solid sits at its
-    // edge (docs/tiers.md)
+    // (object, scene file, magnitude tolerance, share): the goal is 25 %; the solid sits
+    // at its edge (docs/tiers.md). Anchors the FEM moves by at least `share` of its largest motion
+    // are held to the same goal as the study's compared ones: on the dome, its flanks (about 5 %
+    // of the apex's motion, moved outward by the shell's membrane field)
     let cases = [
-        ("ring", "ring.toml", 0.25),
-        ("holed-cylinder-grasp", "holed-cylinder-grasp.toml", 0.25),
-        ("thick-ring", "study/thick-ring.toml", 0.25),
-        ("half-ellipse-shell", "half-ellipse-shell.toml", 0.25),
-        ("ellipsoid", "ellipsoid.toml", 0.30),
+        ("ring", "ring.toml", 0.25, 1.0),
+        (
+            "holed-cylinder-grasp",
+            "holed-cylinder-grasp.toml",
+            0.25,
+            1.0,
+        ),
+        ("thick-ring", "study/thick-ring.toml", 0.25, 1.0),
+        ("half-ellipse-shell", "half-ellipse-shell.toml", 0.25, 0.03),
+        ("ellipsoid", "ellipsoid.toml", 0.30, 1.0),
     ];
-    for (object, file, tolerance) in cases {
+    for (object, file, tolerance, share) in cases {
         let row = study["rows"]
             .as_array()
             .unwrap()
@@ -234,18 +241,33 @@ fn the_anchors_move_as_the_converged_fem_does() {
         model.step(&tools, &mut out);
         let f = out.tool_forces[0].norm();
         let mut compared = 0;
+        let fem_of = |a: &serde_json::Value| {
+            let fem: Vec<Real> = serde_json::from_value(a["fem_u_per_n"].clone()).unwrap();
+            Vec3::new(fem[0], fem[1], fem[2])
+        };
+        let largest = row["global"]["anchors"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|a| fem_of(a).norm())
+            .fold(0.0, Real::max);
         for a in row["global"]["anchors"].as_array().unwrap() {
             let j = a["index"].as_u64().unwrap() as usize;
             let rest: Vec<Real> = serde_json::from_value(a["rest"].clone()).unwrap();
             let anchor = model.anchors().as_slice()[j].position;
             assert!((anchor - Point3::new(rest[0], rest[1], rest[2])).norm() < 1e-9);
-            if !a["compared"].as_bool().unwrap() {
+            let fem = fem_of(a);
+            let tier = out.anchor_displacements[j] / f;
+            if !a["compared"].as_bool().unwrap() && fem.norm() < share * largest {
+                println!(
+                    "{object} anchor {j} (not compared: the FEM moves it little): tier {:.2e} m/N, FEM {:.2e} m/N, cos {:.3}",
+                    tier.norm(),
+                    fem.norm(),
+                    tier.dot(&fem) / (tier.norm() * fem.norm())
+                );
                 continue;
             }
             compared += 1;
-            let fem: Vec<Real> = serde_json::from_value(a["fem_u_per_n"].clone()).unwrap();
-            let fem = Vec3::new(fem[0], fem[1], fem[2]);
-            let tier = out.anchor_displacements[j] / f;
             let cos = tier.dot(&fem) / (tier.norm() * fem.norm());
             let ratio = tier.norm() / fem.norm();
             println!("{object} anchor {j}: |u| tier/FEM {ratio:.3}, cos {cos:.4}");
@@ -394,10 +416,12 @@ fn the_surface_field_follows_the_probe_and_bulges_the_ring() {
 }
 
 /// A press on the ring's flat side (along its axis) goes through the half rings' out-of-plane
-/// bending and torsion: the anchors near the top move along the press, and the felt force is the
-/// finite-element model's within 40 % (0.034 N at 1 mm: `cargo run --release -p fem --example
-/// tier_check -- scenes/ring.toml 0,0.01,0.13 1 skeleton`, FEM level 2, 137 541 dofs; the tier
-/// gives 1.32x, docs/tiers.md), where the local (Hertz) contact alone would give about 13 N.
+/// bending and torsion and the turning of their clamp on its support patch: the anchors near the
+/// top move along the press, and the felt force is the finite-element model's within 25 %
+/// (0.034 N at 1 mm: `cargo run --release -p fem --example tier_check -- scenes/ring.toml
+/// 0,0.01,0.13 1 skeleton`, FEM level 2, 137 541 dofs, and level 3; 0.033 N at level 4. The tier
+/// gives 1.19x; 1.32x with a rigid clamp: docs/tiers.md), where the local (Hertz) contact alone
+/// would give about 13 N.
 #[test]
 fn a_press_on_the_rings_flat_side_bends_and_twists_the_ring() {
     let mut model = skeleton_tier("ring.toml");
@@ -408,7 +432,7 @@ fn a_press_on_the_rings_flat_side_bends_and_twists_the_ring() {
     );
     let f = out.tool_forces[0].norm();
     println!("side press 1 mm: {f:.4} N (FEM level 2: 0.034 N)");
-    assert!((f / 0.034 - 1.0).abs() < 0.4, "{f} N");
+    assert!((f / 0.034 - 1.0).abs() < 0.25, "{f} N");
     let mut top = 0;
     for (a, u) in model
         .anchors()
