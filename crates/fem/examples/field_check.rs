@@ -61,7 +61,17 @@ fn main() {
             patch_radius: 0.004,
         })
         .unwrap();
+    // the same probe at the same depth in the FEM: the surface the eye sees
+    let ssol = reference
+        .solve(&Load::Sphere {
+            at: sp.x,
+            radius: 0.010,
+            depth,
+        })
+        .unwrap();
+    let sphere_force = Vec3::from(ssol.reaction_n).norm();
     let object = model.object();
+    let (mut num_s, mut num_ss, mut den_s) = (0.0, 0.0, 0.0);
     let (mut num_i, mut num_f, mut den) = (0.0, 0.0, 0.0);
     let (mut near_i, mut near_f, mut near_d) = (0.0, 0.0, 0.0);
     for v in 0..vc {
@@ -74,6 +84,11 @@ fn main() {
         };
         let uf = Vec3::from(u);
         let w = object.vertex_areas()[v];
+        if let Some(us) = ssol.displacement_at([x.x, x.y, x.z]).map(Vec3::from) {
+            num_s += w * (field[v] - us).norm_squared();
+            num_ss += w * (field[v] - us * (force.norm() / sphere_force)).norm_squared();
+            den_s += w * us.norm_squared();
+        }
         num_i += w * (interpolated[v] - uf).norm_squared();
         num_f += w * (field[v] - uf).norm_squared();
         den += w * uf.norm_squared();
@@ -81,6 +96,43 @@ fn main() {
             near_i += w * (interpolated[v] - uf).norm_squared();
             near_f += w * (field[v] - uf).norm_squared();
             near_d += w * uf.norm_squared();
+        }
+    }
+    if std::env::var_os("FIELD_PROFILE").is_some() {
+        // a meridian in the x-z plane on the loaded face: the FEM's sphere-contact field (scaled
+        // to the tier's force), the FEM patch-load field and the tier's, per newton [um/N]
+        let mut rows: Vec<(f64, usize)> = (0..vc)
+            .filter(|&v| {
+                let x = object.positions()[v];
+                x.y.abs() < 0.004 && x.x >= 0.0 && object.normals()[v].dot(&n) > -0.2
+            })
+            .map(|v| ((object.positions()[v].coords - p).norm(), v))
+            .collect();
+        rows.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let scale = 1e6 / force.norm();
+        for (rho, v) in rows.iter().step_by(2) {
+            let x = object.positions()[*v];
+            let nv = object.normals()[*v].into_inner();
+            let us = ssol
+                .displacement_at([x.x, x.y, x.z])
+                .map(Vec3::from)
+                .unwrap_or_default()
+                * (1e6 / sphere_force);
+            let uf = fsol
+                .displacement_at([x.x, x.y, x.z])
+                .map(Vec3::from)
+                .unwrap_or_default()
+                * scale;
+            let ut = field[*v] * scale;
+            println!(
+                "rho {:5.1} mm  n.u: sphere {:8.2} patch {:8.2} tier {:8.2}   |u_t|: sphere {:7.2} tier {:7.2}",
+                rho * 1e3,
+                us.dot(&nv),
+                uf.dot(&nv),
+                ut.dot(&nv),
+                (us - nv * us.dot(&nv)).norm(),
+                (ut - nv * ut.dot(&nv)).norm()
+            );
         }
     }
     if std::env::var_os("FIELD_TUBE").is_some() {
@@ -101,6 +153,11 @@ fn main() {
             println!("{line}");
         }
     }
+    println!(
+        "against the FEM sphere at the same depth ({sphere_force:.3} N): field rel L2 {:.3}, scaled to the tier's force {:.3}",
+        (num_s / den_s).sqrt(),
+        (num_ss / (den_s * (force.norm() / sphere_force).powi(2))).sqrt()
+    );
     println!(
         "{}: {vc} vertices; |F| {:.3} N at {:.1} mm; surface rel L2: interpolated {:.3}, field {:.3}; within 15 mm of P: {:.3} / {:.3}; frame: interpolated {:.0} us, field {:.0} us",
         path.display(),
