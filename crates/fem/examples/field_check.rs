@@ -1,9 +1,13 @@
-//! The surface field a tier shows against the FEM, at one press of the scene given: the vertex
-//! displacements of the anchor interpolation (what the worker draws for `paper`/`precomputed`)
-//! and of the tier's own field (`skeleton`), against the FEM under a patch load of the tier's
-//! force, as area-weighted relative L2 errors over the vertices off the support.
+//! The surface field a tier shows against the FEM, at one press of the scene given (a 10 mm
+//! sphere DEPTH_MM deep at the surface point nearest POINT): the vertex displacements of the
+//! anchor interpolation (what the worker draws for `paper`/`precomputed`) and of the tier's own
+//! field (`skeleton`), as area-weighted relative L2 errors over the vertices off the support,
+//! against the FEM under a patch load of the tier's force (per newton) and against the FEM's
+//! surface under the same sphere at the same depth (what the eye sees). `FIELD_PROFILE=1` also
+//! prints a meridian through P (normal and tangential motion per newton, FEM and tier).
 //!
 //! `cargo run --release -p fem --example field_check -- scenes/ring.toml 0.0,0.0,0.14 [LEVEL] [DEPTH_MM]`
+//! (`scripts/surface-check.sh LEVEL` runs every shipped object)
 use deform_core::contact::{Probe, ToolState};
 use deform_core::interp::SurfaceInterpolator;
 use deform_core::math::{Iso3, Vec3};
