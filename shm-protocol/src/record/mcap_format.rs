@@ -296,7 +296,24 @@ impl<W: Write + Seek> McapRecordWriter<W> {
     /// [`RecordWriteError`] (I/O: the file holds every chunk finished before).
     pub fn write(&mut self, entry: &RecordEntry) -> Result<(), RecordWriteError> {
         let topic = entry.sample.topic();
+        let twinned = self.options.json_twins
+            && matches!(topic, Topic::Anchors | Topic::Device | Topic::Telemetry);
+        let fresh = self.raw[index_of(topic)].is_none()
+            || (twinned && self.json[index_of(topic)].is_none());
+        if fresh {
+            self.flush()?;
+        }
         let raw = self.raw_channel(topic)?;
+        let json = if twinned {
+            Some(self.json_channel(topic)?)
+        } else {
+            None
+        };
+        if fresh {
+            // a channel's schema and declaration get a chunk of their own: a damaged data
+            // chunk then costs only its messages, never a channel the later chunks use
+            self.flush()?;
+        }
         let slot = index_of(topic);
         let (bytes, twin) = match &entry.sample {
             RecordedSample::Anchors(a) => {
@@ -341,8 +358,7 @@ impl<W: Write + Seek> McapRecordWriter<W> {
             ),
         };
         self.message(raw, slot, entry, &bytes)?;
-        if let (Some(v), true) = (twin, self.options.json_twins) {
-            let id = self.json_channel(topic)?;
+        if let (Some(v), Some(id)) = (twin, json) {
             self.message(id, 5 + slot.min(2), entry, v.to_string().as_bytes())?;
         }
         Ok(())
@@ -432,12 +448,58 @@ pub(super) enum Step {
     End,
     Truncated,
     Damaged(String),
+    /// One top-level record (a chunk, or a record outside chunks) did not decode or failed
+    /// its CRC; the framing around it is intact, so the read goes on after it.
+    DamagedRecord(DamagedRecord),
     TooLarge,
+}
+
+/// A damaged top-level record of an MCAP recording that the reader skipped
+/// ([`RecordReadError::DamagedRecord`](super::RecordReadError::DamagedRecord)).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct DamagedRecord {
+    /// Byte offset of the record in the file (its opcode).
+    pub offset: u64,
+    /// The record's MCAP opcode (6 = a chunk).
+    pub opcode: u8,
+    /// A chunk's message log-time span \[ns\] from its header (`None` for other records, or a
+    /// header too short to hold it).
+    pub log_time_span: Option<(u64, u64)>,
+    /// What the MCAP reader said (`bad chunk CRC`, a decompression error, ...).
+    pub cause: String,
+}
+
+impl core::fmt::Display for DamagedRecord {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match (self.opcode, self.log_time_span) {
+            (mcap::records::op::CHUNK, Some((a, b))) => write!(
+                f,
+                "the chunk at byte {} (messages logged {a}..{b} ns) is damaged ({}); its messages are skipped",
+                self.offset, self.cause
+            ),
+            (mcap::records::op::CHUNK, None) => write!(
+                f,
+                "the chunk at byte {} is damaged ({}); its messages are skipped",
+                self.offset, self.cause
+            ),
+            (op, _) => write!(
+                f,
+                "the record (opcode {op:#04x}) at byte {} is damaged ({}); it is skipped",
+                self.offset, self.cause
+            ),
+        }
+    }
 }
 
 /// The reading side (inside [`RecordReader`](super::RecordReader)).
 pub(super) struct McapIn {
     reader: LinearReader,
+    /// File offset of the next top-level record the splitter reads.
+    offset: u64,
+    /// The footer was fed: the end magic follows.
+    after_footer: bool,
+    /// The top-level record fed last.
+    current: Option<Fed>,
     schemas: BTreeMap<u16, (String, String)>,
     pub(super) channels: BTreeMap<u16, ChannelInfo>,
     pub(super) attachments: Vec<AttachmentInfo>,
@@ -448,6 +510,56 @@ pub(super) struct McapIn {
 }
 
 const READ_SIZE: usize = 1 << 20;
+/// Most bytes a top-level record may claim (a chunk: its header plus at most
+/// [`MAX_ENTRY_BYTES`] of data).
+const MAX_RECORD_BYTES: u64 = MAX_ENTRY_BYTES + (1 << 16);
+
+fn reader_options() -> LinearReaderOptions {
+    LinearReaderOptions::default()
+        .with_prevalidate_chunk_crcs(true)
+        .with_record_length_limit(MAX_ENTRY_BYTES as usize)
+}
+
+/// A top-level record as the splitter fed it.
+#[derive(Debug, Clone, Copy)]
+struct Fed {
+    offset: u64,
+    opcode: u8,
+    /// A chunk's message log-time span \[ns\] (from its header).
+    times: Option<(u64, u64)>,
+}
+
+/// Why the splitter could not feed a record.
+enum FeedError {
+    /// A record claims more than `MAX_RECORD_BYTES`, or the input's limit was hit.
+    TooLarge,
+    /// The input failed.
+    Io(String),
+}
+
+impl FeedError {
+    fn into_step(self) -> Step {
+        match self {
+            FeedError::TooLarge => Step::TooLarge,
+            FeedError::Io(cause) => Step::Damaged(cause),
+        }
+    }
+}
+
+/// Reads until `buf` is full or the input ends; the bytes read.
+fn read_full<R: Read>(input: &mut Counting<R>, buf: &mut [u8]) -> Result<usize, FeedError> {
+    let mut k = 0;
+    while k < buf.len() {
+        match input.read(&mut buf[k..]) {
+            Ok(0) => break,
+            Ok(n) => k += n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(_) if input.over_limit => return Err(FeedError::TooLarge),
+            Err(e) => return Err(FeedError::Io(e.to_string())),
+        }
+    }
+    Ok(k)
+}
 
 fn hex(s: &str) -> Option<u64> {
     u64::from_str_radix(s.trim().trim_start_matches("0x"), 16).ok()
@@ -460,13 +572,12 @@ impl McapIn {
         input: &mut Counting<R>,
         magic: [u8; 8],
     ) -> Result<(Self, RecordHeader), RecordReadError> {
-        let reader = LinearReader::new_with_options(
-            LinearReaderOptions::default()
-                .with_prevalidate_chunk_crcs(true)
-                .with_record_length_limit(MAX_ENTRY_BYTES as usize),
-        );
+        let reader = LinearReader::new_with_options(reader_options());
         let mut me = Self {
             reader,
+            offset: 8,
+            after_footer: false,
+            current: None,
             schemas: BTreeMap::new(),
             channels: BTreeMap::new(),
             attachments: Vec::new(),
@@ -484,10 +595,14 @@ impl McapIn {
             };
             match ev {
                 Err(e) => return Err(foreign(format!("the MCAP file's start: {e}"))),
-                Ok(LinearReadEvent::ReadRequest(n)) => {
-                    let buf = me.reader.insert(n.min(READ_SIZE));
-                    let k = input.read(buf).map_err(|e| foreign(e.to_string()))?;
-                    me.reader.notify_read(k);
+                Ok(LinearReadEvent::ReadRequest(_)) => {
+                    if let Err(e) = me.feed(input) {
+                        let cause = match e {
+                            FeedError::Io(c) => c,
+                            FeedError::TooLarge => "the first record is too large".to_owned(),
+                        };
+                        return Err(foreign(cause));
+                    }
                 }
                 Ok(LinearReadEvent::Record { opcode, data }) => {
                     if opcode == mcap::records::op::HEADER {
@@ -509,6 +624,98 @@ impl McapIn {
         }
     }
 
+    /// Feeds the linear reader the next whole top-level record (opcode, length, body), or the
+    /// end magic after the footer, read in steps of at most `READ_SIZE` (a claimed length is
+    /// never allocated before the bytes are there). At the end of the input it tells the
+    /// reader so (a record cut short is then its truncation).
+    fn feed<R: Read>(&mut self, input: &mut Counting<R>) -> Result<(), FeedError> {
+        if self.after_footer {
+            let buf = self.reader.insert(8);
+            let k = read_full(input, buf)?;
+            self.reader.notify_read(k);
+            if k < 8 {
+                self.reader.notify_read(0);
+            }
+            return Ok(());
+        }
+        let buf = self.reader.insert(9);
+        let k = read_full(input, buf)?;
+        if k < 9 {
+            self.reader.notify_read(k);
+            self.reader.notify_read(0);
+            return Ok(());
+        }
+        let opcode = buf[0];
+        let mut len_bytes = [0u8; 8];
+        len_bytes.copy_from_slice(&buf[1..9]);
+        let len = u64::from_le_bytes(len_bytes);
+        self.reader.notify_read(9);
+        if len > MAX_RECORD_BYTES {
+            return Err(FeedError::TooLarge);
+        }
+        let start = self.offset;
+        self.offset = start.saturating_add(9).saturating_add(len);
+        let mut times = None;
+        let mut left = len;
+        let mut first = true;
+        while left > 0 {
+            let n = left.min(READ_SIZE as u64) as usize;
+            let buf = self.reader.insert(n);
+            let k = read_full(input, buf)?;
+            if first && opcode == mcap::records::op::CHUNK && k >= 16 {
+                let mut a = [0u8; 8];
+                let mut b = [0u8; 8];
+                a.copy_from_slice(&buf[0..8]);
+                b.copy_from_slice(&buf[8..16]);
+                times = Some((u64::from_le_bytes(a), u64::from_le_bytes(b)));
+            }
+            first = false;
+            self.reader.notify_read(k);
+            if k < n {
+                self.reader.notify_read(0);
+                break;
+            }
+            left -= n as u64;
+        }
+        self.current = Some(Fed {
+            offset: start,
+            opcode,
+            times,
+        });
+        if opcode == mcap::records::op::FOOTER {
+            self.after_footer = true;
+        }
+        Ok(())
+    }
+
+    /// A record that did not decode. Inside a known record whose framing is intact (the
+    /// splitter read it whole by its length) the read goes on after it: `reset` starts a new
+    /// linear reader at the next record (the old one is stuck in the bad chunk). Else (an
+    /// unknown opcode: the framing is lost; the footer) the read ends.
+    fn damaged(&mut self, cause: String, reset: bool) -> Step {
+        use mcap::records::op;
+        match self.current {
+            Some(Fed {
+                offset,
+                opcode,
+                times,
+            }) if (op::HEADER..=op::DATA_END).contains(&opcode) && opcode != op::FOOTER => {
+                if reset {
+                    self.reader = LinearReader::new_with_options(
+                        reader_options().with_skip_start_magic(true),
+                    );
+                }
+                Step::DamagedRecord(DamagedRecord {
+                    offset,
+                    opcode,
+                    log_time_span: times,
+                    cause,
+                })
+            }
+            _ => Step::Damaged(cause),
+        }
+    }
+
     /// The next sample (or what stopped the read).
     pub(super) fn next<R: Read>(&mut self, input: &mut Counting<R>) -> Step {
         loop {
@@ -521,24 +728,32 @@ impl McapIn {
                 Err(mcap::McapError::RecordTooLarge { .. } | mcap::McapError::ChunkTooLarge(_)) => {
                     return Step::TooLarge;
                 }
-                Err(e) => return Step::Damaged(e.to_string()),
-                Ok(LinearReadEvent::ReadRequest(n)) => {
-                    let buf = self.reader.insert(n.min(READ_SIZE));
-                    match input.read(buf) {
-                        Ok(k) => self.reader.notify_read(k),
-                        Err(e) if input.over_limit => {
-                            let _ = e;
-                            return Step::TooLarge;
-                        }
-                        Err(e) => return Step::Damaged(e.to_string()),
+                Err(e) => {
+                    let cause = e.to_string();
+                    return self.damaged(cause, true);
+                }
+                Ok(LinearReadEvent::ReadRequest(_)) => {
+                    if let Err(e) = self.feed(input) {
+                        return e.into_step();
                     }
                     continue;
                 }
                 Ok(LinearReadEvent::Record { opcode, data }) => (opcode, data),
             };
+            // only the records read here are parsed; indexes and statistics are redundant
+            use mcap::records::op;
+            if !matches!(
+                opcode,
+                op::SCHEMA | op::CHANNEL | op::MESSAGE | op::ATTACHMENT | op::DATA_END
+            ) {
+                continue;
+            }
             let record = match mcap::parse_record(opcode, data) {
                 Ok(r) => r,
-                Err(e) => return Step::Damaged(e.to_string()),
+                Err(e) => {
+                    let cause = e.to_string();
+                    return self.damaged(cause, false);
+                }
             };
             match record {
                 Record::Schema { header, .. } => {

@@ -51,9 +51,13 @@
 //!   an error: [`RecordReader::next_entry`] returns `Ok(None)` after the last complete entry
 //!   (MCAP: the last message of the last complete chunk) and [`RecordReader::truncation`] says
 //!   where the file was cut, so a reader can report it once and use everything before it;
-//! - bytes that do not decode (not at the end of the file; MCAP: a chunk whose CRC does not
-//!   match) are [`RecordReadError::Damaged`]; the reader cannot find the next entry after that
-//!   and ends.
+//! - bytes that do not decode (not at the end of the file) are [`RecordReadError::Damaged`];
+//!   the bincode reader cannot find the next entry after that and ends;
+//! - MCAP: a chunk whose CRC does not match (or that does not decompress) is
+//!   [`RecordReadError::DamagedRecord`] naming its byte offset and log-time span: its
+//!   messages are skipped and the read goes on with the next chunk (the reader splits the
+//!   file into top-level records by their lengths itself, so one bad chunk costs only its
+//!   own messages); only a record of unknown opcode (lost framing) ends the read.
 //!
 //! ## Example
 //!
@@ -93,8 +97,8 @@ pub mod layout;
 mod mcap_format;
 
 pub use mcap_format::{
-    AttachmentInfo, ChannelInfo, MCAP_MAGIC, MCAP_RECORD_VERSION, METADATA_NAME, McapRecordWriter,
-    McapWriteOptions, SCENE_MEDIA_TYPE, channel_topic,
+    AttachmentInfo, ChannelInfo, DamagedRecord, MCAP_MAGIC, MCAP_RECORD_VERSION, METADATA_NAME,
+    McapRecordWriter, McapWriteOptions, SCENE_MEDIA_TYPE, channel_topic,
 };
 
 /// Most bytes the header may take after its magic (two names of at most a few hundred bytes;
@@ -581,6 +585,18 @@ pub enum RecordReadError {
         /// bincode's error.
         cause: String,
     },
+    /// MCAP: one chunk (or another top-level record) failed its CRC or did not decompress
+    /// or decode, but the records around it are intact: its messages are skipped and the
+    /// reader stays usable (the next [`next_entry`](RecordReader::next_entry) reads the
+    /// first message after it). `index` is the number of entries read before it. Fix: none
+    /// needed to read the rest; the skipped messages are lost (re-record for a complete file).
+    #[error("entry {index} of the recording is damaged: {record}")]
+    DamagedRecord {
+        /// Entries read before the damaged record.
+        index: u64,
+        /// Where and what.
+        record: DamagedRecord,
+    },
     /// An entry claims more than [`MAX_ENTRY_BYTES`] (a damaged length). The reader ends.
     /// Fix: the entries before it are fine; re-record for a complete file.
     #[error("entry {index} of the recording is larger than {max} bytes; the file is damaged")]
@@ -604,10 +620,11 @@ pub enum RecordReadError {
 }
 
 impl RecordReadError {
-    /// Whether [`RecordReader::next_entry`] may be called again after this error (only for
-    /// [`Invalid`](Self::Invalid): the entry was read to its end, the next one follows).
+    /// Whether [`RecordReader::next_entry`] may be called again after this error
+    /// ([`Invalid`](Self::Invalid): the entry was read to its end, the next one follows;
+    /// [`DamagedRecord`](Self::DamagedRecord): the damaged MCAP chunk was skipped whole).
     pub fn is_recoverable(&self) -> bool {
-        matches!(self, Self::Invalid { .. })
+        matches!(self, Self::Invalid { .. } | Self::DamagedRecord { .. })
     }
 }
 
@@ -1095,6 +1112,7 @@ impl<R: Read> RecordReader<R> {
                 self.ended = true;
                 Err(RecordReadError::Damaged { index, cause })
             }
+            Step::DamagedRecord(record) => Err(RecordReadError::DamagedRecord { index, record }),
         }
     }
 }
@@ -1549,17 +1567,110 @@ mod tests {
         );
     }
 
+    /// The top-level records of an MCAP file: (offset, opcode, body length).
+    fn top_level_records(bytes: &[u8]) -> Vec<(usize, u8, usize)> {
+        let mut out = Vec::new();
+        let mut at = 8;
+        while at + 9 <= bytes.len() {
+            let op = bytes[at];
+            let len = u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
+            out.push((at, op, len));
+            if op == mcap::records::op::FOOTER {
+                break;
+            }
+            at += 9 + len;
+        }
+        out
+    }
+
+    /// The data chunks (those holding a message of `entries`, not declarations) in order.
+    fn data_chunks(bytes: &[u8], ends: &[usize]) -> Vec<(usize, usize)> {
+        let chunks: Vec<(usize, usize)> = top_level_records(bytes)
+            .into_iter()
+            .filter(|(_, op, _)| *op == mcap::records::op::CHUNK)
+            .map(|(at, _, len)| (at, len))
+            .collect();
+        // the last chunk before each entry's end is the one holding its messages
+        ends.iter()
+            .map(|&end| *chunks.iter().rev().find(|(at, _)| *at < end).unwrap())
+            .collect()
+    }
+
+    /// A flipped byte inside one entry's chunk: that chunk fails its CRC, the reader names
+    /// the entry, the chunk's byte offset and its log-time span, skips it, and reads every
+    /// other entry bit for bit; nothing wrong is ever returned as a number.
     #[test]
-    fn a_flipped_bit_in_an_mcap_chunk_is_damage_not_a_wrong_number() {
+    fn a_flipped_byte_in_an_mcap_chunk_is_reported_with_its_entry_and_the_rest_is_read() {
         let entries = mcap_entries();
-        let (mut bytes, ends) = mcap_recording(&entries);
-        // a byte in the middle of the second entry's chunk (the first anchors frame)
-        let at = (ends[0] + ends[1]) / 2;
-        bytes[at] ^= 0x10;
+        let (clean, ends) = mcap_recording(&entries);
+        let chunks = data_chunks(&clean, &ends);
+        for (k, &(at, len)) in chunks.iter().enumerate() {
+            // the chunk header (times, sizes, CRC, compression) is 40 bytes and more; flip a
+            // byte of the compressed data, and one of the CRC field itself
+            for flip in [at + 9 + len - len / 3, at + 9 + 24] {
+                let mut bytes = clean.clone();
+                bytes[flip] ^= 0x10;
+                let mut r = RecordReader::new(bytes.as_slice()).unwrap();
+                let mut got = Vec::new();
+                let mut damage = Vec::new();
+                for _ in 0..100 {
+                    match r.next_entry() {
+                        Ok(Some(e)) => got.push(e),
+                        Ok(None) => break,
+                        Err(RecordReadError::DamagedRecord { index, record }) => {
+                            damage.push((index, record));
+                        }
+                        Err(e) => panic!("chunk {k}, byte {flip}: {e}"),
+                    }
+                }
+                let mut want = entries.clone();
+                let _ = want.remove(k);
+                assert_eq!(got, want, "chunk {k}, byte {flip}: every other entry");
+                assert_eq!(damage.len(), 1, "chunk {k}, byte {flip}: {damage:?}");
+                let (index, rec) = &damage[0];
+                assert_eq!(*index as usize, k, "the entries before it");
+                assert_eq!(rec.offset as usize, at);
+                assert_eq!(rec.opcode, mcap::records::op::CHUNK);
+                let t = entries[k].received_ns;
+                assert_eq!(rec.log_time_span, Some((t, t)));
+                let msg = RecordReadError::DamagedRecord {
+                    index: *index,
+                    record: rec.clone(),
+                }
+                .to_string();
+                assert!(
+                    msg.contains(&format!("entry {k} "))
+                        && msg.contains(&format!("byte {at}"))
+                        && msg.contains("skipped"),
+                    "{msg}"
+                );
+                assert_eq!(r.truncation(), None);
+                assert_eq!(r.finalised(), Some(true), "read to the end");
+            }
+        }
+    }
+
+    /// A byte flipped in a declaration chunk (a channel's schema and channel record) loses
+    /// that channel: its later messages are invalid (unknown channel), the others are read.
+    #[test]
+    fn a_damaged_declaration_chunk_costs_only_its_channels() {
+        let entries = mcap_entries();
+        let (clean, ends) = mcap_recording(&entries);
+        let data: Vec<usize> = data_chunks(&clean, &ends).iter().map(|c| c.0).collect();
+        let decl = top_level_records(&clean)
+            .into_iter()
+            .find(|(at, op, _)| *op == mcap::records::op::CHUNK && !data.contains(at))
+            .expect("a declaration chunk");
+        let mut bytes = clean.clone();
+        bytes[decl.0 + 9 + decl.2 / 2] ^= 0x01;
         let (got, err, _) = read_all(&bytes);
-        assert_eq!(got, entries[..1]);
-        let err = err.expect("an error");
-        assert!(err.contains("entry 1 of the recording is damaged"), "{err}");
+        assert!(
+            !got.is_empty() && got.len() < entries.len(),
+            "{}",
+            got.len()
+        );
+        assert!(got.iter().all(|e| entries.contains(e)));
+        assert!(err.is_some());
     }
 
     #[test]

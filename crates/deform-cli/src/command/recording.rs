@@ -1,8 +1,9 @@
 //! Reading a recording (MCAP or the earlier bincode format, told by the magic) the way every
 //! `deform` subcommand does: entries beyond the wire's
 //! capacities are skipped and counted, a file cut inside an entry (SIGKILL, full disk) or
-//! damaged mid-way yields every complete entry before the cut, and each of these is reported
-//! once on stderr (`report`).
+//! damaged mid-way yields every complete entry before the cut (an MCAP chunk that fails its
+//! CRC is skipped and the read goes on after it), and each of these is reported once on
+//! stderr (`report`).
 use std::io::BufReader;
 use std::path::{Path, PathBuf};
 
@@ -17,6 +18,8 @@ pub struct Recording {
     path: PathBuf,
     invalid: u64,
     first_invalid: Option<String>,
+    damaged_records: u64,
+    first_damaged: Option<String>,
     damage: Option<String>,
 }
 
@@ -34,6 +37,8 @@ impl Recording {
             path: path.to_owned(),
             invalid: 0,
             first_invalid: None,
+            damaged_records: 0,
+            first_damaged: None,
             damage: None,
         })
     }
@@ -74,6 +79,12 @@ impl Recording {
                         self.first_invalid = Some(e.to_string());
                     }
                 }
+                Err(e @ RecordReadError::DamagedRecord { .. }) => {
+                    self.damaged_records += 1;
+                    if self.first_damaged.is_none() {
+                        self.first_damaged = Some(e.to_string());
+                    }
+                }
                 Err(e) => {
                     self.damage = Some(e.to_string());
                     return Ok(None);
@@ -92,6 +103,13 @@ impl Recording {
             eprintln!(
                 "deform {command}: {file}: {d}; the {} entries before it are used",
                 self.reader.entries_read()
+            );
+        }
+        if let Some(first) = &self.first_damaged {
+            eprintln!(
+                "deform {command}: {file}: skipped {} damaged chunk{} and read on (first: {first})",
+                self.damaged_records,
+                if self.damaged_records == 1 { "" } else { "s" }
             );
         }
         if let Some(first) = &self.first_invalid {
