@@ -711,10 +711,11 @@ fn record_on_a_full_disk_stops_with_one_line() {
     );
 }
 
-/// Every subscriber slot taken by readers that never read: `echo` says so in one line with
-/// the fix, exit 2 (the server, the worker and these readers are undisturbed).
+/// Every subscriber slot taken by readers that never read: `echo`, `stats` and `record` say
+/// once that they wait for a slot and go on when one frees; after their wait (`--timeout-s`
+/// for `echo` and `stats`) one line with the fix, exit 2. The server is undisturbed.
 #[test]
-fn taken_subscriber_slots_are_one_line_with_the_fix() {
+fn taken_subscriber_slots_make_the_inspectors_wait_then_one_line_with_the_fix() {
     let names = names();
     let snapshot = ring_snapshot(16, 6).unwrap();
     let server =
@@ -726,17 +727,69 @@ fn taken_subscriber_slots_are_one_line_with_the_fix() {
         idle.push(s);
         assert!(idle.len() <= 64, "no subscriber limit");
     }
-    let mut args = vec!["echo", "anchors", "--count", "1"];
+    // a short wait: one note that it waits, then one line with the fix, exit 2
+    let mut args = vec!["echo", "anchors", "--count", "1", "--timeout-s", "0.3"];
     args.extend(ns(&names));
     let o = run(DEFORM, &args);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert_eq!(err.trim().lines().count(), 1, "{err}");
-    assert!(err.contains("every subscriber slot"), "{err}");
+    let lines: Vec<&str> = err.trim().lines().collect();
+    assert_eq!(lines.len(), 2, "{err}");
+    assert!(lines[0].contains("waiting up to 0.3 s"), "{err}");
+    assert!(
+        lines[1].contains("every subscriber slot") && lines[1].contains("try again"),
+        "{err}"
+    );
     let ticks = server.ticks();
     wait_for("the server to go on", Duration::from_secs(30), || {
         server.ticks() > ticks + 10
     });
+    // `echo`, `stats` and `record` started while every slot is taken wait for one: a slot
+    // freed during the wait lets each of them go on and end normally
+    let file = dir("slots").join("waited.mcap");
+    let file_arg = file.to_str().unwrap().to_owned();
+    let waiting = [
+        vec!["echo", "anchors", "--count", "1", "--timeout-s", "60"],
+        vec!["stats", "anchors", "--seconds", "0.2", "--timeout-s", "60"],
+        vec![
+            "record",
+            "-o",
+            file_arg.as_str(),
+            "--topics",
+            "anchors",
+            "--seconds",
+            "0.3",
+        ],
+    ];
+    for w in waiting {
+        let mut cmd = Command::new(DEFORM);
+        let _ = cmd.args(&w).args(ns(&names));
+        let mut p = Proc::spawn(w[0], cmd);
+        wait_for(
+            "the reader to say it waits",
+            Duration::from_secs(30),
+            || p.has("waiting up to"),
+        );
+        p.assert_running();
+        let freed = idle.pop();
+        drop(freed);
+        let e = p.wait(Duration::from_secs(60));
+        assert_eq!(e.code, 0, "{}: {}", w[0], e.stderr);
+        assert!(!e.stderr.contains("try again"), "{}: {}", w[0], e.stderr);
+        // the slot it took is free again once it ended: take it back for the next one
+        wait_for(
+            "the slot to be free again",
+            Duration::from_secs(30),
+            || match svc.subscriber_builder().create() {
+                Ok(s) => {
+                    idle.push(s);
+                    true
+                }
+                Err(_) => false,
+            },
+        );
+    }
+    assert!(anchors_readable(&file) > 0, "record wrote what it read");
     drop(idle.pop());
     let o = run(DEFORM, &args);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));

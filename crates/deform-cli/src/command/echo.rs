@@ -13,8 +13,9 @@ pub fn run(args: &EchoArgs) -> Result<()> {
     let names = shm::names(&args.ns)?;
     let topic = Topic::from(args.topic);
     let node = shm::node()?;
-    let reader = TopicReader::open(&node, &names, topic, "echo")?;
     let timeout = Duration::from_secs_f64(args.timeout_s.max(0.0));
+    // slots taken by other readers: wait for one as long as for a sample
+    let reader = TopicReader::open_waiting(&node, &names, topic, "echo", timeout)?;
     let mut last = Instant::now();
     let mut printed = 0u64;
     let mut progress = shm::Progress::new("echo");

@@ -41,6 +41,10 @@ fn stop_requested() -> bool {
     )
 }
 
+/// How long `record` waits for a free subscriber slot of each topic when other readers hold
+/// them all (then one line naming the fix, exit 2).
+const SLOT_WAIT: Duration = Duration::from_secs(5);
+
 /// Buffered entries reach the file at least this often.
 const FLUSH_EVERY: Duration = Duration::from_millis(100);
 
@@ -55,7 +59,7 @@ pub fn run(args: &RecordArgs) -> Result<()> {
     let mut readers = Vec::new();
     let mut absent = Vec::new();
     for t in wanted {
-        match TopicReader::open(&node, &names, t, "record") {
+        match TopicReader::open_waiting(&node, &names, t, "record", SLOT_WAIT) {
             Ok(r) => readers.push((t, r)),
             Err(e)
                 if e.downcast_ref::<InputError>().is_some()

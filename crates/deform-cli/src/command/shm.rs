@@ -336,13 +336,67 @@ impl AnySample {
     }
 }
 
+/// Every subscriber slot of a topic is taken (the message names the topic and the fix).
+#[derive(Debug)]
+pub struct SlotsTaken(pub String);
+
+impl core::fmt::Display for SlotsTaken {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for SlotsTaken {}
+
+/// How often a reader waiting for a free subscriber slot tries again.
+const SLOT_RETRY: std::time::Duration = std::time::Duration::from_millis(50);
+
 impl TopicReader {
+    /// [`open`](Self::open), waiting up to `wait` for a free subscriber slot when every slot
+    /// of the topic is taken by other readers: said once on stderr ("waiting up to ..."), then
+    /// retried every 50 ms; after `wait` the same one-line error as `open`. Any other error
+    /// is returned at once.
+    ///
+    /// # Errors
+    ///
+    /// As [`open`](Self::open).
+    pub fn open_waiting(
+        node: &Node<S>,
+        names: &ServiceNames,
+        topic: Topic,
+        command: &'static str,
+        wait: std::time::Duration,
+    ) -> Result<Self> {
+        let deadline = std::time::Instant::now() + wait;
+        let mut said = false;
+        loop {
+            match Self::open(node, names, topic, command) {
+                Err(e) if e.downcast_ref::<SlotsTaken>().is_some() => {
+                    if std::time::Instant::now() >= deadline {
+                        return Err(InputError(e.to_string()).into());
+                    }
+                    if !said {
+                        said = true;
+                        eprintln!(
+                            "deform {command}: every subscriber slot of {} is taken by other readers; waiting up to {:.1} s for one to free",
+                            names.name(topic),
+                            wait.as_secs_f64()
+                        );
+                    }
+                    std::thread::sleep(SLOT_RETRY.min(deadline - std::time::Instant::now()));
+                }
+                r => return r,
+            }
+        }
+    }
+
     /// Opens `topic` and subscribes (a late subscriber gets the newest sample as history);
     /// `command` names the subcommand in the one-time rejection note.
     ///
     /// # Errors
     ///
-    /// No such topic, protocol mismatch (input errors), iceoryx2 failures.
+    /// No such topic, protocol mismatch (input errors), iceoryx2 failures; every subscriber
+    /// slot taken ([`SlotsTaken`], which [`open_waiting`](Self::open_waiting) waits out).
     pub fn open(
         node: &Node<S>,
         names: &ServiceNames,
@@ -354,7 +408,7 @@ impl TopicReader {
         let sub_err = |e: &iceoryx2::port::subscriber::SubscriberCreateError| -> anyhow::Error {
             use iceoryx2::port::subscriber::SubscriberCreateError as E;
             match e {
-                E::ExceedsMaxSupportedSubscribers => InputError(format!(
+                E::ExceedsMaxSupportedSubscribers => SlotsTaken(format!(
                     "every subscriber slot of {} is taken by other readers; stop an idle one (`deform topics` shows the counts) and try again",
                     names.name(topic)
                 ))

@@ -73,7 +73,9 @@ pub fn run(args: &StatsArgs) -> Result<()> {
     let names = shm::names(&args.ns)?;
     let topic = Topic::from(args.topic);
     let node = shm::node()?;
-    let reader = TopicReader::open(&node, &names, topic, "stats")?;
+    // slots taken by other readers: wait for one as long as for the first sample
+    let slot_wait = Duration::from_secs_f64(args.timeout_s.max(0.0));
+    let reader = TopicReader::open_waiting(&node, &names, topic, "stats", slot_wait)?;
     let poll = Duration::from_micros(args.poll_us);
     let mut inter = histogram()?;
     let mut latency = histogram()?;
