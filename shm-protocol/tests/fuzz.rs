@@ -182,11 +182,68 @@ proptest! {
     }
 }
 
+fn bincode_recording() -> Vec<u8> {
+    let mut bytes = Vec::new();
+    let header = RecordHeader::new("fuzz", "ring", 1);
+    let mut w = shm_protocol::record::RecordWriter::new(&mut bytes, &header).unwrap();
+    for k in 0..3u64 {
+        let mut a = AnchorFrame {
+            anchor_count: 2,
+            ..AnchorFrame::default()
+        };
+        a.header.sequence = k;
+        w.write(&RecordEntry {
+            received_ns: 10 + k,
+            sample: RecordedSample::Anchors((&a).into()),
+        })
+        .unwrap();
+    }
+    w.flush().unwrap();
+    drop(w);
+    bytes
+}
+
 #[test]
 fn the_seed_inputs_are_valid() {
     // the mutated inputs start from real ones: a recording of 6 entries, a decodable blob
     assert_eq!(read_all(&mcap_recording()), 6);
+    assert_eq!(read_all(&bincode_recording()), 3);
     let b = snapshot_blob();
     assert!(!b.is_empty());
     assert!(SceneSnapshot::decode(&b, shm_protocol::scene::blob_hash(&b)).is_ok());
+    // `scripts/fuzz.sh` asks for the same inputs as the cargo-fuzz targets' seed corpus
+    // (fuzz/fuzz_targets: the first byte picks the variant)
+    if let Some(dir) = std::env::var_os("FUZZ_SEED_DIR") {
+        use shm_protocol::record::layout;
+        let dir = std::path::PathBuf::from(dir);
+        let seed = |target: &str, name: &str, pick: u8, bytes: &[u8]| {
+            let d = dir.join(target);
+            std::fs::create_dir_all(&d).unwrap();
+            let mut v = vec![pick];
+            v.extend_from_slice(bytes);
+            std::fs::write(d.join(name), v).unwrap();
+        };
+        seed("recording_reader", "mcap", 0, &mcap_recording());
+        seed("recording_reader", "bincode", 0, &bincode_recording());
+        let d = dir.join("snapshot_decode");
+        std::fs::create_dir_all(&d).unwrap();
+        std::fs::write(d.join("blob"), &b).unwrap();
+        let a = AnchorFrame {
+            anchor_count: 2,
+            ..AnchorFrame::default()
+        };
+        seed("wire_samples", "anchors", 0, &layout::encode_anchors(&a));
+        seed(
+            "wire_samples",
+            "device",
+            1,
+            &layout::encode_device(&DeviceFrame::default()),
+        );
+        seed(
+            "wire_samples",
+            "telemetry",
+            2,
+            &layout::encode_telemetry(&shm_protocol::TelemetryFrame::default()),
+        );
+    }
 }
