@@ -29,7 +29,10 @@ fuzz_target!(|data: &[u8]| {
             Ok(None) => break,
             Err(e) if e.is_recoverable() => {}
             Err(_) => {
-                assert!(matches!(r.next_entry(), Ok(None)), "the read ends after an error");
+                assert!(
+                    matches!(r.next_entry(), Ok(None)),
+                    "the read ends after an error"
+                );
                 break;
             }
         }

@@ -27,7 +27,12 @@ fuzz_target!(|data: &[u8]| {
                 let _ = f.header.check::<AnchorFrame>(None);
                 if range::check_anchors(&f).is_ok() {
                     let n = (f.anchor_count as usize).min(shm_protocol::MAX_ANCHORS);
-                    assert!(f.displacement[..n].as_flattened().iter().all(|x| x.is_finite()));
+                    assert!(
+                        f.displacement[..n]
+                            .as_flattened()
+                            .iter()
+                            .all(|x| x.is_finite())
+                    );
                 }
             }
         }
