@@ -22,4 +22,4 @@ if $view; then
 else
     case " ${args[*]-} " in *" --duration-s "*) ;; *) args+=(--duration-s 5) ;; esac
 fi
-exec target/release/haptic-server launch "${args[@]}"
+exec "${CARGO_TARGET_DIR:-target}/release/haptic-server" launch "${args[@]}"
