@@ -659,6 +659,14 @@ fn a_panic_in_the_hd_callback_ends_it_with_zero_force_output_off_and_a_latched_f
         pushed > 10,
         "it was pushing before the panic: {pushed} frames"
     );
+    let Event::Frame { n: zero_at, .. } = ev[off - 1] else {
+        unreachable!()
+    };
+    // the HD frames from the injection to the one that panicked (and went out with zero force)
+    println!(
+        "FAULT-MATRIX|panic in the HD scheduler callback (OpenHaptics on the stand-in libHD, 1.5 N pressed)|{} HD frame(s): the frame it panicked in goes out with zero force, then output off|no: the callback ends (`CALLBACK_PANICKED` on every read, `SchedulerStopped`), clean close|tests/openhaptics_standin.rs::a_panic_in_the_hd_callback_ends_it_with_zero_force_output_off_and_a_latched_fault",
+        zero_at - before
+    );
     let mut s = DeviceState::default();
     for _ in 0..3 {
         assert_eq!(
@@ -862,4 +870,9 @@ fn a_paused_hd_scheduler_is_a_frozen_reading_and_the_servo_recovers() {
         .expect("a fault-free frame after the pause");
     assert!(recovered > 0);
     assert_eq!(frames.last().unwrap().faults & (frozen | stopped), 0);
+    let first_stopped = frames.iter().position(|d| d.faults & stopped != 0).unwrap();
+    println!(
+        "FAULT-MATRIX|HD scheduler paused (OpenHaptics on the stand-in: no frames, the reading not renewed)|no HD frames while paused; the servo names `device_scheduler_stopped` at once and `frozen_reading` {} ticks later (each tick waits 50 ms for a frame), latched|yes: no fault bit from the first tick with frames again; the force ramps back in after `RECOVERY_TICKS` healthy ticks (the stand-in sees it pressing again)|tests/openhaptics_standin.rs::a_paused_hd_scheduler_is_a_frozen_reading_and_the_servo_recovers",
+        first_frozen - first_stopped
+    );
 }

@@ -7,8 +7,12 @@
 //!                     is printed on stderr]
 //! every 20 ms   SIGINT/SIGTERM to launch -> the same signal to both children
 //!               the server exits 0 (its --duration-s ended) -> SIGTERM to the worker
-//!               a child exits otherwise -> "<child> exited early with code C: <its last
-//!                 error line>", SIGTERM to the other, exit 1; nothing is restarted
+//!               the server exits otherwise -> "haptic-server exited early with code C: <its
+//!                 last error line>", SIGTERM to the worker, exit 1
+//!               the worker exits unasked (crash, SIGKILL) -> restarted after a back-off
+//!                 (0.25 s, doubling, at most 8 s; reset once a worker has run 30 s); the
+//!                 server and its servo are untouched; after 5 restarts in a row
+//!                 ($HAPTIC_SERVER_WORKER_RESTARTS) -> "mesh-worker exited early ...", exit 1
 //! at the end    summary: the server's own JSON summary, the worker's frames/skipped/fps and
 //!               the end-to-end latency (text, or one JSON object on stdout's last line)
 //! ```
@@ -50,6 +54,25 @@ pub const WORKER_BIN_ENV: &str = "HAPTIC_SERVER_WORKER_BIN";
 /// anyway \[s\] (`run --await-worker-s`; launch's own `--await-worker-s` overrides it): the
 /// run's duration then covers the worker's frames.
 pub const AWAIT_WORKER_S: f64 = 20.0;
+/// Environment variable overriding [`WORKER_RESTARTS`].
+pub const WORKER_RESTARTS_ENV: &str = "HAPTIC_SERVER_WORKER_RESTARTS";
+/// Restarts of a worker that exits unasked, in a row (without a run of [`WORKER_STABLE`]
+/// between), before launch gives up.
+pub const WORKER_RESTARTS: u32 = 5;
+/// The first restart's back-off; each next one doubles, up to [`WORKER_BACKOFF_MAX`].
+pub const WORKER_BACKOFF_FIRST: Duration = Duration::from_millis(250);
+/// The longest back-off.
+pub const WORKER_BACKOFF_MAX: Duration = Duration::from_secs(8);
+/// A worker that ran this long resets the back-off and the count of restarts in a row.
+pub const WORKER_STABLE: Duration = Duration::from_secs(30);
+
+/// The back-off before restart number `n` in a row (0-based).
+pub fn worker_backoff(n: u32) -> Duration {
+    WORKER_BACKOFF_FIRST
+        .saturating_mul(1u32 << n.min(16))
+        .min(WORKER_BACKOFF_MAX)
+}
+
 /// How long a child gets to exit after SIGTERM before it is killed.
 pub const STOP_GRACE: Duration = Duration::from_secs(15);
 
@@ -134,6 +157,9 @@ pub struct WorkerFigures {
     pub skipped: u64,
     /// Achieved publish rate \[Hz\].
     pub fps: f64,
+    /// Times the worker was restarted after exiting unasked (the figures above are the last
+    /// worker's).
+    pub restarts: u64,
 }
 
 /// Latency quantiles \[us\].
@@ -370,17 +396,24 @@ pub fn execute(args: &LaunchArgs) -> Result<LaunchSummary, LaunchError> {
         let _ = server_cmd.arg("--rt");
     }
 
-    let mut worker_cmd = Command::new(&worker_bin);
-    let _ = worker_cmd
-        .args(["--prefix", &run.prefix])
-        .args(["--scene", &config.scene_name])
-        .args(["--fps", &args.fps.to_string()])
-        .args(["--stale-ms", &args.stale_ms.to_string()])
-        .arg("--json")
-        .args(&args.worker_args);
-    if let Some(addr) = &args.view {
-        let _ = worker_cmd.args(["--serve", addr]);
-    }
+    let worker_cmd = || {
+        let mut worker_cmd = Command::new(&worker_bin);
+        let _ = worker_cmd
+            .args(["--prefix", &run.prefix])
+            .args(["--scene", &config.scene_name])
+            .args(["--fps", &args.fps.to_string()])
+            .args(["--stale-ms", &args.stale_ms.to_string()])
+            .arg("--json")
+            .args(&args.worker_args);
+        if let Some(addr) = &args.view {
+            let _ = worker_cmd.args(["--serve", addr]);
+        }
+        worker_cmd
+    };
+    let max_restarts = std::env::var(WORKER_RESTARTS_ENV)
+        .ok()
+        .and_then(|v| v.parse::<u32>().ok())
+        .unwrap_or(WORKER_RESTARTS);
 
     // The signal watcher: iceoryx2's handler catches SIGINT/SIGTERM from the first wait on.
     iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
@@ -390,7 +423,8 @@ pub fn execute(args: &LaunchArgs) -> Result<LaunchSummary, LaunchError> {
     let _ = node.wait(Duration::ZERO);
 
     let mut server = Running::spawn("haptic-server", "server", server_cmd, server_bin)?;
-    let mut worker = match Running::spawn("mesh-worker", "worker", worker_cmd, worker_bin) {
+    let mut worker = match Running::spawn("mesh-worker", "worker", worker_cmd(), worker_bin.clone())
+    {
         Ok(w) => w,
         Err(e) => {
             server.stop();
@@ -417,6 +451,10 @@ pub fn execute(args: &LaunchArgs) -> Result<LaunchSummary, LaunchError> {
     );
 
     let mut failure: Option<&'static str> = None;
+    let mut worker_started = Instant::now();
+    let mut in_a_row = 0u32;
+    let mut restarts = 0u64;
+    let mut restart_at: Option<Instant> = None;
     loop {
         match node.wait(Duration::from_millis(20)) {
             Ok(()) => {}
@@ -444,12 +482,62 @@ pub fn execute(args: &LaunchArgs) -> Result<LaunchSummary, LaunchError> {
             }
             break;
         }
-        if worker.poll().is_some() {
-            // the worker runs until it is asked to stop: any exit before that is a failure
-            if !worker.asked_to_stop || !worker.poll().is_some_and(|s| s.success()) {
-                failure = Some("mesh-worker");
+        if let Some(at) = restart_at {
+            if worker.asked_to_stop {
+                // asked to stop while it was down: nothing to restart, wait for the server
+                continue;
             }
-            break;
+            if Instant::now() >= at {
+                match Running::spawn("mesh-worker", "worker", worker_cmd(), worker_bin.clone()) {
+                    Ok(w) => {
+                        eprintln!(
+                            "haptic-server launch: mesh-worker restarted (pid {}, restart {restarts})",
+                            w.child.id()
+                        );
+                        let _ = std::mem::replace(&mut worker, w).finish();
+                        worker_started = Instant::now();
+                        restart_at = None;
+                    }
+                    Err(e) => {
+                        eprintln!("haptic-server launch: {e}");
+                        failure = Some("mesh-worker");
+                        break;
+                    }
+                }
+            }
+            continue;
+        }
+        if let Some(status) = worker.poll() {
+            if worker.asked_to_stop {
+                if !status.success() {
+                    failure = Some("mesh-worker");
+                }
+                break;
+            }
+            // the worker runs until it is asked to stop: an exit before that (a crash, a
+            // SIGKILL) is restarted after a back-off; the server and its servo go on
+            let ran = worker_started.elapsed();
+            if ran >= WORKER_STABLE {
+                in_a_row = 0;
+            }
+            if in_a_row >= max_restarts {
+                eprintln!(
+                    "haptic-server launch: mesh-worker exited {} times in a row; giving up",
+                    in_a_row + 1
+                );
+                failure = Some("mesh-worker");
+                break;
+            }
+            let wait = worker_backoff(in_a_row);
+            in_a_row += 1;
+            restarts += 1;
+            eprintln!(
+                "haptic-server launch: mesh-worker exited unasked ({}) after {:.2} s; restarting it in {:.2} s ({in_a_row} of at most {max_restarts} in a row)",
+                describe(&status),
+                ran.as_secs_f64(),
+                wait.as_secs_f64()
+            );
+            restart_at = Some(Instant::now() + wait);
         }
     }
     // Stop the other cleanly, then collect both.
@@ -497,6 +585,7 @@ pub fn execute(args: &LaunchArgs) -> Result<LaunchSummary, LaunchError> {
                 .get("fps")
                 .and_then(serde_json::Value::as_f64)
                 .unwrap_or(0.0),
+            restarts,
         },
         latency_us: LatencyFigures {
             p50: u("latency_p50_us") as f64,
@@ -528,7 +617,7 @@ impl LaunchSummary {
         };
         format!(
             "server: ticks {} | rate {:.1} Hz | lateness p50 {:.1} us, p99 {:.1} us, max {:.1} us | overruns {} | max force {:.3} N\n\
-             worker: frames {} | skipped {} | {:.1} fps\n\
+             worker: frames {} | skipped {} | {:.1} fps | restarts {}\n\
              end-to-end latency (device sample -> published mesh, {} meshes): p50 {} us, p99 {} us, max {} us",
             f(&["ticks"]),
             f(&["rate_hz"]),
@@ -540,6 +629,7 @@ impl LaunchSummary {
             self.worker.frames,
             self.worker.skipped,
             self.worker.fps,
+            self.worker.restarts,
             self.latency_us.samples,
             self.latency_us.p50,
             self.latency_us.p99,
@@ -550,7 +640,16 @@ impl LaunchSummary {
 
 #[cfg(test)]
 mod tests {
-    use super::view_url;
+    use super::{WORKER_BACKOFF_MAX, view_url, worker_backoff};
+    use std::time::Duration;
+
+    #[test]
+    fn the_worker_backoff_doubles_from_a_quarter_second_up_to_eight() {
+        let ms: Vec<u128> = (0..8).map(|n| worker_backoff(n).as_millis()).collect();
+        assert_eq!(ms, [250, 500, 1000, 2000, 4000, 8000, 8000, 8000]);
+        assert_eq!(worker_backoff(u32::MAX), WORKER_BACKOFF_MAX);
+        assert!(worker_backoff(0) > Duration::ZERO);
+    }
 
     #[test]
     fn view_urls_follow_the_worker_s_address_forms() {
