@@ -261,11 +261,12 @@ function draw(f) {
 
 // ---- strip chart -----------------------------------------------------------------------
 const chart = {
-  t: [], contact: [], anchors: [], count: 0,
-  reset(a) { this.t = []; this.contact = []; this.anchors = []; this.count = a; },
+  t: [], contact: [], anchors: [], count: 0, dirty: true,
+  reset(a) { this.t = []; this.contact = []; this.anchors = []; this.count = a; this.dirty = true; },
   push(t, contact, anchorForce) {
     if (this.t.length && t < this.t[this.t.length - 1]) this.reset(this.count); // a new server: new clock
     this.t.push(t); this.contact.push(contact); this.anchors.push(Float32Array.from(anchorForce));
+    this.dirty = true;
     while (this.t.length && this.t[0] < t - CHART_SECONDS) {
       this.t.shift(); this.contact.shift(); this.anchors.shift();
     }
@@ -277,11 +278,12 @@ const chart = {
     const left = 48 * s, right = 150 * s, top = 10 * s, bottom = 22 * s;
     const w = W - left - right, h = H - top - bottom;
     const n = this.t.length;
-    let max = 0.1;
+    let max = 0.1, anchorMax = 0;
     for (let i = 0; i < n; i++) {
       max = Math.max(max, this.contact[i]);
-      for (const x of this.anchors[i]) max = Math.max(max, x);
+      for (const x of this.anchors[i]) anchorMax = Math.max(anchorMax, x);
     }
+    max = Math.max(max, anchorMax);
     max *= 1.1;
     const t1 = n ? this.t[n - 1] : 0, t0 = t1 - CHART_SECONDS;
     const X = (t) => left + ((t - t0) / CHART_SECONDS) * w;
@@ -293,7 +295,6 @@ const chart = {
       g.beginPath(); g.moveTo(left, y); g.lineTo(left + w, y); g.stroke();
       g.fillText(v.toFixed(v < 1 ? 2 : 1), 4 * s, y + 4 * s);
     }
-    g.fillText('N', 4 * s, top + 2 * s);
     g.fillText(`device time, last ${CHART_SECONDS} s`, left, H - 6 * s);
     const line = (values, color, width) => {
       g.strokeStyle = color; g.lineWidth = width * s; g.beginPath();
@@ -309,9 +310,11 @@ const chart = {
     }
     line((i) => this.contact[i], '#ffffff', 2.5);
     g.fillStyle = '#fff';
-    g.fillText('contact force', left + w + 10 * s, top + 10 * s);
+    g.fillText('contact force [N]', left + w + 10 * s, top + 10 * s);
     g.fillStyle = '#9aa';
     g.fillText(`${A} anchor forces (thin)`, left + w + 10 * s, top + 26 * s);
+    // the skeleton tier's load paths end at the supports: its anchors carry no force
+    if (n && anchorMax === 0) g.fillText('(all 0 in this model tier)', left + w + 10 * s, top + 58 * s);
     if (n) g.fillText(`now ${this.contact[n - 1].toFixed(3)} N`, left + w + 10 * s, top + 42 * s);
   },
 };
@@ -354,12 +357,17 @@ setInterval(() => {
   }
 }, 500);
 
+// draw only when something changed (a new frame, the camera, the window): software WebGL
+// on a small machine has no time to spare
 let lastChart = 0;
+let dirty = true;
+controls.addEventListener('change', () => { dirty = true; });
+window.addEventListener('resize', () => { dirty = true; chart.dirty = true; });
 function animate(now) {
   requestAnimationFrame(animate);
-  if (pending && mesh) { draw(pending); pending = null; }
-  controls.update();
-  renderer.render(scene, camera);
-  if (now - lastChart > 50) { chart.draw(); lastChart = now; }
+  if (pending && mesh) { draw(pending); pending = null; dirty = true; }
+  if (controls.update()) dirty = true;
+  if (dirty) { renderer.render(scene, camera); dirty = false; }
+  if (chart.dirty && now - lastChart > 50) { chart.draw(); chart.dirty = false; lastChart = now; }
 }
 requestAnimationFrame(animate);
