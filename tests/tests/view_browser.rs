@@ -5,7 +5,8 @@
 //! Checks that the page's frame counter (`#frames[data-frames]`) advances, that frames are
 //! drawn (`data-drawn`), that the WebGL canvas is not blank and that its pixels differ between
 //! two moments of the press, that the page says it is live; then stops the worker and checks
-//! that the page says plainly that the worker is gone. A screenshot goes to
+//! that the page says plainly that the worker is gone, and starts another on the same address
+//! and checks that the page reconnects by itself and is live again. A screenshot goes to
 //! `<target>/artefacts/view-browser.png`. Software rendering on two cores draws far fewer
 //! frames than the page receives, so counts are asserted and the rates only printed.
 //!
@@ -280,11 +281,27 @@ fn headless_chromium_draws_the_live_view_and_sees_the_worker_go() {
             },
         )
         .await;
+        // a worker on the same address again: the page reconnects by itself and goes live
+        let exit = worker.wait(Duration::from_secs(30));
+        let mut again = spawn_worker(&prefix, &["--fps", "30", "--serve", &addr]);
+        let _ = view_addr(&mut again);
+        let before = gone["frames"].as_u64().unwrap_or(0);
+        let back = poll(
+            "the page to reconnect and go live",
+            Duration::from_secs(60),
+            || async {
+                let s = js(&c, STATE_JS, vec![]).await;
+                (s["state"] == "live" && s["frames"].as_u64()? > before).then_some(s)
+            },
+        )
+        .await;
         c.close().await.expect("close the session");
-        (first, live, changed, dt, gone)
+        again.signal("-TERM");
+        let again = again.wait(Duration::from_secs(30));
+        assert_eq!(again.code, 0, "{}", again.stderr);
+        (first, live, changed, dt, gone, back, exit)
     });
-    let (first, live, changed, dt, gone) = report;
-    let exit = worker.wait(Duration::from_secs(30));
+    let (first, live, changed, dt, gone, back, exit) = report;
     assert_eq!(exit.code, 0, "{}", exit.stderr);
     let summary = exit.json();
     assert!(
@@ -301,13 +318,14 @@ fn headless_chromium_draws_the_live_view_and_sees_the_worker_go() {
     eprintln!(
         "view_browser: page received {frames} frames in {dt:.2} s ({:.1}/s) and drew {drawn} \
          ({:.1}/s); worker {} frames at {:.1} fps; {:.1} % of the canvas changed under the press; \
-         screenshot {}",
+         screenshot {}; reconnected at frame {}",
         frames as f64 / dt,
         drawn as f64 / dt,
         summary["frames"],
         summary["fps"].as_f64().unwrap_or(0.0),
         changed * 100.0,
-        shot.display()
+        shot.display(),
+        back["frames"]
     );
     drop(driver);
     drop(guard);
