@@ -455,4 +455,26 @@ fn serve_on_a_non_loopback_address_needs_serve_public() {
     );
     assert_eq!(out.status.code(), Some(2), "{out:?}");
     assert!(String::from_utf8_lossy(&out.stderr).contains("--serve"));
+    // a port in use: a runtime failure (exit 1), one line naming the port and the fix
+    let taken = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = taken.local_addr().unwrap().port().to_string();
+    let out = test_support::run(
+        system_tests::worker_bin(),
+        &["--serve", &port, "--duration-s", "0"],
+    );
+    assert_eq!(out.status.code(), Some(1), "{out:?}");
+    let err = String::from_utf8_lossy(&out.stderr);
+    let line = err
+        .lines()
+        .find(|l| l.contains("could not listen"))
+        .unwrap_or_else(|| panic!("{err}"));
+    assert!(
+        line.contains(&format!("127.0.0.1:{port}")) && line.contains("--serve"),
+        "{line}"
+    );
+    assert_eq!(
+        line.matches("in use").count(),
+        1,
+        "the OS error once: {line}"
+    );
 }

@@ -101,12 +101,12 @@ pub const STATE_STALE: u32 = 2;
 pub enum ServeError {
     /// The address could not be bound. Fix: pick a free port (`--serve 127.0.0.1:PORT`) or
     /// stop the process that holds it.
-    #[error("could not listen on {addr}: {source}; pick another port with --serve 127.0.0.1:PORT")]
+    #[error("could not listen on {addr}: {cause}; pick another port with --serve 127.0.0.1:PORT")]
     Bind {
         /// The address asked for.
         addr: SocketAddr,
         /// The OS error.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// The view's thread or runtime could not be started. Fix: see the OS error.
     #[error("could not start the view's thread: {0}")]
@@ -382,14 +382,14 @@ impl ViewFeed {
     ///
     /// [`ServeError`].
     pub fn start(addr: SocketAddr) -> Result<Self, ServeError> {
-        let listener = std::net::TcpListener::bind(addr)
-            .map_err(|source| ServeError::Bind { addr, source })?;
+        let listener =
+            std::net::TcpListener::bind(addr).map_err(|cause| ServeError::Bind { addr, cause })?;
         listener
             .set_nonblocking(true)
-            .map_err(|source| ServeError::Bind { addr, source })?;
+            .map_err(|cause| ServeError::Bind { addr, cause })?;
         let bound = listener
             .local_addr()
-            .map_err(|source| ServeError::Bind { addr, source })?;
+            .map_err(|cause| ServeError::Bind { addr, cause })?;
         let (tx, rx) = watch::channel::<Newest>(None);
         let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
         let rt = tokio::runtime::Builder::new_current_thread()
