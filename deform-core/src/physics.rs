@@ -126,3 +126,22 @@ impl Physics for NoPhysics {
         out.regions.clear();
     }
 }
+
+thread_local! {
+    /// Region builds (a skeleton or a load-path build) run on this thread so far.
+    static REGION_BUILDS: core::cell::Cell<u64> = const { core::cell::Cell::new(0) };
+}
+
+/// How many region builds (the `paper` tier's skeleton builds, the `skeleton` tier's
+/// load-path builds) the calling thread has run since it started. The haptic server reads it
+/// on its servo thread to show that no build runs there (issue 13: builds never delay a tick).
+/// Allocation-free.
+#[must_use]
+pub fn region_builds_on_this_thread() -> u64 {
+    REGION_BUILDS.with(core::cell::Cell::get)
+}
+
+/// Counts one region build on the calling thread.
+pub(crate) fn count_region_build() {
+    REGION_BUILDS.with(|c| c.set(c.get() + 1));
+}

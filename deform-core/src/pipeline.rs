@@ -197,7 +197,13 @@ impl<M: Physics> ServoPipeline<M> {
             .collect()
     }
 
+    /// The model, to configure it before the loop starts (e.g. where its builds run).
+    pub fn model_mut(&mut self) -> &mut M {
+        &mut self.model
+    }
+
     /// The model.
+    #[must_use]
     pub fn model(&self) -> &M {
         &self.model
     }

@@ -222,6 +222,11 @@ pub struct RunArgs {
     /// to 2 s; the device's amplifier lease ramps the force out), panic-publisher (after START frames), panic-supervisor (once START ticks ran).
     #[arg(long = "inject-fault", value_name = "KIND@START..END", value_parser = parse_fault)]
     pub inject_fault: Vec<FaultWindow>,
+    /// Run the skeleton tier's region builds on the servo thread, in the tick that needs them
+    /// (as `deform scene run` does), instead of on the builder thread: for measuring what the
+    /// builder thread saves (scripts/scale.sh).
+    #[arg(long)]
+    pub inline_builds: bool,
     /// With --device openhaptics: open the device (calibration included), print its model,
     /// limits, workspace and calibration, run a 5 s zero-force loop on its frames and print
     /// the measured rate, then release it (docs/real-device.md). Nothing is served.

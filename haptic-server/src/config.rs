@@ -76,6 +76,9 @@ pub struct ServerConfig {
     /// `device::FaultInjecting` with them; `panic-publisher` and `panic-supervisor` are the
     /// supervisor's. Default none.
     pub inject: Vec<crate::device::FaultWindow>,
+    /// Run the `skeleton` tier's region builds on the servo thread (in the tick) instead of the
+    /// builder thread (`rt::builds`). Default false.
+    pub inline_builds: bool,
 }
 
 /// The built-in default scene: `scenes/ring.toml`, embedded at compile time.
@@ -210,6 +213,7 @@ impl ServerConfig {
             telemetry_period_s: 0.1,
             await_worker_s: None,
             inject,
+            inline_builds: false,
         })
     }
 }

@@ -158,6 +158,10 @@ pub struct RunSummary {
     pub rt_refusals: Vec<String>,
     /// Wall time of the loop \[s\].
     pub duration_s: f64,
+    /// Region builds run on the servo thread (0 unless `--inline-builds` or the `paper` tier).
+    pub servo_builds: u64,
+    /// Region builds run on the builder thread.
+    pub builder_builds: u64,
 }
 
 /// p50 / p99 / p99.9 / max.
@@ -357,12 +361,28 @@ fn run_injected<D: HapticDevice + 'static>(
     let _ = ServiceNames::new(&config.prefix, &config.scene_name)?;
 
     // The object, the scene's pipeline (its physics) and the scene snapshot.
-    let physics = config
+    let mut physics = config
         .physics()
         .map_err(|e| RunError::Model(e.to_string()))?;
+    // the region builds on their own thread (issue 13), unless asked to stay in the tick
+    let builder = if config.inline_builds {
+        None
+    } else {
+        crate::rt::builds::attach(physics.model_mut(), INTERIM_SAMPLES)
+            .map_err(|e| RunError::ServoStart(format!("builder thread: {e}")))?
+    };
     let snapshot = snapshot_of(physics.model(), config, &physics.stage_names());
-    serve(config, device, physics, snapshot, replay)
+    let summary = serve(config, device, physics, snapshot, replay);
+    let builder_builds = builder.map_or(0, crate::rt::builds::BuilderThread::finish);
+    summary.map(|mut s| {
+        s.builder_builds = builder_builds;
+        s
+    })
 }
+
+/// Surface points sampled for the interim compliance a new contact is felt through until its
+/// build arrives from the builder thread.
+pub const INTERIM_SAMPLES: usize = 256;
 
 /// Serves `physics` with `device` (module docs):
 ///
@@ -867,6 +887,10 @@ fn spawn_servo<'scope, D: HapticDevice + 'static, F: Physics + 'static>(
             let mut clock = MonotonicClock;
             // the panic boundary: a panic ramps the force out through the limiter
             let end = run_guarded(&mut servo, &mut clock, control);
+            servo.stats().servo_builds.store(
+                deform_core::physics::region_builds_on_this_thread(),
+                Ordering::Relaxed,
+            );
             // release the device (write zero, forces off, close), guarded too
             let _ = catch_unwind(AssertUnwindSafe(move || drop(servo.stop())));
             if granted.locked {
@@ -1123,6 +1147,8 @@ fn summary(
         watchdog_stalls: stats.watchdog_stalls.load(Ordering::Relaxed),
         rt_refusals,
         duration_s,
+        servo_builds: stats.servo_builds.load(Ordering::Relaxed),
+        builder_builds: 0,
     }
 }
 

@@ -9,7 +9,7 @@
 //! per frame (AnchorFrame), the `skeleton` tier:
 //!   u(x)     = PhysicalSkeletonModel::surface_field(loads of frame.contacts)
 //!              (deform_core::physical::field: the load paths' displacement at every vertex plus
-//!              the Hertz dent; O(V K))
+//!              the Hertz dent; O(V K), in chunks of vertices on every core (rayon))
 //! per frame, the other tiers:
 //!   U_j      = frame.displacement[j]                 (snapshot order -> interpolator order)
 //!   contact k: point P_k, displacement -d_k n_k, radius a_k  (frame.contacts[..contact_count])
@@ -30,6 +30,7 @@ use deform_core::mesh::GenerateError;
 use deform_core::mesh::generators::{self, RingParameters};
 use deform_core::mesh::{ElasticObject, MeshBuildError, ObjectBuildError, SurfaceKind, TriMesh};
 use deform_core::physical::{FieldLoad, PhysicalBuildError, PhysicalSkeletonModel};
+use rayon::prelude::*;
 use shm_protocol::{AnchorFrame, MAX_ANCHORS, MAX_CONTACTS, SceneSnapshot};
 use wire_bridge::snapshot::{SnapshotRecord, interp_of, physical_of};
 
@@ -227,7 +228,19 @@ impl DeformedScene {
                     .iter()
                     .map(wire_bridge::region::field_load),
             );
-            field.surface_field(&self.loads, &mut self.displacement);
+            // the field on every core: disjoint chunks of vertices, each the same numbers as
+            // the whole field there (`surface_field_range`)
+            let loads = &self.loads;
+            let chunk = field_chunk(self.displacement.len());
+            if chunk >= self.displacement.len() {
+                // one chunk: on this thread (a hand-over to the pool costs more than it saves)
+                field.surface_field(loads, &mut self.displacement);
+                return;
+            }
+            self.displacement
+                .par_chunks_mut(chunk)
+                .enumerate()
+                .for_each(|(i, out)| field.surface_field_range(loads, i * chunk, out));
             return;
         }
         let count = (frame.anchor_count as usize).min(MAX_ANCHORS);
@@ -288,6 +301,14 @@ impl DeformedScene {
             _ => 0.0,
         }
     }
+}
+
+/// Vertices per parallel chunk of the tier's field: about four chunks per core, at least
+/// 16 384 (each chunk prepares every load again: its nearest vertex, its compliance, the ring's
+/// beam table).
+fn field_chunk(vertices: usize) -> usize {
+    let per = vertices.div_ceil(4 * rayon::current_num_threads().max(1));
+    per.max(16_384)
 }
 
 /// The snapshot of the paper's ring (default dimensions) meshed with `major_segments` x

@@ -81,21 +81,40 @@ impl PhysicalSkeletonModel {
     /// (module docs). `out` shorter than the vertex count is written up to its length; loads with
     /// non-finite values are skipped; the output is finite. Allocation-free.
     pub fn surface_field(&self, loads: &[FieldLoad], out: &mut [Vec3]) {
-        let positions = self.object.positions();
-        let normals = self.object.normals();
-        let support = self.object.support();
-        let n = out.len().min(positions.len());
+        self.surface_field_range(loads, 0, out);
+    }
+
+    /// [`surface_field`](Self::surface_field) for the vertices `first..first + out.len()` only
+    /// (clipped to the mesh), into `out`: the same numbers, bit for bit, as the whole field
+    /// there, so disjoint ranges can be evaluated in parallel (the mesh worker does, one range
+    /// per chunk of vertices). Each call prepares every load once (its nearest vertex through
+    /// the surface's hierarchy, its compliance), then visits only its own vertices.
+    /// Allocation-free.
+    pub fn surface_field_range(&self, loads: &[FieldLoad], first: usize, out: &mut [Vec3]) {
+        let all = self.object.positions();
+        let first = first.min(all.len());
+        let n = out.len().min(all.len() - first);
+        let positions = &all[first..first + n];
+        let normals = &self.object.normals()[first..first + n];
+        let support = &self.object.support()[first..first + n];
         out[..n].fill(Vec3::zeros());
         for load in loads.iter().filter(|l| l.is_usable()) {
             let magnitude = load.force.norm();
             if magnitude <= 0.0 {
                 continue;
             }
-            let curvature = nearest_vertex(positions, &load.point)
+            let curvature = self
+                .nearest_vertex(&load.point)
                 .and_then(|v| self.object.mean_curvature().get(v).copied())
                 .unwrap_or(0.0);
             let nk = load.normal.into_inner();
-            let targets = (0..n).map(|v| (positions[v], normals[v].into_inner()));
+            let targets = (0..n).map(|v| {
+                (
+                    positions[v],
+                    normals[v].into_inner(),
+                    self.support_distance_of(first + v),
+                )
+            });
             let site = super::LoadSite {
                 point: load.point,
                 normal: load.normal,
@@ -125,9 +144,42 @@ impl PhysicalSkeletonModel {
             }
         }
     }
+
+    /// The vertex nearest to `p`, `None` for an empty mesh: among the vertices of the nearest
+    /// triangle (through the contact tracker's hierarchy, O(log T)) and their neighbours, which
+    /// holds it for a point on or near the surface; a scan of every vertex when the hierarchy
+    /// finds nothing.
+    fn nearest_vertex(&self, p: &Point3) -> Option<usize> {
+        let positions = self.object.positions();
+        let triangles = self.object.mesh().triangles();
+        let mut work = crate::mesh::BvhWork::default();
+        let Some(hit) =
+            self.tracker
+                .bvh()
+                .nearest(positions, triangles, p, p, Real::INFINITY, None, &mut work)
+        else {
+            return nearest_vertex(positions, p);
+        };
+        let face = triangles.get(hit.face as usize)?;
+        let distance = |v: u32| {
+            positions
+                .get(v as usize)
+                .map_or(Real::INFINITY, |x| (x - p).norm_squared())
+        };
+        let mut best = (Real::INFINITY, face[0]);
+        for &v in face {
+            for &w in std::iter::once(&v).chain(self.object.neighbours(v)) {
+                let d = distance(w);
+                if d < best.0 || (d == best.0 && w < best.1) {
+                    best = (d, w);
+                }
+            }
+        }
+        Some(best.1 as usize)
+    }
 }
 
-/// The vertex nearest to `p`, `None` for an empty mesh.
+/// The vertex nearest to `p`, `None` for an empty mesh (a scan of every vertex).
 fn nearest_vertex(positions: &[Point3], p: &Point3) -> Option<usize> {
     positions
         .iter()

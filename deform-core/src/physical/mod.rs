@@ -33,10 +33,20 @@
 //!   rigidly at P. `C` is their parallel compliance at P; an anchor moves as the centre-line
 //!   point of its beam nearest to it, plus the section's rotation times its offset from the
 //!   centre line. A ring pressed at the top therefore bulges at its sides (thin-ring theory:
-//!   the sides move out by 0.46 of the top's motion).
+//!   the sides move out by 0.46 of the top's motion). Out of the ring's plane the clamp is not
+//!   rigid: it turns on its support patch like a rigid patch bonded to a half-space (Gazetas'
+//!   rocking and twisting stiffnesses, `SupportPatch`), a point term at the clamp of the
+//!   out-of-plane integrals ([`path`]) \[our choice\].
 //! * **shell** (a dome, a tube: a wall of thickness t): Reissner's shallow shell under a point
 //!   load ([`shell`]) with the local mean radius of curvature of the mid-surface at P; an
-//!   anchor moves along its normal by the shell's dimple profile at its distance from P.
+//!   anchor moves along its normal by the shell's dimple profile at its distance from P. A dome
+//!   also moves in P's tangent plane, radially away from P, by the same solution's membrane
+//!   field `u(rho)` ([`shell`]), which carries the load to the support: it is brought to zero at
+//!   the clamp by the edge's bending layer,
+//!   `u (1 - e^(-beta s) (cos beta s + sin beta s))`, `beta = 1 / (sqrt 2 l)`, `s` the distance
+//!   to the support along the mesh edges (zero displacement and slope at a clamped edge;
+//!   Timoshenko & Woinowsky-Krieger § 114) \[our choice: the dome's flanks, where the dimple
+//!   has decayed, are where most of its surface moves\].
 //! * **solid**: Boussinesq's half-space below P down to the support at distance L, and the body's
 //!   rigid motion on its support patch (a flat punch of radius a_s, the support's extent):
 //!   `C = (1 + nu)(3 - 2 nu) / (2 pi E L) + (1 - nu^2) / (2 E a_s)` (the point load's
@@ -75,6 +85,7 @@
 //! S. Timoshenko, *Strength of Materials* I, §§ 83-84 (rings); E. Reissner, J. Math. Phys. 25
 //! (1946) (shells); K. L. Johnson, *Contact Mechanics*, 1985, §§ 3.2, 4.2 (Boussinesq, Hertz).
 
+pub mod builds;
 pub mod field;
 pub mod path;
 pub mod reference;
@@ -87,9 +98,13 @@ use crate::math::{Mat3, Point3, Real, UnitVec3, Vec3};
 use crate::mesh::ElasticObject;
 use crate::physics::{Physics, TickOutput};
 use crate::precomputed::{hertz_radius, series_force};
+pub use builds::{
+    BuildRequest, BuildResult, BuildService, BuildSite, InlineBuilds, MAX_BUILD_ANCHORS,
+    MAX_BUILD_PARTNERS,
+};
 pub use field::FieldLoad;
 use path::{Arc, BeamSection};
-use shell::PointLoadedShell;
+use shell::{PointLoadedShell, SampledShell};
 use std::f64::consts::{PI, TAU};
 
 /// Most Newton steps of the coupled force solve of several regions per tick (module docs,
@@ -338,8 +353,14 @@ struct LoadSite {
 #[derive(Debug, Clone)]
 struct Responses {
     id: u32,
-    /// The build that wrote this slot (unique over the model's life).
-    generation: u64,
+    /// Whether a build for this region has arrived (until then the region is felt through the
+    /// interim compliance and moves no anchor: [`PhysicalSkeletonModel::set_build_service`]).
+    built: bool,
+    /// Whether a build for this region was handed over, and at which point.
+    requested: bool,
+    requested_point: Point3,
+    /// The first ticket of the region in this slot (older builds are another region's).
+    since_ticket: u64,
     built_point: Point3,
     compliance: Mat3,
     anchors: Vec<Mat3>,
@@ -355,22 +376,209 @@ pub struct PhysicalSkeletonModel {
     params: PhysicalParameters,
     e_star: Real,
     tracker: ContactTracker,
-    support: Vec<Point3>,
-    support_radius: Real,
-    ring: Option<RingFrame>,
+    solver: ResponseSolver,
+    /// Per vertex, the distance to the support along the mesh edges \[m\] (a dome's membrane
+    /// field vanishes there; empty for the other structures).
+    support_distance: Vec<Real>,
     slots: Vec<Responses>,
     builds: u64,
+    /// Build tickets handed out (each request's, increasing over the model's life).
+    tickets: u64,
     /// `cross[a K + b]`: the global normal compliance at slot a's point for a unit load at slot
-    /// b's point \[m/N\] (module docs, "Several contacts"); `cross_key` the generations it was
-    /// computed for.
+    /// b's point \[m/N\] (module docs, "Several contacts"), written when a build of either
+    /// region arrives.
     cross: Vec<Real>,
-    cross_key: Vec<(u64, u64)>,
+    /// Where builds run: `None` inline, in the tick (deterministic: `HeadlessRun`, the tests);
+    /// else a service that builds elsewhere (the haptic server's builder thread).
+    service: ServiceSlot,
+    request: Box<BuildRequest>,
+    result: Box<BuildResult>,
+    /// The interim normal compliance at sample points (point, outward normal, `n . C n`
+    /// \[m/N\]): what a new region is felt through until its build arrives (empty inline).
+    interim: Vec<(Point3, Vec3, Real)>,
     // per-region scratch of one tick, in the tracker's order
     magnitude: Vec<Real>,
     self_compliance: Vec<Real>,
     hertz: Vec<Real>,
     local: Vec<Real>,
     jacobian: Vec<Real>,
+}
+
+/// What a region build needs of the model, and nothing of its mesh beyond the support: the
+/// load paths' parameters, the ring's frame, the support points, the anchors as targets. Cheap
+/// to clone (no mesh), so a builder thread holds its own (module `builds`).
+#[derive(Debug, Clone)]
+pub struct ResponseSolver {
+    params: PhysicalParameters,
+    ring: Option<RingFrame>,
+    support: Vec<Point3>,
+    support_radius: Real,
+    bbox_diagonal: Real,
+    /// The anchors: position, outward normal, distance to the support along the mesh edges.
+    targets: Vec<(Point3, Vec3, Real)>,
+}
+
+impl ResponseSolver {
+    /// Number of anchors.
+    #[must_use]
+    pub fn anchor_count(&self) -> usize {
+        self.targets.len()
+    }
+
+    /// The global compliance `C` \[m/N\] and the anchor responses `G_j` \[m/N\] at the surface
+    /// point `point` with outward normal `normal`, contact radius `radius` and surface mean
+    /// curvature `curvature` \[1/m\] (module docs). Writes `anchors.len()` matrices.
+    pub fn responses_at(
+        &self,
+        point: &Point3,
+        normal: &UnitVec3,
+        radius: Real,
+        curvature: Real,
+        anchors: &mut [Mat3],
+    ) -> Mat3 {
+        let targets = self.targets.iter().copied();
+        anchors.iter_mut().for_each(|g| *g = Mat3::zeros());
+        let site = LoadSite {
+            point: *point,
+            normal: *normal,
+            radius,
+            curvature,
+        };
+        self.responses_to(&site, targets, false, |j, g| {
+            if let Some(slot) = anchors.get_mut(j) {
+                *slot = g;
+            }
+        })
+    }
+
+    /// As [`responses_at`](Self::responses_at), for any surface points `targets` (position,
+    /// outward normal, distance to the support along the surface, infinite when unknown)
+    /// instead of the anchors: hands each target's response to `sink` with the
+    /// target's index (a target the load paths do not reach, such as one on a ring's clamp, is
+    /// skipped: zero). `tabulate` evaluates the ring's beam field from a table of stations along
+    /// each half ring instead of integrating it per target (for the surface field's many
+    /// targets; relative difference below 1e-4, see `ring_responses`).
+    fn responses_to(
+        &self,
+        site: &LoadSite,
+        targets: impl Iterator<Item = (Point3, Vec3, Real)>,
+        tabulate: bool,
+        mut sink: impl FnMut(usize, Mat3),
+    ) -> Mat3 {
+        let (point, normal, radius, curvature) =
+            (&site.point, &site.normal, site.radius, site.curvature);
+        let (e, nu) = (self.params.youngs_modulus, self.params.poisson_ratio);
+        let cal = self.params.calibration;
+        let n = normal.into_inner();
+        match (self.params.structure, &self.ring) {
+            (Structure::Ring(_), Some(frame)) => {
+                let targets = targets.map(|(x, n, _)| (x, n));
+                ring_responses(frame, targets, point, tabulate, |j, g| {
+                    sink(j, g * cal.ring)
+                })
+                .map(|c| c * cal.ring)
+                .unwrap_or_else(Mat3::zeros)
+            }
+            (Structure::Shell { wall }, _) => {
+                let s = self.wall_shell(wall, curvature);
+                let c = s.compliance * cal.shell;
+                let beta = 1.0 / (2f64.sqrt() * s.decay_length);
+                let sampled = tabulate.then(|| SampledShell::new(&s));
+                for (j, (position, target_normal, to_support)) in targets.enumerate() {
+                    let r = position - point;
+                    let rho = r.norm();
+                    let (profile, in_plane) = match &sampled {
+                        Some(t) => (t.profile(rho), t.in_plane(rho)),
+                        None => (s.profile(rho), s.in_plane(rho)),
+                    };
+                    let radial = (r - n * n.dot(&r))
+                        .try_normalize(1e-12)
+                        .unwrap_or_else(Vec3::zeros);
+                    let edge = if to_support.is_finite() {
+                        let b = beta * to_support;
+                        1.0 - (-b).exp() * (b.cos() + b.sin())
+                    } else {
+                        1.0
+                    };
+                    // a push along -n moves the membrane away from P
+                    let membrane = -in_plane * cal.shell * edge;
+                    sink(
+                        j,
+                        dimple(c * profile, &n, &target_normal) + radial * n.transpose() * membrane,
+                    );
+                }
+                n * n.transpose() * c
+            }
+            (Structure::Tube(t), _) => {
+                // the wall's dimple with the hoop radius of its mid-surface: the section's
+                // translation and ovalization are the beam's and the ring's below
+                let wall = t.outer_radius - t.inner_radius;
+                let s = PointLoadedShell::new(0.5 * (t.outer_radius + t.inner_radius), wall, e, nu);
+                let c = s.compliance;
+                let beam = Cantilever::of(&t, e, nu);
+                let a = t.axis.into_inner();
+                let lateral = Mat3::identity() - a * a.transpose();
+                let h = beam.station(point);
+                let p_dir = (lateral * (point - t.base))
+                    .try_normalize(1e-12)
+                    .unwrap_or_else(Vec3::zeros);
+                let sampled = tabulate.then(|| SampledShell::new(&s));
+                for (j, (position, target_normal, _)) in targets.enumerate() {
+                    let z = beam.station(&position);
+                    let r = lateral * (position - t.base);
+                    let r_dir = r.try_normalize(1e-12).unwrap_or_else(Vec3::zeros);
+                    let theta = r_dir.dot(&p_dir).clamp(-1.0, 1.0).acos();
+                    // the section translates with the lateral force and tilts with its slope;
+                    // it ovalizes with the force towards the axis
+                    let rho = (position - point).norm();
+                    let profile = sampled
+                        .as_ref()
+                        .map_or_else(|| s.profile(rho), |t| t.profile(rho));
+                    let g = dimple(c * profile, &n, &target_normal) * cal.shell
+                        + lateral * beam.deflection(z, h)
+                        - a * r.transpose() * lateral * beam.slope(z, h)
+                        + r_dir * p_dir.transpose() * beam.ovalization(theta, z);
+                    sink(j, g);
+                }
+                n * n.transpose() * c * cal.shell
+                    + lateral * beam.deflection(h, h)
+                    + p_dir * p_dir.transpose() * beam.ovalization(0.0, h)
+            }
+            _ => {
+                let depth = self
+                    .support
+                    .iter()
+                    .map(|s| (s - point).norm())
+                    .fold(Real::INFINITY, Real::min)
+                    .min(self.bbox_diagonal)
+                    .max(radius);
+                let k = cal.solid / (PI * e);
+                // the body's rigid motion on its support patch: a flat punch of radius a_s
+                let punch = cal.solid * (1.0 - nu * nu) / (2.0 * e * self.support_radius);
+                for (j, (position, _, _)) in targets.enumerate() {
+                    let rho = (position - point).norm().max(radius);
+                    let w = k * (1.0 - nu * nu) * (1.0 / rho - 1.0 / depth).max(0.0);
+                    sink(j, Mat3::identity() * (w + punch));
+                }
+                let column = k * 0.5 * (1.0 + nu) * (3.0 - 2.0 * nu) / depth;
+                n * n.transpose() * (column + punch)
+            }
+        }
+    }
+
+    /// The point-loaded shell of a wall of thickness `wall` whose outer surface has mean
+    /// curvature `curvature` \[1/m\] at the load (mid-surface radius; flat beyond the body's
+    /// size).
+    fn wall_shell(&self, wall: Real, curvature: Real) -> PointLoadedShell {
+        let (e, nu) = (self.params.youngs_modulus, self.params.poisson_ratio);
+        let outer = 1.0 / curvature.abs().max(1.0 / self.bbox_diagonal);
+        let mid = if curvature >= 0.0 {
+            outer - 0.5 * wall
+        } else {
+            outer + 0.5 * wall
+        };
+        PointLoadedShell::new(mid.max(wall), wall, e, nu)
+    }
 }
 
 impl PhysicalSkeletonModel {
@@ -437,14 +645,49 @@ impl PhysicalSkeletonModel {
             .collect();
         let support_radius = patch_radius(&support).max(object.mean_edge_length());
         let ring = match p.structure {
-            Structure::Ring(ring) => Some(ring_frame(ring, &support, &p)?),
+            Structure::Ring(ring) => {
+                Some(ring_frame(ring, &support, object.mean_edge_length(), &p)?)
+            }
             _ => None,
         };
+        if anchors.len() > MAX_BUILD_ANCHORS {
+            return Err(PhysicalBuildError::BadParameter("anchors (at most 128)"));
+        }
+        if p.max_contacts > MAX_BUILD_PARTNERS + 1 {
+            return Err(PhysicalBuildError::BadParameter(
+                "max_contacts (at most 32)",
+            ));
+        }
         let tracker = ContactTracker::new(&object, p.max_contacts)?;
+        let support_distance = match p.structure {
+            Structure::Shell { .. } => distance_to_support(&object),
+            _ => Vec::new(), // rt-ok: sized once in new
+        };
+        let to_support = |v: u32| {
+            support_distance
+                .get(v as usize)
+                .copied()
+                .unwrap_or(Real::INFINITY)
+        };
+        let solver = ResponseSolver {
+            params: p,
+            ring,
+            support,
+            support_radius,
+            bbox_diagonal: object.bbox_diagonal(),
+            targets: anchors
+                .as_slice()
+                .iter()
+                .map(|a| (a.position, a.normal.into_inner(), to_support(a.vertex)))
+                .collect(),
+        };
         let slots = (0..p.max_contacts)
             .map(|_| Responses {
                 id: u32::MAX,
-                generation: 0,
+                built: false,
+                requested: false,
+                requested_point: Point3::origin(),
+                since_ticket: 0,
                 last_force: 0.0,
                 built_point: Point3::origin(),
                 compliance: Mat3::zeros(),
@@ -457,17 +700,20 @@ impl PhysicalSkeletonModel {
             anchors,
             params,
             tracker,
-            support,
-            support_radius,
-            ring,
+            solver,
+            support_distance,
             slots,
             builds: 0,
+            tickets: 0,
             cross: vec![0.0; p.max_contacts * p.max_contacts], // rt-ok: sized once in new
-            cross_key: vec![(0, 0); p.max_contacts * p.max_contacts], // rt-ok: sized once in new
-            magnitude: vec![0.0; p.max_contacts],              // rt-ok: sized once in new
-            self_compliance: vec![0.0; p.max_contacts],        // rt-ok: sized once in new
-            hertz: vec![0.0; p.max_contacts],                  // rt-ok: sized once in new
-            local: vec![0.0; p.max_contacts],                  // rt-ok: sized once in new
+            service: ServiceSlot(None),
+            request: Box::new(BuildRequest::empty()), // rt-ok: sized once in new
+            result: BuildResult::boxed(),
+            interim: Vec::new(), // rt-ok: filled by set_build_service, before the loop
+            magnitude: vec![0.0; p.max_contacts], // rt-ok: sized once in new
+            self_compliance: vec![0.0; p.max_contacts], // rt-ok: sized once in new
+            hertz: vec![0.0; p.max_contacts], // rt-ok: sized once in new
+            local: vec![0.0; p.max_contacts], // rt-ok: sized once in new
             jacobian: vec![0.0; p.max_contacts * (p.max_contacts + 1)], // rt-ok: sized once in new
         })
     }
@@ -490,7 +736,7 @@ impl PhysicalSkeletonModel {
         &self.params
     }
 
-    /// Region builds so far.
+    /// Region builds applied so far (inline, or received from the build service).
     #[must_use]
     pub fn builds(&self) -> u64 {
         self.builds
@@ -513,187 +759,195 @@ impl PhysicalSkeletonModel {
         curvature: Real,
         anchors: &mut [Mat3],
     ) -> Mat3 {
-        let targets = self
-            .anchors
-            .as_slice()
-            .iter()
-            .map(|a| (a.position, a.normal.into_inner()));
-        anchors.iter_mut().for_each(|g| *g = Mat3::zeros());
-        let site = LoadSite {
-            point: *point,
-            normal: *normal,
-            radius,
-            curvature,
-        };
-        self.responses_to(&site, targets, false, |j, g| {
-            if let Some(slot) = anchors.get_mut(j) {
-                *slot = g;
-            }
-        })
+        self.solver
+            .responses_at(point, normal, radius, curvature, anchors)
     }
 
-    /// As [`responses_at`](Self::responses_at), for any surface points `targets` (position,
-    /// outward normal) instead of the anchors: hands each target's response to `sink` with the
-    /// target's index (a target the load paths do not reach, such as one on a ring's clamp, is
-    /// skipped: zero). `tabulate` evaluates the ring's beam field from a table of stations along
-    /// each half ring instead of integrating it per target (for the surface field's many
-    /// targets; relative difference below 1e-4, see `ring_responses`).
+    /// The solver of the region builds (what a build service runs; module `builds`).
+    #[must_use]
+    pub fn solver(&self) -> &ResponseSolver {
+        &self.solver
+    }
+
+    /// The distance of vertex `v` to the support along the mesh edges \[m\] (infinite when not
+    /// kept: the structure does not need it).
+    fn support_distance_of(&self, v: usize) -> Real {
+        self.support_distance
+            .get(v)
+            .copied()
+            .unwrap_or(Real::INFINITY)
+    }
+
+    /// [`ResponseSolver::responses_to`] (the surface field evaluates it at every vertex).
     fn responses_to(
         &self,
         site: &LoadSite,
-        targets: impl Iterator<Item = (Point3, Vec3)>,
+        targets: impl Iterator<Item = (Point3, Vec3, Real)>,
         tabulate: bool,
-        mut sink: impl FnMut(usize, Mat3),
+        sink: impl FnMut(usize, Mat3),
     ) -> Mat3 {
-        let (point, normal, radius, curvature) =
-            (&site.point, &site.normal, site.radius, site.curvature);
-        let (e, nu) = (self.params.youngs_modulus, self.params.poisson_ratio);
-        let cal = self.params.calibration;
-        let n = normal.into_inner();
-        match (self.params.structure, &self.ring) {
-            (Structure::Ring(_), Some(frame)) => {
-                ring_responses(frame, targets, point, tabulate, |j, g| {
-                    sink(j, g * cal.ring)
-                })
-                .map(|c| c * cal.ring)
-                .unwrap_or_else(Mat3::zeros)
-            }
-            (Structure::Shell { wall }, _) => {
-                let s = self.wall_shell(wall, curvature);
-                let c = s.compliance * cal.shell;
-                for (j, (position, target_normal)) in targets.enumerate() {
-                    sink(j, dimple(&s, c, point, &n, &position, &target_normal));
-                }
-                n * n.transpose() * c
-            }
-            (Structure::Tube(t), _) => {
-                // the wall's dimple with the hoop radius of its mid-surface: the section's
-                // translation and ovalization are the beam's and the ring's below
-                let wall = t.outer_radius - t.inner_radius;
-                let s = PointLoadedShell::new(0.5 * (t.outer_radius + t.inner_radius), wall, e, nu);
-                let c = s.compliance;
-                let beam = Cantilever::of(&t, e, nu);
-                let a = t.axis.into_inner();
-                let lateral = Mat3::identity() - a * a.transpose();
-                let h = beam.station(point);
-                let p_dir = (lateral * (point - t.base))
-                    .try_normalize(1e-12)
-                    .unwrap_or_else(Vec3::zeros);
-                for (j, (position, target_normal)) in targets.enumerate() {
-                    let z = beam.station(&position);
-                    let r = lateral * (position - t.base);
-                    let r_dir = r.try_normalize(1e-12).unwrap_or_else(Vec3::zeros);
-                    let theta = r_dir.dot(&p_dir).clamp(-1.0, 1.0).acos();
-                    // the section translates with the lateral force and tilts with its slope;
-                    // it ovalizes with the force towards the axis
-                    let g = dimple(&s, c, point, &n, &position, &target_normal) * cal.shell
-                        + lateral * beam.deflection(z, h)
-                        - a * r.transpose() * lateral * beam.slope(z, h)
-                        + r_dir * p_dir.transpose() * beam.ovalization(theta, z);
-                    sink(j, g);
-                }
-                n * n.transpose() * c * cal.shell
-                    + lateral * beam.deflection(h, h)
-                    + p_dir * p_dir.transpose() * beam.ovalization(0.0, h)
-            }
-            _ => {
-                let depth = self
-                    .support
-                    .iter()
-                    .map(|s| (s - point).norm())
-                    .fold(Real::INFINITY, Real::min)
-                    .min(self.object.bbox_diagonal())
-                    .max(radius);
-                let k = cal.solid / (PI * e);
-                // the body's rigid motion on its support patch: a flat punch of radius a_s
-                let punch = cal.solid * (1.0 - nu * nu) / (2.0 * e * self.support_radius);
-                for (j, (position, _)) in targets.enumerate() {
-                    let rho = (position - point).norm().max(radius);
-                    let w = k * (1.0 - nu * nu) * (1.0 / rho - 1.0 / depth).max(0.0);
-                    sink(j, Mat3::identity() * (w + punch));
-                }
-                let column = k * 0.5 * (1.0 + nu) * (3.0 - 2.0 * nu) / depth;
-                n * n.transpose() * (column + punch)
+        self.solver.responses_to(site, targets, tabulate, sink)
+    }
+
+    /// Hands the build of region `r` over when the region is new (or its slot last held another
+    /// region) or its point moved more than the rebuild tolerance since the last build handed
+    /// over. Inline (no service) the build runs here and is applied at once, so a tick sees its
+    /// own builds; with a service it is submitted (a full service is retried next tick). A new
+    /// region starts with no build: no anchor motion, no coupling, the interim compliance.
+    fn request_build(&mut self, r: usize) {
+        let region = self.tracker.regions()[r];
+        let s = region.slot as usize;
+        let k = self.params.max_contacts;
+        if region.created || self.slots[s].id != region.id {
+            let slot = &mut self.slots[s];
+            slot.id = region.id;
+            slot.last_force = 0.0;
+            slot.built = false;
+            slot.requested = false;
+            slot.since_ticket = self.tickets + 1;
+            slot.compliance = Mat3::zeros();
+            slot.anchors.iter_mut().for_each(|g| *g = Mat3::zeros());
+            for other in 0..k {
+                self.cross[s * k + other] = 0.0;
+                self.cross[other * k + s] = 0.0;
             }
         }
-    }
-
-    /// The point-loaded shell of a wall of thickness `wall` whose outer surface has mean
-    /// curvature `curvature` \[1/m\] at the load (mid-surface radius; flat beyond the body's
-    /// size).
-    fn wall_shell(&self, wall: Real, curvature: Real) -> PointLoadedShell {
-        let (e, nu) = (self.params.youngs_modulus, self.params.poisson_ratio);
-        let outer = 1.0 / curvature.abs().max(1.0 / self.object.bbox_diagonal());
-        let mid = if curvature >= 0.0 {
-            outer - 0.5 * wall
-        } else {
-            outer + 0.5 * wall
-        };
-        PointLoadedShell::new(mid.max(wall), wall, e, nu)
-    }
-
-    /// Builds the responses of region `r` in its slot when it is new or moved.
-    fn build_if_needed(&mut self, r: usize) {
-        let region = self.tracker.regions()[r];
-        let slot = &self.slots[region.slot as usize];
-        let moved = (slot.built_point - region.point).norm() > self.params.rebuild_tolerance;
-        if !(region.created || slot.id != region.id || moved) {
+        let slot = &self.slots[s];
+        if slot.requested
+            && (slot.requested_point - region.point).norm() <= self.params.rebuild_tolerance
+        {
             return;
         }
-        let curvature = mean_curvature_at(&self.object, &region);
-        let mut anchors = std::mem::take(&mut self.slots[region.slot as usize].anchors);
-        let c = self.responses_at(
-            &region.point,
-            &region.normal,
-            region.radius,
-            curvature,
-            &mut anchors,
-        );
-        self.builds += 1;
-        let slot = &mut self.slots[region.slot as usize];
-        if slot.id != region.id {
-            slot.last_force = 0.0;
+        self.tickets += 1;
+        let req = &mut *self.request;
+        req.slot = region.slot;
+        req.region = region.id;
+        req.ticket = self.tickets;
+        req.site = site_of(&self.object, &self.support_distance, &region);
+        req.partner_count = 0;
+        for other in self.tracker.regions() {
+            if other.slot == region.slot || req.partner_count >= MAX_BUILD_PARTNERS {
+                continue;
+            }
+            req.partners[req.partner_count] = builds::BuildPartner {
+                slot: other.slot,
+                region: other.id,
+                site: site_of(&self.object, &self.support_distance, other),
+            };
+            req.partner_count += 1;
         }
-        slot.anchors = anchors;
-        slot.compliance = c;
-        slot.built_point = region.point;
-        slot.id = region.id;
-        slot.generation = self.builds;
+        let handed = match &mut self.service.0 {
+            None => {
+                self.solver.build(&self.request, &mut self.result);
+                true
+            }
+            Some(service) => service.submit(&self.request),
+        };
+        if !handed {
+            self.tickets -= 1;
+            return;
+        }
+        let slot = &mut self.slots[s];
+        slot.requested = true;
+        slot.requested_point = region.point;
+        if self.service.0.is_none() {
+            self.apply_build();
+        }
     }
 
-    /// The cross compliances between the regions of this tick, recomputed for a pair when
-    /// either of its regions was (re)built since.
-    fn update_cross(&mut self) {
+    /// Applies the finished builds: inline the one in `self.result` (called by
+    /// `request_build`), else every build the service has ready. A build for a region that is
+    /// gone (its slot reassigned) is dropped.
+    fn receive_builds(&mut self) {
+        loop {
+            let Some(service) = &mut self.service.0 else {
+                return;
+            };
+            if !service.receive(&mut self.result) {
+                return;
+            }
+            self.apply_build();
+        }
+    }
+
+    /// Copies the build in `self.result` into its slot, and its cross compliances with the
+    /// partners that are still the same regions.
+    fn apply_build(&mut self) {
         let k = self.params.max_contacts;
-        let regions = self.tracker.regions();
-        for (ra, a) in regions.iter().enumerate() {
-            for (rb, b) in regions.iter().enumerate() {
-                if ra == rb {
-                    continue;
-                }
-                let (sa, sb) = (a.slot as usize, b.slot as usize);
-                let key = (self.slots[sa].generation, self.slots[sb].generation);
-                if self.cross_key[sa * k + sb] == key {
-                    continue;
-                }
-                let mut g = [Mat3::zeros()];
-                let site = LoadSite {
-                    point: b.point,
-                    normal: b.normal,
-                    radius: b.radius,
-                    curvature: mean_curvature_at(&self.object, b),
-                };
-                let _ = self.responses_to(
-                    &site,
-                    std::iter::once((a.point, a.normal.into_inner())),
-                    false,
-                    |_, r| g[0] = r,
-                );
-                let (na, nb) = (a.normal.into_inner(), b.normal.into_inner());
-                self.cross[sa * k + sb] = na.dot(&(g[0] * nb));
-                self.cross_key[sa * k + sb] = key;
+        let b = &*self.result;
+        let s = b.slot as usize;
+        let current = |slots: &[Responses], slot: usize, region: u32| {
+            slots
+                .get(slot)
+                .is_some_and(|x| x.id == region && b.ticket >= x.since_ticket)
+        };
+        if !current(&self.slots, s, b.region) {
+            return;
+        }
+        let n = self.anchors.len().min(b.anchor_count);
+        let slot = &mut self.slots[s];
+        slot.compliance = b.compliance;
+        slot.anchors[..n].copy_from_slice(&b.anchors[..n]);
+        slot.built_point = b.point;
+        slot.built = true;
+        for c in &b.cross[..b.cross_count.min(MAX_BUILD_PARTNERS)] {
+            let p = c.slot as usize;
+            if p < k && current(&self.slots, p, c.region) {
+                self.cross[s * k + p] = c.from_partner;
+                self.cross[p * k + s] = c.to_partner;
             }
         }
+        self.builds += 1;
+    }
+
+    /// Where builds run: `service` builds elsewhere (a builder thread; the haptic server's), and
+    /// from now on a new region is felt through the interim compliance (the nearest of
+    /// `samples` precomputed surface points facing its way, computed here) until its build
+    /// arrives; a region that moved keeps its previous build until the new one arrives. Both
+    /// keep the force bounded and continuous while a build is under way. `None` goes back to
+    /// building inline (in the tick).
+    pub fn set_build_service(&mut self, service: Option<Box<dyn BuildService>>, samples: usize) {
+        self.service = ServiceSlot(service);
+        self.interim.clear();
+        if self.service.0.is_none() || samples == 0 {
+            return;
+        }
+        let positions = self.object.positions();
+        let normals = self.object.normals();
+        let stride = (positions.len() / samples).max(1);
+        let mut none: [Mat3; 0] = [];
+        for v in (0..positions.len()).step_by(stride) {
+            if self.object.support().get(v).copied().unwrap_or(true) {
+                continue;
+            }
+            let curvature = self.object.mean_curvature().get(v).copied().unwrap_or(0.0);
+            let n = normals[v];
+            let c = self.solver.responses_at(
+                &positions[v],
+                &n,
+                self.object.mean_edge_length(),
+                curvature,
+                &mut none,
+            );
+            let nn = n.into_inner();
+            let c = nn.dot(&(c * nn));
+            if c.is_finite() {
+                self.interim.push((positions[v], nn, c.max(0.0)));
+            }
+        }
+    }
+
+    /// The interim normal compliance at `point` with outward `normal` \[m/N\]: the nearest
+    /// sample facing the same way (0, the local contact alone, without samples).
+    fn interim_compliance(&self, point: &Point3, normal: &Vec3) -> Real {
+        let mut best = (Real::INFINITY, 0.0);
+        for (x, n, c) in &self.interim {
+            let d = (x - point).norm_squared();
+            if n.dot(normal) > 0.0 && d < best.0 {
+                best = (d, *c);
+            }
+        }
+        best.1
     }
 
     /// The felt force magnitudes of this tick's regions into `self.magnitude`: every region's
@@ -709,7 +963,11 @@ impl PhysicalSkeletonModel {
         for (r, region) in regions.iter().enumerate() {
             let slot = &self.slots[region.slot as usize];
             let nr = region.normal.into_inner();
-            self.self_compliance[r] = nr.dot(&(slot.compliance * nr)).max(0.0);
+            self.self_compliance[r] = if slot.built {
+                nr.dot(&(slot.compliance * nr)).max(0.0)
+            } else {
+                self.interim_compliance(&region.point, &nr)
+            };
             let r_e = hertz_radius(&self.object, region);
             // kappa of F = kappa x^(3/2)
             self.hertz[r] = 4.0 / 3.0 * self.e_star * r_e.sqrt();
@@ -766,24 +1024,31 @@ impl PhysicalSkeletonModel {
     }
 }
 
-/// The shell's dimple at `position` (outward normal `target_normal`) for a unit force at `point`
-/// (outward normal `n`) with compliance `c`: along the target's normal, on the far face of the
-/// wall with the opposite sign.
-fn dimple(
-    s: &PointLoadedShell,
-    c: Real,
-    point: &Point3,
-    n: &Vec3,
-    position: &Point3,
-    target_normal: &Vec3,
-) -> Mat3 {
+/// Per vertex of `object`, the distance to its support along the mesh edges \[m\] (infinite
+/// without a support). Built once, O(E log V).
+fn distance_to_support(object: &ElasticObject) -> Vec<Real> {
+    use crate::interp::geodesic::{EdgeGraph, GeodesicWorkspace};
+    let graph = EdgeGraph::new(
+        object.positions(),
+        object.adjacency_offsets(),
+        object.adjacency(),
+    );
+    let mut workspace = GeodesicWorkspace::new(&graph);
+    let seeds = (0..object.vertex_count() as u32).filter(|&v| object.support()[v as usize]);
+    workspace.run_from(&graph, seeds, 0.0);
+    workspace.dist
+}
+
+/// The shell's dimple at a target (outward normal `target_normal`) for a unit force at a point
+/// of outward normal `n`, where the dimple's deflection per newton is `w`: along the target's
+/// normal, on the far face of the wall with the opposite sign.
+fn dimple(w: Real, n: &Vec3, target_normal: &Vec3) -> Mat3 {
     let side = if target_normal.dot(n) >= 0.0 {
         1.0
     } else {
         -1.0
     };
-    let w = c * s.profile((position - point).norm()) * side;
-    target_normal * n.transpose() * w
+    target_normal * n.transpose() * (w * side)
 }
 
 /// A tube's section as a Timoshenko cantilever clamped at the base: bending stiffness
@@ -859,6 +1124,40 @@ impl Cantilever {
     }
 }
 
+/// Where a region loads the object, as a build needs it.
+fn site_of(object: &ElasticObject, support_distance: &[Real], region: &ContactRegion) -> BuildSite {
+    BuildSite {
+        point: region.point,
+        normal: region.normal,
+        radius: region.radius,
+        curvature: mean_curvature_at(object, region),
+        support_distance: support_distance
+            .get(region.deepest_vertex as usize)
+            .copied()
+            .unwrap_or(Real::INFINITY),
+    }
+}
+
+/// The model's build service (`None`: inline). A clone builds inline: a service is one
+/// model's (a builder thread answers one servo).
+struct ServiceSlot(Option<Box<dyn BuildService>>);
+
+impl Clone for ServiceSlot {
+    fn clone(&self) -> Self {
+        Self(None)
+    }
+}
+
+impl core::fmt::Debug for ServiceSlot {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(if self.0.is_some() {
+            "ServiceSlot(service)"
+        } else {
+            "ServiceSlot(inline)"
+        })
+    }
+}
+
 /// The surface's mean curvature at the region's deepest vertex \[1/m\] (positive convex).
 fn mean_curvature_at(object: &ElasticObject, region: &ContactRegion) -> Real {
     object
@@ -886,6 +1185,7 @@ fn patch_radius(support: &[Point3]) -> Real {
 fn ring_frame(
     ring: RingGeometry,
     support: &[Point3],
+    edge: Real,
     p: &PhysicalParameters,
 ) -> Result<RingFrame, PhysicalBuildError> {
     let axis = ring.axis.into_inner();
@@ -907,13 +1207,79 @@ fn ring_frame(
         .map(|d| d.dot(&e2).atan2(d.dot(&e1)).abs())
         .fold(0.0, Real::max)
         .min(0.25 * PI);
+    // the support patch: its half extents along the ring (e2, the beams' tangent at the clamp)
+    // and across it (the axis), each vertex standing for half an edge around it
+    let extent = |d: &Vec3| {
+        let (lo, hi) = support
+            .iter()
+            .map(|s| (s - ring.centre).dot(d))
+            .fold((Real::INFINITY, Real::NEG_INFINITY), |(lo, hi), x| {
+                (lo.min(x), hi.max(x))
+            });
+        0.5 * (hi - lo).max(0.0) + 0.5 * edge
+    };
+    let (along, across) = (extent(&e2), extent(&axis));
+    let g = p.youngs_modulus / (2.0 * (1.0 + p.poisson_ratio));
+    let patch = SupportPatch {
+        along,
+        across,
+        shear_modulus: g,
+        poisson_ratio: p.poisson_ratio,
+    };
+    // the two half rings end on the one patch and share it (a press near the top loads both
+    // ends alike): each end turns by twice the moment over the patch's stiffness
+    let section = BeamSection {
+        clamp_out_of_plane: [2.0 / patch.twisting(), 2.0 / patch.rocking(), 0.0],
+        ..BeamSection::circle(ring.tube_radius, p.youngs_modulus, p.poisson_ratio)
+    };
     Ok(RingFrame {
         ring,
         e1,
         e2,
         clamp,
-        section: BeamSection::circle(ring.tube_radius, p.youngs_modulus, p.poisson_ratio),
+        section,
     })
+}
+
+/// A rigid rectangular patch bonded to an elastic body, of half extents `along` and `across` a
+/// line in its plane: the static rotational stiffnesses of a rigid foundation on a half-space
+/// (Gazetas 1991, fitted to boundary-element solutions within a few per cent), for the ring's
+/// clamp out of its plane: rocking about the line (the half rings' torque) and twisting about
+/// the patch's normal (their bending moment there) \[our choice: the finite-element model holds
+/// the ring by its support patch, not by a rigid section. The tube above the patch is narrower
+/// than a half-space, so the real clamp is somewhat softer than this; and the stiffness goes with
+/// the patch's width cubed, which a mesh resolves to about one edge (docs/tiers.md)\].
+#[derive(Debug, Clone, Copy)]
+struct SupportPatch {
+    along: Real,
+    across: Real,
+    shear_modulus: Real,
+    poisson_ratio: Real,
+}
+
+impl SupportPatch {
+    /// Moment per rotation about the line along the patch \[N m/rad\]: about the long axis
+    /// `G/(1 - nu) I^0.75 (L/B)^0.25 (2.4 + 0.5 B/L)`, about the short axis
+    /// `3 G/(1 - nu) I^0.75 (L/B)^0.15`, with `I` the patch's second moment about that axis.
+    fn rocking(&self) -> Real {
+        let k = self.shear_modulus / (1.0 - self.poisson_ratio);
+        let (a, b) = (self.along, self.across);
+        if a >= b {
+            let i = 4.0 / 3.0 * a * b.powi(3);
+            k * i.powf(0.75) * (a / b).powf(0.25) * (2.4 + 0.5 * b / a)
+        } else {
+            let i = 4.0 / 3.0 * a * b.powi(3);
+            3.0 * k * i.powf(0.75) * (b / a).powf(0.15)
+        }
+    }
+
+    /// Moment per rotation about the patch's normal \[N m/rad\]:
+    /// `G J^0.75 (4 + 11 (1 - B/L)^10)`, `J` the patch's polar moment.
+    fn twisting(&self) -> Real {
+        let (l, b) = (self.along.max(self.across), self.along.min(self.across));
+        let j = 4.0 / 3.0 * l * b * (l * l + b * b);
+        self.shear_modulus * j.powf(0.75) * (4.0 + 11.0 * (1.0 - b / l).powi(10))
+    }
 }
 
 /// Stations along each half ring of the tabulated beam field (`ring_responses`).
@@ -1026,9 +1392,9 @@ impl Physics for PhysicalSkeletonModel {
             return;
         }
         for r in 0..self.tracker.regions().len() {
-            self.build_if_needed(r);
+            self.request_build(r);
         }
-        self.update_cross();
+        self.receive_builds();
         self.coupled_forces();
         for (r, region) in self.tracker.regions().iter().enumerate() {
             let slot = &mut self.slots[region.slot as usize];

@@ -403,6 +403,34 @@ fn nearest_vertex(object: &ElasticObject, p: &Point3) -> u32 {
     best.1
 }
 
+/// The phases of loading a scene ([`HeadlessRun::with_progress`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LoadPhase {
+    /// The object: the mesh (generated or read), its normals, curvatures and adjacency, its
+    /// queries.
+    Object,
+    /// The model tier: the anchors, the contact tracker's bounding-volume hierarchy, the tier's
+    /// own tables.
+    Model,
+    /// The interpolation weights (one Dijkstra per anchor).
+    Interpolation,
+    /// Loaded.
+    Done,
+}
+
+impl LoadPhase {
+    /// The phase in words.
+    #[must_use]
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Object => "object",
+            Self::Model => "anchors and contact hierarchy",
+            Self::Interpolation => "interpolation weights",
+            Self::Done => "done",
+        }
+    }
+}
+
 /// A scene played headless: every tool follows its script, the model steps, and the mesh is
 /// moved on demand as the worker moves it. What the figures, the scene tests and the benchmarks run; the
 /// haptic server runs the same model on its servo thread with a real or simulated device.
@@ -436,10 +464,29 @@ impl HeadlessRun {
         base_dir: &Path,
         tables: Option<ResponseTables>,
     ) -> Result<Self, SceneBuildError> {
+        Self::with_progress(scene, base_dir, tables, &mut |_| {})
+    }
+
+    /// [`HeadlessRun::with_tables`], calling `progress` as each phase of the load starts (and
+    /// with [`LoadPhase::Done`] at the end), so a caller can show a progress line or time the
+    /// phases (`deform scene check` does both).
+    ///
+    /// # Errors
+    /// [`SceneBuildError`] when the object, the model or the interpolator cannot be built.
+    pub fn with_progress(
+        scene: &Scene,
+        base_dir: &Path,
+        tables: Option<ResponseTables>,
+        progress: &mut dyn FnMut(LoadPhase),
+    ) -> Result<Self, SceneBuildError> {
+        progress(LoadPhase::Object);
         let object = scene.build_object(base_dir)?;
+        progress(LoadPhase::Model);
         let model = scene.build_model(object, tables)?;
+        progress(LoadPhase::Interpolation);
         let interp =
             SurfaceInterpolator::new(model.object(), model.anchors(), &scene.interp_parameters())?;
+        progress(LoadPhase::Done);
         let tools = scene
             .probes()
             .into_iter()

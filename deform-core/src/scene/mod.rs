@@ -39,7 +39,7 @@ mod build;
 mod parse;
 mod types;
 
-pub use build::{HeadlessRun, SceneBuildError};
+pub use build::{HeadlessRun, LoadPhase, SceneBuildError};
 
 pub use parse::{MAX_SCENE_ANCHORS, MAX_SCENE_TOOLS, SceneLoadError, SceneProblem};
 pub use types::*;

@@ -176,6 +176,7 @@ impl SkeletonBuilder {
         input: &SkeletonInput,
         out: &mut Skeleton,
     ) -> Result<(), SkeletonFormError> {
+        crate::physics::count_region_build();
         out.clear();
         let n = self.anchor_count;
         if anchor_positions.len() != n || anchor_normals.len() != n || out.beams.len() != n {

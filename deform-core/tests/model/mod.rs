@@ -6,6 +6,7 @@ mod interp;
 mod mesh;
 mod skeleton;
 // The spec names this file tests/model/model.rs (the model API's tests).
+mod issue_13_builds;
 mod issue_13_contact_cost;
 mod issue_16_surface_contact;
 #[allow(clippy::module_inception)]

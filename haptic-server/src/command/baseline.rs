@@ -83,6 +83,8 @@ pub fn execute(args: &BaselineArgs) -> Result<RunSummary, RunError> {
         watchdog_stalls: 0,
         rt_refusals: refusals,
         duration_s: stats.achieved_duration_s(),
+        servo_builds: 0,
+        builder_builds: 0,
     };
     if args.json {
         println!("{}", serde_json::to_string(&summary).unwrap_or_default());

@@ -22,6 +22,7 @@ pub fn config_from(args: &RunArgs) -> Result<ServerConfig, RunError> {
         c.servo.rate_hz = r;
     }
     c.duration_s = args.duration_s;
+    c.inline_builds = args.inline_builds;
     if let Some(w) = args.await_worker_s {
         if !(w.is_finite() && w >= 0.0) {
             return Err(RunError::BadConfig(

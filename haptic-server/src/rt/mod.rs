@@ -16,6 +16,7 @@
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::atomic::{AtomicBool, Ordering};
 
+pub mod builds;
 pub mod clock;
 pub mod setup;
 pub mod stats;

@@ -152,6 +152,9 @@ pub struct ServoStats {
     pub last_faults: AtomicU32,
     /// Whether a fault is latched (the force ramping out or held at zero) after the newest tick.
     pub latched: std::sync::atomic::AtomicBool,
+    /// Region builds run on the servo thread (written when its loop ends; 0 when the builder
+    /// thread runs them).
+    pub servo_builds: AtomicU64,
 }
 
 impl ServoStats {

@@ -3,7 +3,7 @@ use std::io::Write;
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use deform_core::scene::{AnchorMotion, HeadlessRun, Scene};
+use deform_core::scene::{AnchorMotion, HeadlessRun, LoadPhase, Scene};
 
 use super::InputError;
 use crate::cli::SceneCommand;
@@ -78,6 +78,26 @@ fn load(file: &Path) -> Result<(Scene, HeadlessRun)> {
 }
 
 fn load_with(file: &Path, overrides: Overrides<'_>) -> Result<(Scene, HeadlessRun)> {
+    load_timed(file, overrides).map(|(scene, run, _)| (scene, run))
+}
+
+/// How long each phase of a scene's load took \[s\] (object, model, interpolation weights).
+#[derive(Debug, Clone, Copy, Default)]
+struct LoadTimes {
+    object_s: f64,
+    model_s: f64,
+    interpolation_s: f64,
+}
+
+impl LoadTimes {
+    fn total_s(&self) -> f64 {
+        self.object_s + self.model_s + self.interpolation_s
+    }
+}
+
+/// [`load_with`], timing each phase; on a terminal, a progress line on stderr names the phase
+/// under way and the time so far, and is cleared at the end.
+fn load_timed(file: &Path, overrides: Overrides<'_>) -> Result<(Scene, HeadlessRun, LoadTimes)> {
     let mut scene = Scene::load(file).map_err(|e| InputError(e.to_string()))?;
     overrides.apply(&mut scene);
     let dir = file.parent().unwrap_or(Path::new("."));
@@ -97,13 +117,43 @@ fn load_with(file: &Path, overrides: Overrides<'_>) -> Result<(Scene, HeadlessRu
         },
     )
     .map_err(|e| InputError(format!("{}: {e}", file.display())))?;
-    let run = HeadlessRun::with_tables(&scene, dir, tables.map(|(t, _)| t))
+    use std::io::IsTerminal;
+    use std::time::Instant;
+    let tty = std::io::stderr().is_terminal();
+    let started = Instant::now();
+    let mut last = (Instant::now(), LoadPhase::Object);
+    let mut times = LoadTimes::default();
+    let mut shown = false;
+    let mut progress = |phase: LoadPhase| {
+        let took = last.0.elapsed().as_secs_f64();
+        match last.1 {
+            LoadPhase::Object => times.object_s = took,
+            LoadPhase::Model => times.model_s = took,
+            LoadPhase::Interpolation => times.interpolation_s = took,
+            LoadPhase::Done => {}
+        }
+        last = (Instant::now(), phase);
+        if tty && phase == LoadPhase::Done {
+            if shown {
+                eprint!("\r\x1b[K");
+            }
+        } else if tty {
+            shown = true;
+            eprint!(
+                "\r\x1b[Kloading {}: {} ({:.1} s)",
+                file.display(),
+                phase.name(),
+                started.elapsed().as_secs_f64()
+            );
+        }
+    };
+    let run = HeadlessRun::with_progress(&scene, dir, tables.map(|(t, _)| t), &mut progress)
         .map_err(|e| InputError(format!("{}: {e}", file.display())))?;
-    Ok((scene, run))
+    Ok((scene, run, times))
 }
 
 fn check(file: &Path, json: bool) -> Result<()> {
-    let (scene, run) = load(file)?;
+    let (scene, run, times) = load_timed(file, Overrides::default())?;
     let model = run.model();
     let object = model.object();
     let (v, t) = (
@@ -211,7 +261,12 @@ fn check(file: &Path, json: bool) -> Result<()> {
     let object_b = v * (3 * 8 + 8 + 8 + 2) + 2 * 3 * t * 4;
     let interp_b = v * k * (4 + 8) + v * 8 * 3;
     let model_b = max_contacts * anchors.len() * (2 * 3 * 8 + 9 * 8) + anchors.len() * 3 * 8 * 3;
-    let total = mesh_b + object_b + interp_b + model_b;
+    // the contact tracker's hierarchy: about 2 nodes per triangle of 9 f64 + 2 u32, and the
+    // triangle order
+    let contact_b = 2 * t * (9 * 8 + 2 * 4) + t * 4;
+    let total = mesh_b + object_b + interp_b + model_b + contact_b;
+    let per_vertex = total as f64 / v.max(1) as f64;
+    let resident = peak_resident_bytes();
     if json {
         let out = serde_json::json!({
             "name": scene.name,
@@ -226,7 +281,12 @@ fn check(file: &Path, json: bool) -> Result<()> {
                             "anchors": anchors.len(), "anchors_per_vertex": k },
             "rates_hz": { "servo": scene.rates.servo_hz, "graphics": scene.rates.graphics_hz },
             "memory_bytes": { "mesh": mesh_b, "object": object_b, "interpolation": interp_b,
-                              "model": model_b, "total": total },
+                              "model": model_b, "contact": contact_b, "total": total,
+                              "per_vertex": per_vertex,
+                              "peak_resident": resident,
+                              "peak_resident_per_vertex": resident.map(|r| r as f64 / v.max(1) as f64) },
+            "load_s": { "object": times.object_s, "model": times.model_s,
+                        "interpolation": times.interpolation_s, "total": times.total_s() },
         });
         println!("{out}");
         return Ok(());
@@ -270,14 +330,38 @@ fn check(file: &Path, json: bool) -> Result<()> {
         anchors.len()
     );
     println!(
-        "memory      {:.1} KiB (mesh {:.1}, object {:.1}, interpolation {:.1}, model {:.1})",
+        "memory      {:.1} KiB (mesh {:.1}, object {:.1}, interpolation {:.1}, model {:.1}, contact hierarchy {:.1}): {per_vertex:.0} B per vertex",
         total as f64 / 1024.0,
         mesh_b as f64 / 1024.0,
         object_b as f64 / 1024.0,
         interp_b as f64 / 1024.0,
-        model_b as f64 / 1024.0
+        model_b as f64 / 1024.0,
+        contact_b as f64 / 1024.0
+    );
+    if let Some(r) = resident {
+        println!(
+            "resident    {:.1} MiB at its peak for this check ({:.0} B per vertex)",
+            r as f64 / (1024.0 * 1024.0),
+            r as f64 / v.max(1) as f64
+        );
+    }
+    println!(
+        "load        {:.2} s (object {:.2}, anchors and contact hierarchy {:.2}, interpolation weights {:.2})",
+        times.total_s(),
+        times.object_s,
+        times.model_s,
+        times.interpolation_s
     );
     Ok(())
+}
+
+/// The process's peak resident memory \[bytes\] (`VmHWM` of /proc/self/status; `None` where
+/// there is no such file).
+fn peak_resident_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
 }
 
 fn play(file: &Path, seconds: f64, rows_per_s: f64) -> Result<()> {
