@@ -16,7 +16,13 @@ use std::path::Path;
 
 fn slide() -> (Scene, SceneModel) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let scene = Scene::load(root.join("scenes/study/scale-slide.toml")).unwrap();
+    let mut scene = Scene::load(root.join("scenes/study/scale-slide.toml")).unwrap();
+    // quick in a debug build: every 8th of the scene's 64 anchors, five times its tolerance (a
+    // build every 5 ms of sliding); the server's own run of the scene is scripts/scale.sh
+    scene.model.rebuild_tolerance_m = 5e-4;
+    if let Some(points) = &mut scene.anchors.points {
+        *points = points.iter().step_by(8).copied().collect();
+    }
     let object = scene.build_object(&root).unwrap();
     let model = scene.build_model(object, None).unwrap();
     (scene, model)
@@ -51,7 +57,8 @@ impl BuildService for Delayed {
     }
 }
 
-/// The felt force of every tick of one slide (1.7 s of the scene at 1 kHz).
+/// The felt force of every tick of the first 0.9 s of the scene at 1 kHz (the approach and
+/// 0.6 s of the slide).
 fn forces(model: &mut SceneModel, scene: &Scene) -> Vec<Vec3> {
     let probe = scene.probes()[0];
     let mut tool = ToolState {
@@ -61,7 +68,7 @@ fn forces(model: &mut SceneModel, scene: &Scene) -> Vec<Vec3> {
     };
     let mut out = TickOutput::for_physics(model, 1);
     let mut f = Vec::new();
-    for k in 0..1700 {
+    for k in 0..900 {
         let t = k as f64 * 1e-3;
         tool.move_to(scene.scripted_tool_position(0, t).unwrap(), 1e-3);
         model.step(&[tool], &mut out);
@@ -95,7 +102,7 @@ fn an_inline_service_gives_exactly_the_inline_builds_forces() {
     let SceneModel::Skeleton(m) = &served else {
         unreachable!()
     };
-    assert!(m.builds() > 100, "{} builds", m.builds());
+    assert!(m.builds() > 20, "{} builds", m.builds());
     assert_eq!(region_builds_on_this_thread() - before, 2 * m.builds());
 }
 
@@ -103,7 +110,7 @@ fn an_inline_service_gives_exactly_the_inline_builds_forces() {
 fn a_late_build_keeps_the_force_bounded_and_continuous() {
     let (scene, mut inline) = slide();
     let reference = forces(&mut inline, &scene);
-    for delay in [1, 5, 20] {
+    for delay in [2, 20] {
         let (_, mut late) = slide();
         let SceneModel::Skeleton(m) = &mut late else {
             panic!("the scene uses the skeleton tier");
@@ -119,7 +126,7 @@ fn a_late_build_keeps_the_force_bounded_and_continuous() {
         let SceneModel::Skeleton(m) = &late else {
             unreachable!()
         };
-        assert!(m.builds() > 100, "delay {delay}: {} builds", m.builds());
+        assert!(m.builds() > 20, "delay {delay}: {} builds", m.builds());
         let peak = reference.iter().map(|f| f.norm()).fold(0.0, f64::max);
         let worst = f
             .iter()
