@@ -19,7 +19,7 @@ cd "$(dirname "$0")/.."
 secs=${1:-60}
 shift || true
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(scene_toml snapshot_decode recording_reader wire_samples)
+[ ${#targets[@]} -gt 0 ] || targets=(scene_toml snapshot_decode recording_reader wire_samples mesh_loaders)
 sanitizer=${SANITIZER:-none}
 
 command -v cargo-fuzz >/dev/null || cargo install cargo-fuzz --locked
@@ -34,6 +34,8 @@ seeds=fuzz/seeds
 rm -rf "$seeds"
 mkdir -p "$seeds/scene_toml"
 cp scenes/*.toml scenes/tiers/*.toml "$seeds/scene_toml/" 2>/dev/null || true
+mkdir -p "$seeds/mesh_loaders"
+cp scenes/meshes/*.obj "$seeds/mesh_loaders/" 2>/dev/null || true
 FUZZ_SEED_DIR="$PWD/$seeds" cargo test -q -p shm-protocol --test fuzz the_seed_inputs_are_valid >/dev/null
 
 export CARGO_TARGET_DIR="${FUZZ_TARGET_DIR:-$PWD/fuzz/target}"

@@ -45,7 +45,10 @@ fn the_readme_names_two_commands_and_ci_runs_them() {
     );
     let ci = std::fs::read_to_string(root().join(".ci/run")).unwrap();
     let lines: Vec<&str> = ci.lines().map(str::trim).collect();
-    for command in ["cargo test --workspace --no-fail-fast", "bash scripts/demo.sh"] {
+    for command in [
+        "cargo test --workspace --no-fail-fast",
+        "bash scripts/demo.sh",
+    ] {
         assert!(
             lines.contains(&command),
             ".ci/run does not run `{command}` as a line of its own"
