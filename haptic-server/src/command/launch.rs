@@ -9,7 +9,10 @@
 //!               the server exits 0 (its --duration-s ended) -> SIGTERM to the worker
 //!               the server exits otherwise -> "haptic-server exited early with code C: <its
 //!                 last error line>", SIGTERM to the worker, exit 1
-//!               the worker exits unasked (crash, SIGKILL) -> restarted after a back-off
+//!               the worker exits with code 2 (bad input: a restart would fail the same way)
+//!                 -> "mesh-worker exited early with exit code 2: <its last error line>",
+//!                 SIGTERM to the server, exit 1
+//!               the worker exits unasked otherwise (crash, SIGKILL) -> restarted after a back-off
 //!                 (0.25 s, doubling, at most 8 s; reset once a worker has run 30 s); the
 //!                 server and its servo are untouched; after 5 restarts in a row
 //!                 ($HAPTIC_SERVER_WORKER_RESTARTS) -> "mesh-worker exited early ...", exit 1
@@ -512,6 +515,12 @@ pub fn execute(args: &LaunchArgs) -> Result<LaunchSummary, LaunchError> {
                 if !status.success() {
                     failure = Some("mesh-worker");
                 }
+                break;
+            }
+            // a usage or input error (exit 2, docs/cli.md: a bad flag, a scene it cannot use)
+            // fails the same way on every restart: report it at once
+            if status.code() == Some(2) {
+                failure = Some("mesh-worker");
                 break;
             }
             // the worker runs until it is asked to stop: an exit before that (a crash, a
