@@ -28,10 +28,12 @@ fn assert_rest_shape(frames: &[MeshSample], rest: &[[f64; 3]]) {
 fn worker_follows_the_server_frame_by_frame_and_deforms_under_the_press() {
     let prefix = unique_prefix("mw-rate");
     let names = ServiceNames::new(&prefix, "ring").unwrap();
-    let mut server = spawn_server(&prefix, &["--duration-s", "12"]);
+    let mut server = spawn_server(&prefix, &["--duration-s", "20"]);
     let node = node();
     let rest = rest_positions(&node, &names);
-    let mut worker = spawn_worker(&prefix, &["--fps", "30", "--duration-s", "8"]);
+    // the worker lives long enough for 120 frames even when a loaded machine slows its load
+    // and its debug frames (a clean-clone CI run once got 115 in an 8 s life)
+    let mut worker = spawn_worker(&prefix, &["--fps", "30", "--duration-s", "14"]);
     // 4 s of frames: the server's scripted press-hold-release passes under the probe
     let frames = collect_mesh(&node, &names, &rest, 120, Duration::from_secs(60), 0);
     server.assert_running();
