@@ -80,3 +80,18 @@ pub fn rest_positions(node: &Node<ipc::Service>, names: &ServiceNames) -> Vec<[f
         )
     })
 }
+
+/// The `host:port` the worker's view listens on, from its log line.
+pub fn view_addr(worker: &mut Proc) -> String {
+    until(
+        Instant::now() + Duration::from_secs(60),
+        "the worker's \"live view at\" line",
+        || {
+            worker.assert_running();
+            let log = worker.log();
+            let at = log.find("live view at http://")? + "live view at http://".len();
+            let rest = &log[at..];
+            Some(rest[..rest.find('/')?].to_owned())
+        },
+    )
+}

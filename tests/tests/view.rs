@@ -11,8 +11,8 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use futures_util::StreamExt;
-use system_tests::{spawn_server, spawn_worker};
-use test_support::{Proc, unique_prefix, until};
+use system_tests::{spawn_server, spawn_worker, view_addr};
+use test_support::{Proc, unique_prefix};
 use tokio_tungstenite::tungstenite::Message;
 use tokio_tungstenite::tungstenite::client::IntoClientRequest;
 
@@ -26,21 +26,6 @@ fn web_file(name: &str) -> Vec<u8> {
         .join("../crates/mesh-worker/web")
         .join(name);
     std::fs::read(&p).unwrap_or_else(|e| panic!("read {}: {e}", p.display()))
-}
-
-/// The `host:port` the worker's view listens on, from its log line.
-pub fn view_addr(worker: &mut Proc) -> String {
-    until(
-        Instant::now() + Duration::from_secs(60),
-        "the worker's \"live view at\" line",
-        || {
-            worker.assert_running();
-            let log = worker.log();
-            let at = log.find("live view at http://")? + "live view at http://".len();
-            let rest = &log[at..];
-            Some(rest[..rest.find('/')?].to_owned())
-        },
-    )
 }
 
 /// A plain HTTP/1.1 GET: (status line, headers, body).

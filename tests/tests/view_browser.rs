@@ -19,7 +19,7 @@ use std::time::{Duration, Instant};
 
 use fantoccini::{Client, ClientBuilder};
 use serde_json::{Value, json};
-use system_tests::{spawn_server, spawn_worker};
+use system_tests::{spawn_server, spawn_worker, view_addr};
 use test_support::{Proc, profile_dir, unique_prefix, until};
 
 /// The page's WebGL canvas as RGBA pixels, kept in `window.__views[name]`; returns the share
@@ -117,20 +117,6 @@ impl Drop for BrowserGuard {
         }
         let _ = std::fs::remove_dir_all(&self.marker);
     }
-}
-
-fn view_addr(worker: &mut Proc) -> String {
-    until(
-        Instant::now() + Duration::from_secs(60),
-        "the worker's \"live view at\" line",
-        || {
-            worker.assert_running();
-            let log = worker.log();
-            let at = log.find("live view at http://")? + "live view at http://".len();
-            let rest = &log[at..];
-            Some(rest[..rest.find('/')?].to_owned())
-        },
-    )
 }
 
 fn free_port() -> u16 {
