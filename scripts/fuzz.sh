@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
-# cargo-fuzz (libFuzzer) runs of the four input decoders (fuzz/fuzz_targets): the scene TOML
-# parser, the scene snapshot decoder, the recording reader (MCAP and bincode v1) and the raw
-# wire sample validators. Not part of CI's test suite (docs/reliability.md, Fuzzing).
+# cargo-fuzz (libFuzzer) runs of the five input decoders (fuzz/fuzz_targets): the scene TOML
+# parser, the scene snapshot decoder, the recording reader (MCAP and bincode v1), the raw wire
+# sample validators and the mesh loaders. Each target is one call of its body in
+# crates/fuzz-bodies; CI runs the same bodies on stable as bounded proptests
+# (`cargo test -p fuzz-bodies`), this script runs them under libFuzzer for a set time
+# (docs/reliability.md, Fuzzing).
 #
 #   bash scripts/fuzz.sh [SECONDS_PER_TARGET] [TARGET...]     default 60 s, every target
 #
@@ -9,8 +12,9 @@
 # one it falls back to RUSTC_BOOTSTRAP=1 on stable. Installs cargo-fuzz from crates.io when it
 # is missing. SANITIZER=address for an ASan build (default none: the code under test is safe
 # Rust, and a plain build runs several times more inputs per second). Seeds: the shipped scenes
-# and the inputs shm-protocol's fuzz tests start from (FUZZ_SEED_DIR); the corpus grows in
-# fuzz/corpus/<target> (not committed), crashes land in fuzz/artifacts/<target>.
+# and meshes and the inputs fuzz-bodies' tests mutate (its `fuzz-seeds` binary writes them to
+# fuzz/seeds/<target>); the corpus grows in fuzz/corpus/<target> (not committed), crashes land
+# in fuzz/artifacts/<target>; `cargo test -p fuzz-bodies` runs every file of those three.
 # Prints per target: runs, execs/s, corpus size, coverage, and whether it found anything.
 # FUZZ_TARGET_DIR: where the fuzz build goes (default fuzz/target; the seed test uses the
 # usual CARGO_TARGET_DIR).
@@ -32,11 +36,7 @@ fi
 
 seeds=fuzz/seeds
 rm -rf "$seeds"
-mkdir -p "$seeds/scene_toml"
-cp scenes/*.toml scenes/tiers/*.toml "$seeds/scene_toml/" 2>/dev/null || true
-mkdir -p "$seeds/mesh_loaders"
-cp scenes/meshes/*.obj "$seeds/mesh_loaders/" 2>/dev/null || true
-FUZZ_SEED_DIR="$PWD/$seeds" cargo test -q -p shm-protocol --test fuzz the_seed_inputs_are_valid >/dev/null
+cargo run -q -p fuzz-bodies --bin fuzz-seeds -- "$seeds" . >/dev/null
 
 export CARGO_TARGET_DIR="${FUZZ_TARGET_DIR:-$PWD/fuzz/target}"
 (cd fuzz && "${fuzz[@]}" build -s "$sanitizer" >/dev/null 2>&1) || (cd fuzz && "${fuzz[@]}" build -s "$sanitizer")

@@ -1,19 +1,6 @@
-//! The mesh loaders (`load_obj_bytes`, `load_stl_bytes`) on any bytes, and the elastic object
-//! built from whatever they return: a mesh or a typed error, never a panic or a hang.
+//! The `mesh_loaders` target: `fuzz_bodies::mesh_loaders` (crates/fuzz-bodies) on libFuzzer's
+//! inputs; the stable test suite runs the same body (crates/fuzz-bodies/tests/bodies.rs).
 #![no_main]
-use deform_core::mesh::io::{load_obj_bytes, load_stl_bytes};
-use deform_core::mesh::{ElasticObject, SurfaceKind};
 use libfuzzer_sys::fuzz_target;
 
-fuzz_target!(|data: &[u8]| {
-    for mesh in [
-        load_obj_bytes(data, "fuzz.obj"),
-        load_stl_bytes(data, "fuzz.stl"),
-    ]
-    .into_iter()
-    .flatten()
-    {
-        let n = mesh.positions().len();
-        let _ = ElasticObject::new("fuzz", mesh, vec![SurfaceKind::Outer; n], vec![false; n]);
-    }
-});
+fuzz_target!(|data: &[u8]| fuzz_bodies::mesh_loaders(data));

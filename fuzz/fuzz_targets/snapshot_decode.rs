@@ -1,11 +1,6 @@
-//! The `scene` topic's snapshot blob decoder (`SceneSnapshot::decode`) on any bytes, with the
-//! hash a reader would check (the blob's own, so the decoder itself is reached) and a wrong one.
+//! The `snapshot_decode` target: `fuzz_bodies::snapshot_decode` (crates/fuzz-bodies) on libFuzzer's
+//! inputs; the stable test suite runs the same body (crates/fuzz-bodies/tests/bodies.rs).
 #![no_main]
 use libfuzzer_sys::fuzz_target;
-use shm_protocol::SceneSnapshot;
-use shm_protocol::scene::blob_hash;
 
-fuzz_target!(|data: &[u8]| {
-    let _ = SceneSnapshot::decode(data, blob_hash(data));
-    let _ = SceneSnapshot::decode(data, 0);
-});
+fuzz_target!(|data: &[u8]| fuzz_bodies::snapshot_decode(data));
