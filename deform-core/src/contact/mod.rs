@@ -27,7 +27,9 @@
 //!        from f) the area-weighted normal of the incident faces within 45 deg of f
 //! n_c  = n_s, except with P on a crease edge or vertex and q off the surface:
 //!        n_c = +-(q - P)/|q - P| (the distance gradient: it turns continuously around the
-//!        crease while P stays on it; + when q is on the outer side of f)
+//!        crease while P stays on it; + when q is outside: (q - P) . m > 0, m the sum of the
+//!        crease side's two unit face normals, or at a crease corner the vertex normal - the
+//!        outer side of f alone is wrong on a ridge whose faces turn by more than 90 deg)
 //! d    = reach of the probe from P along -n_c      (depth against the true surface [m];
 //!        the far exit of the line P - s n_c from the probe, analytic for both shapes)
 //! A_c  = the probe's cross-section by the surface near P:
@@ -35,8 +37,11 @@
 //!                 (the circle where a sphere of radius R = 1/H, H the mean curvature
 //!                  interpolated at P, meets the probe; H -> 0: a^2 = 2 r d - d^2; H is
 //!                  taken as 0 at crease corners and kept >= -1/(2r))
-//!        capsule: integral of 2 rho(s) over the core projected on the tangent plane
-//!                 + pi max_s rho(s)^2,  rho(s)^2 = r^2 - h(s)^2, h = height above the plane
+//!        capsule: its exact section by the tangent plane at P (the plane's points within r
+//!                 of the core: the cylinder's ellipse between the lines where the ends'
+//!                 normal planes cut it, and each end ball's disc beyond its line; lying
+//!                 flat 4 L a + pi a^2 with a^2 = 2 r d - d^2 and L the half length, end-on
+//!                 the sphere's pi a^2; the surface curvature is not used)
 //! a_c  = max( sqrt(A_c / pi), min(mean side length, r) )        equivalent radius [m]
 //! ```
 //!
@@ -855,12 +860,12 @@ impl ContactTracker {
         let ns = ns.try_normalize(1e-12).or_else(|| nf.try_normalize(0.0))?;
         let r = tool.probe.radius();
         let gap = near.core - near.point;
-        let on_crease = self.on_crease(near.face, &w);
-        let normal = if on_crease && gap.norm() > 1e-9 * r {
-            let sign = if gap.dot(&nf) >= 0.0 { 1.0 } else { -1.0 };
-            gap.normalize() * sign
-        } else {
-            ns
+        let normal = match self.crease_outside(object, near.face, &w) {
+            Some(outside) if gap.norm() > 1e-9 * r => {
+                let sign = if gap.dot(&outside) >= 0.0 { 1.0 } else { -1.0 };
+                gap.normalize() * sign
+            }
+            _ => ns,
         };
         let depth = tool
             .probe
@@ -916,22 +921,43 @@ impl ContactTracker {
         }
     }
 
-    /// Whether the point with barycentric weights `w` in face `f` lies on a crease side or at
-    /// a crease corner.
-    fn on_crease(&self, f: u32, w: &[Real; 3]) -> bool {
-        let f = f as usize;
+    /// For a point with barycentric weights `w` in face `f` on a crease side or at a crease
+    /// corner: a direction that points out of the object there (the sum of the side's two unit
+    /// face normals; at a corner, the vertex normal). `None` elsewhere. A core point `q` off the
+    /// surface is outside when `(q - P)` has a positive component along it: the outer Voronoi
+    /// region of a convex crease is the wedge (cone) of its faces' normals, all of them within
+    /// 90 degrees of their sum, while `q` can lie behind the plane of one face (a ridge whose
+    /// faces turn by more than 90 degrees), so one face's normal cannot decide.
+    fn crease_outside(&self, object: &ElasticObject, f: u32, w: &[Real; 3]) -> Option<Vec3> {
+        let fu = f as usize;
         let zeros = w.iter().filter(|x| **x <= 0.0).count();
         match zeros {
             1 => {
                 // on the side opposite the corner k with w_k = 0: from corner k+1 to k+2
                 let k = w.iter().position(|x| *x <= 0.0).unwrap_or(0);
-                self.crease_side[f] & (1 << ((k + 1) % 3)) != 0
+                let side = (k + 1) % 3;
+                if self.crease_side[fu] & (1 << side) == 0 {
+                    return None;
+                }
+                let mesh = object.mesh();
+                let e = mesh.triangle_edges()[fu][side] as usize;
+                let [t0, t1] = mesh.edge_triangles()[e];
+                let (positions, triangles) = (mesh.positions(), mesh.triangles());
+                let unit = |t: u32| {
+                    face_cross(positions, triangles, t)
+                        .try_normalize(0.0)
+                        .unwrap_or_else(Vec3::zeros)
+                };
+                Some(unit(t0) + unit(t1))
             }
             2 => {
                 let m = w.iter().position(|x| *x > 0.0).unwrap_or(0);
-                self.corner_normal[f][m] as usize >= self.vertex_count
+                (self.corner_normal[fu][m] as usize >= self.vertex_count).then(|| {
+                    let v = object.mesh().triangles()[fu][m] as usize;
+                    object.normals()[v].into_inner()
+                })
             }
-            _ => false,
+            _ => None,
         }
     }
 
@@ -1131,23 +1157,72 @@ fn probe_section_area(tool: &ToolState, p: &Point3, n: &Vec3, d: Real, h: Real) 
         let x = (dist * dist + r * r - big * big) / (2.0 * dist);
         return PI * (r * r - x * x).max(0.0);
     }
-    // a capsule: the swept section over the core projected on the tangent plane
-    const STEPS: usize = 16;
-    let (h0, h1) = ((c0 - p).dot(n), (c1 - p).dot(n));
+    capsule_plane_section(&c0, &c1, r, p, n)
+}
+
+/// The exact area of the section of the capsule (core `c0 c1`, radius `r`) by the plane
+/// through `p` with unit normal `n` \[m^2\]: the plane's points within `r` of the core. They
+/// split into those whose nearest core point is inside the segment (the infinite cylinder's
+/// section, an ellipse, between the two lines where the ends' planes normal to the axis cut
+/// the plane) and those nearest an end (that end ball's disc, beyond its line):
+///
+/// ```text
+/// u = (c1 - c0)/|c1 - c0|, k = u.n, c = |u - (u.n) n| = sqrt(1 - k^2), h(s) = (c0 - p).n + k s
+/// cylinder:  int_0^{2L} 2 sqrt(r^2 - h(s)^2/c^2) ds / c   = (F(g1) - F(g0)) / k,
+///            g = h/c clipped to [-r, r], F(g) = g sqrt(r^2 - g^2) + r^2 asin(g/r)
+///            (k -> 0: 2L 2 sqrt(r^2 - g^2) / c; c -> 0: pi r^2 if the plane crosses the core)
+/// end i:     the disc rho_i^2 = r^2 - h_i^2 minus its segment beyond the line at the in-plane
+///            distance delta_i = h_i (n.u_i)/c from its centre, u_i the axis pointing into the
+///            core (u_0 = u, u_1 = -u)
+/// ```
+///
+/// Flat on the plane (`k = 0`) this is the stadium `4 L rho + pi rho^2`; end-on (`c = 0`) the
+/// nearer end's disc. Allocation-free; 0 when the plane misses the capsule.
+fn capsule_plane_section(c0: &Point3, c1: &Point3, r: Real, p: &Point3, n: &Vec3) -> Real {
+    use std::f64::consts::PI;
     let axis = c1 - c0;
-    let projected = (axis - n * axis.dot(n)).norm();
-    let rho2 = |hh: Real| (r * r - hh * hh).max(0.0);
-    let mut sum = 0.0;
-    for i in 0..STEPS {
-        let s = (i as Real + 0.5) / STEPS as Real;
-        sum += 2.0 * rho2(h0 + (h1 - h0) * s).sqrt();
+    let len = axis.norm();
+    let (h0, h1) = ((c0 - p).dot(n), (c1 - p).dot(n));
+    let disc = |h: Real| (r * r - h * h).max(0.0);
+    if len.is_nan() || len <= 1e-12 * r {
+        return PI * disc(h0.abs().min(h1.abs()));
     }
-    let lowest = if h0 * h1 <= 0.0 {
-        0.0
-    } else {
-        h0.abs().min(h1.abs())
+    let u = axis / len;
+    let k = u.dot(n);
+    let c = (1.0 - k * k).max(0.0).sqrt();
+    if c < 1e-9 {
+        // end-on: the plane normal to the axis crosses the cylinder or only an end ball
+        return if h0 * h1 <= 0.0 {
+            PI * r * r
+        } else {
+            PI * disc(h0.abs().min(h1.abs()))
+        };
+    }
+    // the cylinder's section between the ends' lines
+    let f = |g: Real| {
+        let g = g.clamp(-r, r);
+        g * (r * r - g * g).max(0.0).sqrt() + r * r * (g / r).asin()
     };
-    sum * projected / STEPS as Real + PI * rho2(lowest)
+    let (g0, g1) = (h0 / c, h1 / c);
+    let cylinder = if (g1 - g0).abs() < 1e-6 * r {
+        let g = 0.5 * (g0 + g1);
+        len * 2.0 * (r * r - g * g).max(0.0).sqrt() / c
+    } else {
+        (f(g1) - f(g0)) / k
+    };
+    // each end ball's disc beyond its end's line: the disc of radius rho less the segment of
+    // it on the core's side of the line at distance delta (the segment beyond delta)
+    let cap = |h: Real, towards: Real| {
+        let rho2 = disc(h);
+        if rho2 <= 0.0 {
+            return 0.0;
+        }
+        let rho = rho2.sqrt();
+        let delta = (h * towards / c).clamp(-rho, rho);
+        let segment = rho2 * (delta / rho).acos() - delta * (rho2 - delta * delta).max(0.0).sqrt();
+        (PI * rho2 - segment).max(0.0)
+    };
+    cylinder.max(0.0) + cap(h0, k) + cap(h1, -k)
 }
 
 /// The (unnormalised, outward) cross product of face `f`'s sides: twice its area along its

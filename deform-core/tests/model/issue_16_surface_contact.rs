@@ -20,6 +20,7 @@ use deform_core::mesh::generators::{self, HoledCylinderParameters};
 use deform_core::mesh::{ElasticObject, SurfaceKind, TriMesh};
 use deform_core::model::{BeamSkeletonModel, ModelParameters};
 use deform_core::physics::{Physics, TickOutput};
+use deform_core::precomputed::series_force;
 use deform_core::scene::Scene;
 use proptest::prelude::*;
 
@@ -139,6 +140,18 @@ fn hertz_radius(o: &ElasticObject, t: &ContactTracker) -> Real {
 /// normal, within the Hertz factor `sqrt(R_eff)` of the two presses' curvatures (+-15 % for
 /// the depths' sagitta and, in the skeleton tier, the global compliance at the two points).
 fn check_press(name: &str, o: &ElasticObject, model: &mut dyn Physics) {
+    check_press_with(name, o, model, None);
+}
+
+/// [`check_press`]; with `compliance` (the skeleton tier's global normal compliance at a
+/// region [m/N]) the vertex press is compared with the series law's prediction from the two
+/// points' curvatures and compliances instead of the Hertz factor alone.
+fn check_press_with(
+    name: &str,
+    o: &ElasticObject,
+    model: &mut dyn Physics,
+    compliance: Option<&dyn Fn(&deform_core::contact::ContactRegion) -> Real>,
+) {
     let f = largest_face(o);
     let (g, n, _) = face(o, f);
     let mut last = 0.0;
@@ -169,6 +182,7 @@ fn check_press(name: &str, o: &ElasticObject, model: &mut dyn Physics) {
         );
     }
     let r_centroid = hertz_radius(o, &tracker);
+    let c_centroid = compliance.map(|c| c(&tracker.regions()[0]));
     let v = o.mesh().triangles()[f][0] as usize;
     let (xv, nv) = (o.positions()[v], o.normals()[v].into_inner());
     let tool = pressed(xv, nv, R, 2.0e-3);
@@ -176,7 +190,17 @@ fn check_press(name: &str, o: &ElasticObject, model: &mut dyn Physics) {
     tracker.clear();
     let _ = tracker.update(o, &[tool]);
     let r_vertex = hertz_radius(o, &tracker);
-    let hertz = (r_vertex / r_centroid).sqrt();
+    let hertz = match (compliance, c_centroid) {
+        (Some(c), Some(c_centroid)) => {
+            let e_star = 3.0e6 / (1.0 - 0.47 * 0.47);
+            let c_vertex = c(&tracker.regions()[0]);
+            let d_vertex = tracker.regions()[0].depth;
+            // the tier's series law, d = d_Hertz(F) + c F (deform_core::precomputed)
+            series_force(e_star, d_vertex, c_vertex, r_vertex)
+                / series_force(e_star, 2.0e-3, c_centroid, r_centroid)
+        }
+        _ => (r_vertex / r_centroid).sqrt(),
+    };
     let ratio = force_v / last / hertz;
     assert!(
         (0.85..1.15).contains(&ratio),
@@ -198,7 +222,40 @@ fn the_coarse_meshes_pressed_at_their_largest_face_feel_a_force_that_grows_with_
     ] {
         assert!(o.mesh().triangle_count() <= 12);
         check_press(name, &o, &mut paper(&o));
+        // the skeleton tier: its series law with the global compliance at each point (a
+        // corner of the cube is more compliant than its face's middle)
+        let mut model = solid(&o);
+        let probe = model.clone();
+        let compliance = |g: &deform_core::contact::ContactRegion| {
+            let h = o.mean_curvature()[g.deepest_vertex as usize];
+            let c = probe.responses_at(&g.point, &g.normal, g.radius, h, &mut []);
+            let n = g.normal.into_inner();
+            n.dot(&(c * n)).max(0.0)
+        };
+        check_press_with(
+            &format!("{name}, skeleton tier"),
+            &o,
+            &mut model,
+            Some(&compliance),
+        );
     }
+}
+
+/// The default `skeleton` tier over a mesh without a hole: a solid.
+fn solid(o: &ElasticObject) -> deform_core::physical::PhysicalSkeletonModel {
+    use deform_core::anchors::{AnchorParameters, AnchorSet};
+    use deform_core::physical::{PhysicalParameters, PhysicalSkeletonModel, Structure};
+    let anchors = AnchorSet::select(o, &AnchorParameters::default()).unwrap();
+    let params = PhysicalParameters {
+        youngs_modulus: 3.0e6,
+        poisson_ratio: 0.47,
+        max_contacts: 2,
+        max_tools: 1,
+        rebuild_tolerance: 5e-4,
+        structure: Structure::Solid,
+        calibration: Default::default(),
+    };
+    PhysicalSkeletonModel::new(o.clone(), anchors, params).unwrap()
 }
 
 #[test]
@@ -305,6 +362,26 @@ fn a_probe_crossing_a_10_mm_wall_is_held_on_the_side_it_came_from() {
             }
         }
         assert!(regions.iter().any(|g| g.is_some_and(|g| g.0)), "never held");
+        // the models' force on the tool pushes it back up, out the side it came from, at
+        // every tick of the same path in which the probe is below the top
+        let models: [(&str, Box<dyn Physics>); 2] = [
+            ("paper", Box::new(paper(&plate))),
+            ("skeleton", Box::new(solid(&plate))),
+        ];
+        for (tier, mut model) in models {
+            let mut out = TickOutput::for_physics(&*model, 1);
+            for c in &path {
+                model.step(&[sphere_at(*c, r)], &mut out);
+                let f = out.tool_forces[0];
+                assert!(f.iter().all(|x| x.is_finite()));
+                if c.z - r < 0.010 - 1e-6 {
+                    assert!(
+                        f.z > 0.0 && f.z > 0.99 * f.norm(),
+                        "{tier}: force {f:?} at {c:?} does not push the probe back up"
+                    );
+                }
+            }
+        }
     }
 }
 

@@ -9,6 +9,7 @@ mod skeleton;
 mod issue_13_builds;
 mod issue_13_contact_cost;
 mod issue_16_surface_contact;
+mod issue_16_sweep_and_area;
 #[allow(clippy::module_inception)]
 mod model;
 mod physical;
