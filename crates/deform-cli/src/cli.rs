@@ -5,14 +5,45 @@ use clap::{Parser, Subcommand, ValueEnum};
 
 /// The operator's tool for the beam-skeleton haptic deformation system.
 ///
-/// Every quantity is SI: metres, newtons, pascals, radians. Errors go to stderr as one line
-/// and exit with code 2; results go to stdout.
+/// Every quantity is SI: metres, newtons, pascals, radians. Results go to stdout; errors go
+/// to stderr as one line, with exit code 2 for bad input (a flag, a file, a name) and 1 for a
+/// runtime failure (no such topic, nothing published, shared memory).
 #[derive(Debug, Parser)]
 #[command(name = "deform", version, about, long_about = None, propagate_version = true)]
 pub struct Cli {
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
+    /// More output on stderr: the progress lines also when stderr is not a terminal, and
+    /// log lines at debug (-v) or trace (-vv). RUST_LOG, when set, wins for the log lines.
+    #[arg(short, long, action = clap::ArgAction::Count, global = true, conflicts_with = "quiet")]
+    pub verbose: u8,
+    /// Less output on stderr: no progress lines, log lines at warn (-q) or error (-qq).
+    /// Errors are always printed.
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    pub quiet: u8,
+}
+
+impl Cli {
+    /// `-v` count minus `-q` count: > 0 more, < 0 less on stderr.
+    #[must_use]
+    pub fn verbosity(&self) -> i8 {
+        let count = |n: u8| i8::try_from(n.min(64)).unwrap_or(64);
+        count(self.verbose) - count(self.quiet)
+    }
+
+    /// The `tracing` filter of [`verbosity`](Self::verbosity): `info` by default, `debug` /
+    /// `trace` with -v / -vv, `warn` / `error` with -q / -qq.
+    #[must_use]
+    pub fn log_filter(&self) -> &'static str {
+        match self.verbosity() {
+            0 => "info",
+            1 => "debug",
+            v if v >= 2 => "trace",
+            -1 => "warn",
+            _ => "error",
+        }
+    }
 }
 
 /// The subcommands.
@@ -34,7 +65,7 @@ pub enum Command {
     Output: u and v [m], the 2x2 end compliance [m/N] mapping (F1, F2) to (u, v) for the chosen tangential \
     arm, and the model used. --json prints one JSON object with the keys u, v, compliance (row-major), \
     model, plane, clamp.\n\n\
-    Example: deform beam --inner-radius 0.045 --outer-radius 0.055 --span-rad 1.5707963 --youngs 3e6 \
+    Example: deform beam --inner-radius 0.045 --outer-radius 0.055 --span-rad 1.5707963 --youngs-pa 3e6 \
     --poisson 0.47 --radial 1"
     )]
     Beam(BeamArgs),
@@ -59,20 +90,20 @@ pub enum Command {
     telemetry (tick statistics), scene (the snapshot's counts and effects) or mesh (vertex count, \
     bounding box). A late subscriber first gets the newest sample (history 1).\n\n\
     --json prints one JSON object per line: {\"topic\", \"received_ns\", \"sample\"}.\n\n\
-    Errors (exit 2): no such topic (start haptic-server, check --scene/--prefix), a protocol or \
+    Errors (exit 1): no such topic (start haptic-server, check --scene-name/--prefix), a protocol or \
     layout mismatch (run every process from the same build), nothing published within --timeout-s.\n\n\
-    Example: deform echo anchors --count 3 --json --scene ring"
+    Example: deform echo anchors --count 3 --json --scene-name ring"
     )]
     Echo(EchoArgs),
     /// Rate, inter-arrival jitter, latency and sequence gaps of one topic.
     #[command(
-        long_about = "Measure one topic for --seconds after its first sample: rate [Hz], \
+        long_about = "Measure one topic for --duration-s after its first sample: rate [Hz], \
     inter-arrival time p50/p99/p99.9/max and its standard deviation (jitter) [us], latency from the \
     payload's time stamps (receive - publish time, and receive - device time = end to end) \
     p50/p99/p99.9/max [us] (hdrhistogram), and sequence gaps (jumps > 1), missing samples and \
     restarts (sequence going back). Times are CLOCK_MONOTONIC; latencies include up to one poll \
     interval (--poll-us).\n\n\
-    Example: deform stats anchors --seconds 5 --json"
+    Example: deform stats anchors --duration-s 5 --json"
     )]
     Stats(StatsArgs),
     /// Record every topic of a scene to an MCAP file (docs/recordings.md).
@@ -82,17 +113,17 @@ pub enum Command {
     with the payload's layout as the schema, a JSON twin channel per fixed-size topic (Foxglove \
     Studio plots it), the scene snapshot as an attachment, zstd chunks and a summary \
     (docs/recordings.md). Topics that do not exist are skipped with a note. A progress line goes to \
-    stderr every second. Without --seconds it records until Ctrl-C (SIGINT), SIGTERM or SIGQUIT, \
+    stderr every second. Without --duration-s it records until Ctrl-C (SIGINT), SIGTERM or SIGQUIT, \
     which end it between two samples and write the summary, so the file is complete; a chunk reaches \
     the file at least every 100 ms, so a SIGKILL loses at most that (readers use every complete chunk \
     of a cut file). Samples of another protocol or layout are skipped, counted and reported once.\n\n\
-    Example: deform record --seconds 2 -o session.mcap --scene ring"
+    Example: deform record --duration-s 2 -o session.mcap --scene-name ring"
     )]
     Record(RecordArgs),
     /// Republish a recording so the worker and any other client see the session again.
     #[command(
         long_about = "Create the recorded scene's topics (under the recorded namespace, or \
-    --prefix/--scene) and publish the recorded samples with their recorded timing scaled by --speed. \
+    --prefix/--scene-name) and publish the recorded samples with their recorded timing scaled by --speed. \
     Samples go out unchanged, headers included, so a replayed frame equals the recorded one bit for bit. \
     The scene snapshot goes out first; --lead-s and --wait-subscribers give a mesh worker time to attach \
     before the first anchor frame. A running server of the same scene must be stopped first (or replay \
@@ -168,6 +199,73 @@ pub enum Command {
     Example: deform fem scenes/ring.toml --at 0,0,0.14 --sphere-radius 0.01 --depth 0.001 --levels 3 --json"
     )]
     Fem(FemArgs),
+    /// Print a shell completion script for deform on stdout.
+    #[command(
+        long_about = "Print a completion script for deform's subcommands and flags on stdout \
+    (clap_complete). Install it where your shell looks for completions, e.g.\n\n\
+    bash: deform completions bash > ~/.local/share/bash-completion/completions/deform\n\
+    zsh:  deform completions zsh > ~/.zfunc/_deform (with fpath+=~/.zfunc before compinit)\n\
+    fish: deform completions fish > ~/.config/fish/completions/deform.fish"
+    )]
+    Completions(CompletionsArgs),
+    /// Print deform's man page (roff) on stdout, or write one page per command into a folder.
+    #[command(
+        long_about = "Print the man page of deform (section 1, roff, from the same text as \
+    --help; clap_mangen) on stdout: `deform manpage | man -l -`. With --out-dir DIR, write \
+    deform.1 and one page per subcommand (deform-echo.1, deform-scene-check.1, ...) into DIR, \
+    e.g. ~/.local/share/man/man1."
+    )]
+    Manpage(ManpageArgs),
+    /// Print the JSON Schema of a command's --json output (docs/schemas/).
+    #[command(
+        long_about = "Print the JSON Schema (draft 2020-12, schemars) of what COMMAND --json \
+    prints: the same Rust types emit the output, so the schema is what the output is. The \
+    schemas are committed under docs/schemas/deform/ for editors and other tools.\n\n\
+    Example: deform schema stats > stats.schema.json"
+    )]
+    Schema(SchemaArgs),
+}
+
+/// `deform schema`.
+#[derive(Debug, clap::Args)]
+pub struct SchemaArgs {
+    /// The command whose --json output to describe.
+    #[arg(value_enum)]
+    pub command: SchemaOf,
+}
+
+/// The commands with a typed --json output.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum SchemaOf {
+    /// `deform beam --json`: one object.
+    Beam,
+    /// `deform topics --json`: an array of rows.
+    Topics,
+    /// `deform stats --json`: one object.
+    Stats,
+    /// `deform record --json`: one object.
+    Record,
+    /// `deform replay --json`: one object.
+    Replay,
+    /// `deform info --json`: one object.
+    Info,
+}
+
+/// `deform completions`.
+#[derive(Debug, clap::Args)]
+pub struct CompletionsArgs {
+    /// The shell.
+    #[arg(value_enum)]
+    pub shell: clap_complete::Shell,
+}
+
+/// `deform manpage`.
+#[derive(Debug, clap::Args)]
+pub struct ManpageArgs {
+    /// Write deform.1 and a page per subcommand into this folder (created if missing)
+    /// instead of printing deform.1.
+    #[arg(long, value_name = "DIR")]
+    pub out_dir: Option<std::path::PathBuf>,
 }
 
 /// `deform fem`.
@@ -216,8 +314,14 @@ pub struct FemArgs {
 /// The namespace of a running scene: `<prefix>/<scene>/<topic>`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct NamespaceArgs {
-    /// Scene name (the namespace component the server runs under).
-    #[arg(long, default_value = "ring")]
+    /// Scene name: the namespace component the server runs under (`haptic-server run
+    /// --scene-name`, or the scene file's `name`).
+    #[arg(
+        long = "scene-name",
+        alias = "scene",
+        value_name = "NAME",
+        default_value = "ring"
+    )]
     pub scene: String,
     /// Service-name prefix.
     #[arg(long, default_value = "beamskel")]
@@ -277,7 +381,7 @@ pub struct StatsArgs {
     #[arg(value_enum)]
     pub topic: TopicArg,
     /// Measure for this long after the first sample [s].
-    #[arg(long, default_value_t = 5.0, value_parser = positive_seconds)]
+    #[arg(long = "duration-s", alias = "seconds", value_name = "S", default_value_t = 5.0, value_parser = positive_seconds)]
     pub seconds: f64,
     /// Give up when no first sample arrives within this long [s].
     #[arg(long, default_value_t = 5.0, value_parser = seconds)]
@@ -298,7 +402,7 @@ pub struct StatsArgs {
 pub struct RecordArgs {
     /// Record for this long [s] (default: until Ctrl-C, SIGINT or SIGTERM; the file is
     /// complete either way).
-    #[arg(long, value_parser = positive_seconds)]
+    #[arg(long = "duration-s", alias = "seconds", value_name = "S", value_parser = positive_seconds)]
     pub seconds: Option<f64>,
     /// Output file.
     #[arg(short = 'o', long = "output", value_name = "FILE")]
@@ -356,7 +460,7 @@ pub struct ReplayArgs {
     #[arg(long)]
     pub prefix: Option<String>,
     /// Replay under this scene name instead of the recorded one.
-    #[arg(long)]
+    #[arg(long = "scene-name", alias = "scene", value_name = "NAME")]
     pub scene: Option<String>,
     /// Wait this long after publishing the scene before the first frame [s].
     #[arg(long, default_value_t = 0.5, value_parser = seconds)]
@@ -448,7 +552,7 @@ pub enum SceneCommand {
         /// The scene file.
         file: std::path::PathBuf,
         /// Scene time to play [s], at most 10000.
-        #[arg(long, default_value_t = 5.0, value_parser = scene_seconds)]
+        #[arg(long = "duration-s", alias = "seconds", value_name = "S", default_value_t = 5.0, value_parser = scene_seconds)]
         seconds: f64,
         /// Rows per second of scene time (the model steps at the scene's servo rate).
         #[arg(long, default_value_t = 100.0, value_parser = rate_hz)]
@@ -477,7 +581,7 @@ pub enum SceneCommand {
         #[arg(long, default_value_t = 25.0, allow_negative_numbers = true)]
         elevation_deg: f64,
         /// Scene time of the force-against-time plot [s].
-        #[arg(long, default_value_t = 4.0, value_parser = scene_seconds)]
+        #[arg(long = "forces-duration-s", alias = "forces-seconds", value_name = "S", default_value_t = 4.0, value_parser = scene_seconds)]
         forces_seconds: f64,
         /// Model tier to render instead of the scene's `[model] kind` (`paper`, `skeleton`,
         /// `precomputed`); the file names then carry it (`NAME-TIER-...`).
@@ -495,7 +599,7 @@ fn travel(s: &str) -> Result<f64, String> {
     if x > 0.0 && x <= 1.0 {
         Ok(x)
     } else {
-        Err(format!("{x} m is outside (0, 1] m"))
+        Err(format!("{} m is outside (0, 1] m", s.trim()))
     }
 }
 
@@ -518,7 +622,7 @@ pub struct BeamArgs {
     #[arg(long, value_name = "T")]
     pub span_rad: f64,
     /// Young's modulus E [Pa], > 0.
-    #[arg(long, value_name = "E")]
+    #[arg(long = "youngs-pa", alias = "youngs", value_name = "E")]
     pub youngs: f64,
     /// Poisson's ratio, in (-1, 0.5).
     #[arg(long, value_name = "MU")]
@@ -633,7 +737,7 @@ fn seconds(s: &str) -> Result<f64, String> {
     if (0.0..=MAX_SECONDS).contains(&x) {
         Ok(x)
     } else {
-        Err(format!("{x} s is outside [0, {MAX_SECONDS:e}] s"))
+        Err(format!("{} s is outside [0, {MAX_SECONDS:e}] s", s.trim()))
     }
 }
 
@@ -643,7 +747,7 @@ fn positive_seconds(s: &str) -> Result<f64, String> {
     if x > 0.0 && x <= MAX_SECONDS {
         Ok(x)
     } else {
-        Err(format!("{x} s is outside (0, {MAX_SECONDS:e}] s"))
+        Err(format!("{} s is outside (0, {MAX_SECONDS:e}] s", s.trim()))
     }
 }
 
@@ -653,7 +757,10 @@ fn scene_seconds(s: &str) -> Result<f64, String> {
     if x > 0.0 && x <= MAX_SCENE_SECONDS {
         Ok(x)
     } else {
-        Err(format!("{x} s is outside (0, {MAX_SCENE_SECONDS:e}] s"))
+        Err(format!(
+            "{} s is outside (0, {MAX_SCENE_SECONDS:e}] s",
+            s.trim()
+        ))
     }
 }
 
@@ -663,7 +770,10 @@ fn scene_time(s: &str) -> Result<f64, String> {
     if (0.0..=MAX_SCENE_SECONDS).contains(&x) {
         Ok(x)
     } else {
-        Err(format!("{x} s is outside [0, {MAX_SCENE_SECONDS:e}] s"))
+        Err(format!(
+            "{} s is outside [0, {MAX_SCENE_SECONDS:e}] s",
+            s.trim()
+        ))
     }
 }
 
@@ -673,7 +783,7 @@ fn rate_hz(s: &str) -> Result<f64, String> {
     if x > 0.0 && x <= 1e6 {
         Ok(x)
     } else {
-        Err(format!("{x} Hz is outside (0, 1e6] Hz"))
+        Err(format!("{} Hz is outside (0, 1e6] Hz", s.trim()))
     }
 }
 
@@ -684,7 +794,8 @@ fn speed(s: &str) -> Result<f64, String> {
         Ok(x)
     } else {
         Err(format!(
-            "{x} is neither 0 (as fast as possible) nor within [0.001, 1e6]"
+            "{} is neither 0 (as fast as possible) nor within [0.001, 1e6]",
+            s.trim()
         ))
     }
 }
@@ -706,20 +817,137 @@ pub fn parse() -> Result<Cli, ExitCode> {
                     Err(ExitCode::from(2))
                 }
                 _ => {
-                    // clap's message runs up to the first blank line (a list of missing
-                    // arguments continues on indented lines); fold it into one line.
-                    let text = e.render().to_string();
-                    let message: Vec<&str> = text
-                        .lines()
-                        .take_while(|l| !l.trim().is_empty())
-                        .map(str::trim)
-                        .collect();
-                    let message = message.join(" ");
-                    let message = message.strip_prefix("error: ").unwrap_or(&message);
-                    eprintln!("deform: {message} (see `deform --help`)");
+                    let args: Vec<String> = std::env::args().collect();
+                    let help = help_command(&args);
+                    eprintln!(
+                        "deform: {} (see `{help} --help`)",
+                        fold_clap_error(&e.render().to_string())
+                    );
                     Err(ExitCode::from(2))
                 }
             }
         }
+    }
+}
+
+/// The blocks of a text, separated by blank lines, each as its trimmed lines.
+fn blocks(text: &str) -> Vec<Vec<&str>> {
+    let mut out = Vec::new();
+    let mut current = Vec::new();
+    for line in text.lines() {
+        if line.trim().is_empty() {
+            if !current.is_empty() {
+                out.push(std::mem::take(&mut current));
+            }
+        } else {
+            current.push(line.trim());
+        }
+    }
+    if !current.is_empty() {
+        out.push(current);
+    }
+    out
+}
+
+/// clap's rendered error as one line: its message (the first block: a list of missing
+/// arguments or the possible values continue on indented lines, folded in), then each of its
+/// tips (`tip: a similar argument exists: '--count'`), separated by `; `. The usage and the
+/// "For more information" blocks are left out (the caller names the help to read).
+pub fn fold_clap_error(rendered: &str) -> String {
+    let blocks = blocks(rendered);
+    let mut parts: Vec<String> = Vec::new();
+    if let Some(first) = blocks.first() {
+        let message = first.join(" ");
+        parts.push(
+            message
+                .strip_prefix("error: ")
+                .unwrap_or(&message)
+                .to_string(),
+        );
+    }
+    for block in blocks.iter().skip(1) {
+        if !block[0].starts_with("tip:") {
+            continue;
+        }
+        for line in block {
+            let continues = !line.starts_with("tip:") && parts.len() > 1;
+            match parts.last_mut() {
+                Some(last) if continues => {
+                    last.push(' ');
+                    last.push_str(line);
+                }
+                _ => parts.push((*line).to_string()),
+            }
+        }
+    }
+    parts.join("; ")
+}
+
+/// The command whose help fits the arguments: `deform`, `deform echo`, `deform scene check`
+/// (the subcommands named in `args`, which start with the program name).
+fn help_command(args: &[String]) -> String {
+    use clap::CommandFactory;
+    let mut cmd = Cli::command();
+    let mut path = vec!["deform".to_string()];
+    for arg in args.iter().skip(1) {
+        if arg == "--" || !cmd.has_subcommands() {
+            break;
+        }
+        if arg.starts_with('-') {
+            continue;
+        }
+        match cmd.find_subcommand(arg) {
+            Some(sub) => {
+                path.push(sub.get_name().to_string());
+                let sub = sub.clone();
+                cmd = sub;
+            }
+            None => break,
+        }
+    }
+    path.join(" ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{fold_clap_error, help_command};
+
+    fn args(s: &str) -> Vec<String> {
+        s.split_whitespace().map(str::to_string).collect()
+    }
+
+    #[test]
+    fn clap_errors_fold_into_one_line_with_their_tips() {
+        let similar = "error: unexpected argument '--coun' found\n\n  tip: a similar argument exists: '--count'\n\nUsage: deform echo --count <COUNT> <TOPIC>\n\nFor more information, try '--help'.\n";
+        assert_eq!(
+            fold_clap_error(similar),
+            "unexpected argument '--coun' found; tip: a similar argument exists: '--count'"
+        );
+        let missing = "error: the following required arguments were not provided:\n  --output <FILE>\n  --x <X>\n\nUsage: deform record --output <FILE>\n\nFor more information, try '--help'.\n";
+        assert_eq!(
+            fold_clap_error(missing),
+            "the following required arguments were not provided: --output <FILE> --x <X>"
+        );
+        let two = "error: unexpected argument '-x' found\n\n  tip: to pass '-x' as a value, use '-- -x'\n  tip: a similar argument exists: '--xy'\n\nUsage: a\n";
+        assert_eq!(
+            fold_clap_error(two),
+            "unexpected argument '-x' found; tip: to pass '-x' as a value, use '-- -x'; tip: a similar argument exists: '--xy'"
+        );
+        assert_eq!(fold_clap_error("error: plain\n"), "plain");
+    }
+
+    #[test]
+    fn the_help_named_is_the_subcommand_given() {
+        assert_eq!(help_command(&args("deform ech")), "deform");
+        assert_eq!(help_command(&args("deform echo --coun 3")), "deform echo");
+        assert_eq!(
+            help_command(&args("deform scene check a.toml --x")),
+            "deform scene check"
+        );
+        assert_eq!(
+            help_command(&args("deform --bogus scene run")),
+            "deform scene run"
+        );
+        assert_eq!(help_command(&args("deform")), "deform");
     }
 }

@@ -13,6 +13,15 @@ fn main() -> ExitCode {
         Ok(cli) => cli,
         Err(code) => return code,
     };
+    // RUST_LOG wins over -v / -q (docs/cli.md)
+    tracing_subscriber::fmt()
+        .with_writer(std::io::stderr)
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| cli.log_filter().into()),
+        )
+        .init();
+    command::set_verbosity(cli.verbosity());
     match command::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

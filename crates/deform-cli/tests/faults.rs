@@ -580,9 +580,10 @@ fn absurd_seconds_rate_and_speed_flags_exit_2_with_one_line() {
         (&["replay", "x.bskrec", "--linger-s", "inf"], "--linger-s"),
         (&["replay", "x.bskrec", "--timeout-s=-3"], "--timeout-s"),
         (&["replay", "x.bskrec", "--max-gap-s", "1e7"], "--max-gap-s"),
-        (&["record", "-o", "x", "--seconds", "1e300"], "--seconds"),
-        (&["record", "-o", "x", "--seconds", "0"], "--seconds"),
-        (&["stats", "anchors", "--seconds", "NaN"], "--seconds"),
+        // --seconds is the old spelling of --duration-s (a hidden alias): clap names the new one
+        (&["record", "-o", "x", "--seconds", "1e300"], "--duration-s"),
+        (&["record", "-o", "x", "--duration-s", "0"], "--duration-s"),
+        (&["stats", "anchors", "--seconds", "NaN"], "--duration-s"),
         (&["stats", "anchors", "--timeout-s", "1e300"], "--timeout-s"),
         (
             &["stats", "anchors", "--poll-us", "18446744073709551615"],
@@ -590,8 +591,8 @@ fn absurd_seconds_rate_and_speed_flags_exit_2_with_one_line() {
         ),
         (&["echo", "anchors", "--timeout-s", "1e300"], "--timeout-s"),
         (
-            &["scene", "run", "s.toml", "--seconds", "1e300"],
-            "--seconds",
+            &["scene", "run", "s.toml", "--duration-s", "1e300"],
+            "--duration-s",
         ),
         (
             &["scene", "run", "s.toml", "--rows-per-s", "0"],
@@ -713,7 +714,8 @@ fn record_on_a_full_disk_stops_with_one_line() {
 
 /// Every subscriber slot taken by readers that never read: `echo`, `stats` and `record` say
 /// once that they wait for a slot and go on when one frees; after their wait (`--timeout-s`
-/// for `echo` and `stats`) one line with the fix, exit 2. The server is undisturbed.
+/// for `echo` and `stats`) one line with the fix, exit 1 (a runtime condition, docs/cli.md).
+/// The server is undisturbed.
 #[test]
 fn taken_subscriber_slots_make_the_inspectors_wait_then_one_line_with_the_fix() {
     let names = names();
@@ -727,12 +729,12 @@ fn taken_subscriber_slots_make_the_inspectors_wait_then_one_line_with_the_fix() 
         idle.push(s);
         assert!(idle.len() <= 64, "no subscriber limit");
     }
-    // a short wait: one note that it waits, then one line with the fix, exit 2
+    // a short wait: one note that it waits, then one line with the fix, exit 1
     let mut args = vec!["echo", "anchors", "--count", "1", "--timeout-s", "0.3"];
     args.extend(ns(&names));
     let o = run(DEFORM, &args);
     let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(o.status.code(), Some(1), "{err}");
     let lines: Vec<&str> = err.trim().lines().collect();
     assert_eq!(lines.len(), 2, "{err}");
     assert!(lines[0].contains("waiting up to 0.3 s"), "{err}");

@@ -168,13 +168,19 @@ fn stats_json_measures_rate_latency_and_gaps() {
     );
 }
 
+/// docs/cli.md: a runtime condition (no such topic, nothing published) exits 1, bad input
+/// (a flag, a file) 2; each is one line.
 #[test]
-fn errors_are_one_line_with_exit_code_2() {
+fn errors_are_one_line_with_exit_code_1_at_run_time_and_2_for_bad_input() {
     let names = unique_names(); // nothing serves it
     let mut args = vec!["echo", "anchors", "--timeout-s", "0.2"];
     args.extend(ns(&names));
     let o = run(DEFORM, &args);
-    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "no such topic is a runtime condition"
+    );
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("no such topic"), "{err}");
     assert_eq!(err.trim().lines().count(), 1, "{err}");
@@ -198,7 +204,20 @@ fn errors_are_one_line_with_exit_code_2() {
     let mut args = vec!["echo", "mesh", "--timeout-s", "0.2"];
     args.extend(ns(&names));
     let o = run(DEFORM, &args);
-    assert_eq!(o.status.code(), Some(2), "no worker, no mesh topic");
+    assert_eq!(o.status.code(), Some(1), "no worker, no mesh topic");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    // a bad namespace is bad input
+    let o = run(
+        DEFORM,
+        &["echo", "anchors", "--prefix", "a b", "--timeout-s", "0.2"],
+    );
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
 }
 
 #[test]
@@ -227,8 +246,33 @@ fn record_replay_is_bit_exact_and_export_forces_writes_csv_and_png() {
             "{summary}"
         );
         assert_eq!(summary["topics"]["scene"], 1, "{summary}");
+        // replaying into the namespace the server still serves is a runtime condition: one
+        // line with the fix, exit 1 (docs/cli.md)
+        let o = run(DEFORM, &["replay", file.to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(err.contains("--prefix"), "{err}");
         summary["topics"]["anchors"].as_u64().unwrap()
     }; // the simulated server stops here
+    // too few subscribers within --timeout-s: exit 1
+    let lonely = unique_names();
+    let o = run(
+        DEFORM,
+        &[
+            "replay",
+            file.to_str().unwrap(),
+            "--prefix",
+            lonely.prefix(),
+            "--wait-subscribers",
+            "3",
+            "--timeout-s",
+            "0.2",
+        ],
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("only 0 of 3 subscribers"), "{err}");
     let served_s = started.elapsed().as_secs_f64();
     // what the file holds
     let mut r = RecordReader::open(&file).unwrap();

@@ -11,7 +11,7 @@ use crate::worker::{ExportParameters, MAX_DURATION_S, MAX_FPS, MIN_FPS, WorkerPa
 /// The graphics-rate mesh worker of the beam-skeleton haptic deformation system.
 ///
 /// Opens the running server's topics under `<prefix>/<scene>/`, rebuilds the scene from the
-/// `scene` topic, and at `--fps` interpolates every vertex from the newest anchor frame and
+/// `scene` topic, and at `--graphics-hz` interpolates every vertex from the newest anchor frame and
 /// publishes the deformed mesh on `<prefix>/<scene>/mesh`. Start it before or after the
 /// server; it waits for one, notices when it stops (`--stale-ms`) and picks up a new one.
 ///
@@ -21,14 +21,21 @@ use crate::worker::{ExportParameters, MAX_DURATION_S, MAX_FPS, MIN_FPS, WorkerPa
 #[derive(Debug, clap::Parser)]
 #[command(name = "mesh-worker", version, about, long_about)]
 pub struct WorkerArgs {
-    /// Scene name: the namespace component of the service names (as `haptic-server run` uses).
-    #[arg(long, default_value = "ring")]
+    /// Scene name: the namespace component of the service names (as `haptic-server run
+    /// --scene-name` uses; by default the scene file's `name`).
+    #[arg(
+        long = "scene-name",
+        alias = "scene",
+        value_name = "NAME",
+        default_value = "ring"
+    )]
     pub scene: String,
     /// Service-name prefix (tests use a unique one).
     #[arg(long, default_value = DEFAULT_PREFIX)]
     pub prefix: String,
-    /// Graphics rate, in Hz, within [0.001, 10000].
-    #[arg(long, default_value_t = 60.0, value_parser = fps)]
+    /// Graphics rate, in Hz, within [0.001, 10000] (the scene's `graphics_hz` is what the
+    /// scene is meant for; this is the rate the worker runs at).
+    #[arg(long = "graphics-hz", alias = "fps", value_name = "HZ", default_value_t = 60.0, value_parser = fps)]
     pub fps: f64,
     /// Declare the server stale after this long without an anchor frame, in milliseconds.
     #[arg(long, default_value_t = 500)]
@@ -57,6 +64,29 @@ pub struct WorkerArgs {
     /// Allow --serve on an address other than loopback (anyone who can reach it can watch).
     #[arg(long, requires = "serve")]
     pub serve_public: bool,
+    /// More log lines: -v debug, -vv trace. RUST_LOG, when set, wins (iceoryx2's own log
+    /// level is IOX2_LOG_LEVEL).
+    #[arg(short, long, action = clap::ArgAction::Count, conflicts_with = "quiet")]
+    pub verbose: u8,
+    /// Fewer log lines: -q warnings and errors only, -qq errors only.
+    #[arg(short, long, action = clap::ArgAction::Count)]
+    pub quiet: u8,
+}
+
+impl WorkerArgs {
+    /// The `tracing` filter `-v` / `-q` ask for: `info` by default, `debug` / `trace` with
+    /// -v / -vv, `warn` / `error` with -q / -qq. `RUST_LOG`, when set, is used instead
+    /// (docs/cli.md).
+    #[must_use]
+    pub fn log_filter(&self) -> &'static str {
+        match (self.verbose, self.quiet) {
+            (0, 0) => "info",
+            (1, _) => "debug",
+            (v, _) if v >= 2 => "trace",
+            (_, 1) => "warn",
+            _ => "error",
+        }
+    }
 }
 
 /// `--serve`: an address (`crate::serve::parse_addr`).
@@ -76,13 +106,16 @@ fn number(s: &str) -> Result<f64, String> {
     }
 }
 
-/// `--fps`: a finite rate in [`MIN_FPS`, `MAX_FPS`] Hz.
+/// `--graphics-hz`: a finite rate in [`MIN_FPS`, `MAX_FPS`] Hz.
 fn fps(s: &str) -> Result<f64, String> {
     let x = number(s)?;
     if (MIN_FPS..=MAX_FPS).contains(&x) {
         Ok(x)
     } else {
-        Err(format!("{x} Hz is outside [{MIN_FPS}, {MAX_FPS}] Hz"))
+        Err(format!(
+            "{} Hz is outside [{MIN_FPS}, {MAX_FPS}] Hz",
+            s.trim()
+        ))
     }
 }
 
@@ -92,7 +125,10 @@ fn duration_s(s: &str) -> Result<f64, String> {
     if (0.0..=MAX_DURATION_S).contains(&x) {
         Ok(x)
     } else {
-        Err(format!("{x} s is outside [0, {MAX_DURATION_S:e}] s"))
+        Err(format!(
+            "{} s is outside [0, {MAX_DURATION_S:e}] s",
+            s.trim()
+        ))
     }
 }
 
@@ -112,18 +148,61 @@ pub fn parse() -> Result<WorkerArgs, std::process::ExitCode> {
             Err(std::process::ExitCode::SUCCESS)
         }
         Err(e) => {
-            let text = e.render().to_string();
-            let message: Vec<&str> = text
-                .lines()
-                .take_while(|l| !l.trim().is_empty())
-                .map(str::trim)
-                .collect();
-            let message = message.join(" ");
-            let message = message.strip_prefix("error: ").unwrap_or(&message);
-            eprintln!("mesh-worker: {message} (see mesh-worker --help)");
+            eprintln!(
+                "mesh-worker: {} (see mesh-worker --help)",
+                fold_clap_error(&e.render().to_string())
+            );
             Err(std::process::ExitCode::from(2))
         }
     }
+}
+
+/// clap's rendered error as one line: its message (the first block: a list of missing
+/// arguments or the possible values continue on indented lines, folded in), then each of its
+/// tips (`tip: a similar argument exists: '--fps'`), separated by `; `. The usage and the
+/// "For more information" blocks are left out (the caller names the help to read).
+#[must_use]
+pub fn fold_clap_error(rendered: &str) -> String {
+    let mut blocks: Vec<Vec<&str>> = Vec::new();
+    let mut current = Vec::new();
+    for line in rendered.lines() {
+        if line.trim().is_empty() {
+            if !current.is_empty() {
+                blocks.push(std::mem::take(&mut current));
+            }
+        } else {
+            current.push(line.trim());
+        }
+    }
+    if !current.is_empty() {
+        blocks.push(current);
+    }
+    let mut parts: Vec<String> = Vec::new();
+    if let Some(first) = blocks.first() {
+        let message = first.join(" ");
+        parts.push(
+            message
+                .strip_prefix("error: ")
+                .unwrap_or(&message)
+                .to_string(),
+        );
+    }
+    for block in blocks.iter().skip(1) {
+        if !block[0].starts_with("tip:") {
+            continue;
+        }
+        for line in block {
+            let continues = !line.starts_with("tip:") && parts.len() > 1;
+            match parts.last_mut() {
+                Some(last) if continues => {
+                    last.push(' ');
+                    last.push_str(line);
+                }
+                _ => parts.push((*line).to_string()),
+            }
+        }
+    }
+    parts.join("; ")
 }
 
 /// Why the arguments do not make worker parameters.
@@ -246,8 +325,23 @@ pub fn print_summary(s: &crate::WorkerSummary, json: bool) {
 
 #[cfg(test)]
 mod tests {
-    use super::exit_code;
+    use super::{exit_code, fold_clap_error};
     use crate::WorkerRunError;
+
+    #[test]
+    fn clap_errors_fold_into_one_line_with_their_tips() {
+        let similar = "error: unexpected argument '--fp' found\n\n  tip: a similar argument exists: '--fps'\n\nUsage: mesh-worker --fps <FPS>\n\nFor more information, try '--help'.\n";
+        assert_eq!(
+            fold_clap_error(similar),
+            "unexpected argument '--fp' found; tip: a similar argument exists: '--fps'"
+        );
+        let value = "error: invalid value 'ply2' for '--export-format <EXPORT_FORMAT>'\n  [possible values: obj, ply]\n\n  tip: a similar value exists: 'ply'\n\nFor more information, try '--help'.\n";
+        assert_eq!(
+            fold_clap_error(value),
+            "invalid value 'ply2' for '--export-format <EXPORT_FORMAT>' [possible values: obj, ply]; tip: a similar value exists: 'ply'"
+        );
+        assert_eq!(fold_clap_error("error: plain\n"), "plain");
+    }
 
     #[test]
     fn bad_parameters_exit_2_and_runtime_failures_exit_1() {

@@ -207,7 +207,7 @@ fn bad_arguments_exit_with_code_2() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--fps"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--graphics-hz"));
 }
 
 /// The worker's rebuilt scene gives exactly what the interpolator built directly on the
@@ -383,10 +383,11 @@ fn absurd_rate_and_duration_flags_exit_2_with_one_line() {
         (&["--duration-s", "1e300"], "--duration-s"),
         (&["--duration-s=-1"], "--duration-s"),
         (&["--duration-s", "inf"], "--duration-s"),
-        (&["--fps", "1e-300"], "--fps"),
-        (&["--fps", "nan"], "--fps"),
-        (&["--fps", "20000"], "--fps"),
-        (&["--fps", "0"], "--fps"),
+        // --fps is the old spelling of --graphics-hz (a hidden alias): clap names the flag
+        (&["--fps", "1e-300"], "--graphics-hz"),
+        (&["--fps", "nan"], "--graphics-hz"),
+        (&["--graphics-hz", "20000"], "--graphics-hz"),
+        (&["--graphics-hz", "0"], "--graphics-hz"),
     ];
     for (args, flag) in cases {
         let out = Command::new(env!("CARGO_BIN_EXE_mesh-worker"))

@@ -7,7 +7,14 @@ use std::process::Command;
 pub fn help(bin: &str, name: &str, args: &[&str]) -> String {
     let mut full: Vec<&str> = args.to_vec();
     full.push("--help");
-    let out = Command::new(bin).args(&full).output().unwrap();
+    // clap wraps the help at the terminal's width (its `wrap_help` feature is on in the
+    // workspace): with stdout a pipe it takes COLUMNS, else 100; fix it so snapshots agree
+    let out = Command::new(bin)
+        .args(&full)
+        .env("COLUMNS", "100")
+        .env_remove("LINES")
+        .output()
+        .unwrap();
     let shown = format!("{name} {}", full.join(" "));
     assert!(
         out.status.success(),
@@ -100,6 +107,21 @@ pub fn assert_every_help_is_plain(bin: &str, name: &str, expected: &[&str]) {
         all_problems.extend(problems(&format!("{name} {} --help", path.join(" ")), text));
     }
     assert!(all_problems.is_empty(), "{}", all_problems.join("\n"));
+}
+
+/// Every help text of `bin` as `(file name, text)` for [`crate::snapshot::assert_snapshots`]:
+/// `deform.txt`, `deform-echo.txt`, `deform-scene-check.txt`. Each text is what
+/// `name ... --help` prints (clap's help does not depend on the terminal's width here: the
+/// workspace does not enable clap's `wrap_help`).
+pub fn help_snapshots(bin: &str, name: &str) -> Vec<(String, String)> {
+    every_help(bin, name)
+        .into_iter()
+        .map(|(path, text)| {
+            let mut file = vec![name.to_string()];
+            file.extend(path);
+            (format!("{}.txt", file.join("-")), text)
+        })
+        .collect()
 }
 
 #[cfg(test)]

@@ -16,6 +16,8 @@
 //! pacing    assert_paced                   sequence numbers vs device time stamps: never faster
 //!                                          than the publisher's configured rate
 //! help      help::assert_every_help_is_plain   every subcommand's --help is plain text
+//!           help::help_snapshots           every --help as (file name, text) for snapshot
+//! snapshot  snapshot::assert_snapshots     texts against committed files (BLESS=1 writes them)
 //! clock     monotonic_ns                   CLOCK_MONOTONIC [ns], the clock of every header
 //! ```
 //!
@@ -28,6 +30,7 @@
 pub mod help;
 mod mesh;
 mod process;
+pub mod snapshot;
 
 pub use mesh::{MeshPacing, MeshSample, assert_mesh_follows, collect_mesh};
 pub use process::{Exit, Proc, profile_dir, run, stdout_ok, workspace_binary};

@@ -8,6 +8,23 @@ use deform_core::beam::{
 use super::InputError;
 use crate::cli::{ArmArg, BeamArgs, ClampArg, ModelArg, PlaneArg};
 
+/// `deform beam --json`: the free end's displacement and the end compliance.
+#[derive(Debug, serde::Serialize, schemars::JsonSchema)]
+pub struct BeamReport {
+    /// Radial displacement of the free end at mid radius, positive away from the centre [m].
+    pub u: f64,
+    /// Tangential displacement of the free end at mid radius, positive towards the clamp [m].
+    pub v: f64,
+    /// The 2x2 end compliance mapping (F1, F2) to (u, v), row-major [m/N].
+    pub compliance: [[f64; 2]; 2],
+    /// `exact` or `thin`.
+    pub model: String,
+    /// `stress` or `strain`.
+    pub plane: String,
+    /// `radial`, `axial` or `mean`.
+    pub clamp: String,
+}
+
 /// Builds the beam, evaluates it and prints the result.
 pub fn run(args: &BeamArgs) -> Result<()> {
     let beam = build(args).map_err(InputError)?;
@@ -28,15 +45,15 @@ pub fn run(args: &BeamArgs) -> Result<()> {
         eprintln!("deform: warning: {w}");
     }
     if args.json {
-        let out = serde_json::json!({
-            "u": d.x,
-            "v": d.y,
-            "compliance": [[c[(0, 0)], c[(0, 1)]], [c[(1, 0)], c[(1, 1)]]],
-            "model": model_name(args.model),
-            "plane": plane_name(args.plane),
-            "clamp": clamp_name(args.clamp),
-        });
-        println!("{out}");
+        let out = BeamReport {
+            u: d.x,
+            v: d.y,
+            compliance: [[c[(0, 0)], c[(0, 1)]], [c[(1, 0)], c[(1, 1)]]],
+            model: model_name(args.model).into(),
+            plane: plane_name(args.plane).into(),
+            clamp: clamp_name(args.clamp).into(),
+        };
+        println!("{}", serde_json::to_string(&out)?);
     } else {
         let p = beam.parameters();
         println!(
@@ -156,9 +173,14 @@ fn build(args: &BeamArgs) -> Result<CurvedBeam, String> {
     CurvedBeam::new(&p).map_err(flag)
 }
 
-/// Prefixes the library's parameter name with `--` so the message names the flag.
+/// Prefixes the library's parameter name with `--` so the message names the flag (the
+/// modulus is `--youngs-pa`, after the scene key `youngs_pa`).
 fn flag(e: BeamBuildError) -> String {
-    format!("--{e}")
+    let text = e.to_string();
+    match text.strip_prefix("youngs ") {
+        Some(rest) => format!("--youngs-pa {rest}"),
+        None => format!("--{text}"),
+    }
 }
 
 /// Range-of-validity notes (docs/model.md §4.7): short thick bars and displacements

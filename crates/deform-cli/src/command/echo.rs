@@ -5,7 +5,7 @@ use anyhow::Result;
 use serde_json::json;
 use shm_protocol::Topic;
 
-use super::InputError;
+use super::RuntimeError;
 use super::shm::{self, TopicReader};
 use crate::cli::EchoArgs;
 
@@ -38,7 +38,7 @@ pub fn run(args: &EchoArgs) -> Result<()> {
             None if last.elapsed() > timeout => {
                 let service = names.name(topic);
                 if printed == 0 {
-                    return Err(InputError(format!(
+                    return Err(RuntimeError(format!(
                         "nothing published on {service} within {:.1} s; is the server running (and calling update_connections for history topics)?",
                         timeout.as_secs_f64()
                     ))

@@ -1,6 +1,5 @@
 //! `deform fem`: the finite-element reference of a scene's object under one load, per level
 //! and extrapolated (crates/fem).
-use std::io::IsTerminal;
 use std::sync::Arc;
 
 use anyhow::Result;
@@ -109,7 +108,7 @@ pub fn run(args: &FemArgs) -> Result<()> {
         .iter()
         .map(|q| parse_point("query", q))
         .collect::<Result<Vec<_>, _>>()?;
-    let progress: Option<fem::ProgressFn> = std::io::stderr().is_terminal().then(|| {
+    let progress: Option<fem::ProgressFn> = super::progress_enabled().then(|| {
         let start = std::time::Instant::now();
         Arc::new(move |p: &fem::Progress| {
             let dofs = p.dofs.map_or(String::new(), |d| format!(", {d} dofs"));

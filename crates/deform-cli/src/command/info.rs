@@ -12,23 +12,131 @@
 use std::collections::BTreeMap;
 
 use anyhow::Result;
-use serde_json::{Value, json};
+use schemars::JsonSchema;
+use serde::Serialize;
+use serde_json::Value;
 use shm_protocol::record::{RecordFormat, RecordedSample, layout::TypeLayout};
 use shm_protocol::{Header, SceneSnapshot, Topic};
 
 use super::recording::Recording;
 use crate::cli::InfoArgs;
 
+/// `deform info --json`: what a recording holds.
+#[derive(Debug, Serialize, JsonSchema)]
+pub struct InfoReport {
+    /// The file read.
+    pub file: std::path::PathBuf,
+    /// `mcap` or `bincode`.
+    pub format: String,
+    /// The recording format's version.
+    pub record_version: u32,
+    /// File size [bytes].
+    pub bytes: u64,
+    /// The recorded namespace's prefix.
+    pub prefix: String,
+    /// The recorded namespace's scene name.
+    pub scene_name: String,
+    /// When the recorder started (CLOCK_MONOTONIC of the recorder) [ns].
+    pub started_ns: u64,
+    /// The first receive time [ns]; null without samples.
+    pub first_ns: Option<u64>,
+    /// The last receive time [ns]; null without samples.
+    pub last_ns: Option<u64>,
+    /// last_ns - first_ns [s].
+    pub duration_s: f64,
+    /// Samples read (a cut file: its complete part).
+    pub samples: u64,
+    /// Samples per topic.
+    pub topics: BTreeMap<String, u64>,
+    /// The channels (MCAP: every channel met, JSON twins included; bincode: one per topic).
+    pub channels: Vec<ChannelInfo>,
+    /// The attachments (MCAP).
+    pub attachments: Vec<AttachmentInfo>,
+    /// The first scene snapshot, decoded; null when the recording holds none.
+    pub scene: Option<SceneInfo>,
+    /// Whether the file was finished (MCAP: the summary and end magic were read).
+    pub finished: bool,
+    /// Where a cut file ends, in words; null for a whole file.
+    pub truncation: Option<String>,
+    /// Entries skipped as invalid.
+    pub invalid_entries: u64,
+    /// Damage that ended the read, in words; null when none.
+    pub damage: Option<String>,
+}
+
+/// One channel of a recording.
+#[derive(Debug, Serialize, JsonSchema)]
+pub struct ChannelInfo {
+    /// The MCAP channel id (absent for bincode recordings).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub id: Option<u16>,
+    /// The channel's topic.
+    pub topic: String,
+    /// `ros1`, `json` or `bincode`.
+    pub message_encoding: String,
+    /// The schema's name.
+    pub schema_name: String,
+    /// The schema's encoding (`ros1msg`, `jsonschema`, or empty).
+    pub schema_encoding: String,
+    /// Messages on the channel.
+    pub messages: u64,
+    /// Whether `deform replay` / `export-forces` read this channel (the raw channels).
+    pub read_by_deform: bool,
+}
+
+/// One attachment of an MCAP recording.
+#[derive(Debug, Serialize, JsonSchema)]
+pub struct AttachmentInfo {
+    /// Its name.
+    pub name: String,
+    /// Its media type.
+    pub media_type: String,
+    /// Its size [bytes].
+    pub bytes: u64,
+}
+
+/// The first scene snapshot of a recording.
+#[derive(Debug, Serialize, JsonSchema)]
+#[serde(untagged)]
+pub enum SceneInfo {
+    /// The snapshot decoded.
+    Decoded {
+        /// The scene's name.
+        name: String,
+        /// Mesh vertices.
+        vertices: usize,
+        /// Mesh triangles.
+        triangles: usize,
+        /// Anchors.
+        anchors: usize,
+        /// The servo rate [Hz].
+        rate_hz: f64,
+        /// The scene hash, `0x` and 16 hex digits.
+        scene_hash: String,
+        /// The snapshot's size [bytes].
+        blob_bytes: usize,
+    },
+    /// The snapshot did not decode.
+    Undecodable {
+        /// Why.
+        error: String,
+        /// The snapshot's size [bytes].
+        blob_bytes: usize,
+    },
+}
+
 pub fn run(args: &InfoArgs) -> Result<()> {
     let mut r = Recording::open(&args.file)?;
     let header = r.header().clone();
-    let mut topics: BTreeMap<&'static str, u64> = BTreeMap::new();
+    let mut topics: BTreeMap<String, u64> = BTreeMap::new();
     let mut span: Option<(u64, u64)> = None;
-    let mut scene: Option<Value> = None;
+    let mut scene: Option<SceneInfo> = None;
     let mut samples = 0u64;
     while let Some(e) = r.next()? {
         samples += 1;
-        *topics.entry(e.sample.topic().as_str()).or_default() += 1;
+        *topics
+            .entry(e.sample.topic().as_str().to_string())
+            .or_default() += 1;
         let t = e.received_ns;
         span = Some(span.map_or((t, t), |(a, b)| (a.min(t), b.max(t))));
         if scene.is_none()
@@ -36,16 +144,19 @@ pub fn run(args: &InfoArgs) -> Result<()> {
         {
             let h = Header::from(header);
             scene = Some(match SceneSnapshot::decode(blob, h.scene_hash) {
-                Ok(s) => json!({
-                    "name": s.name,
-                    "vertices": s.positions.len(),
-                    "triangles": s.triangles.len(),
-                    "anchors": s.anchors.len(),
-                    "rate_hz": s.rate_hz,
-                    "scene_hash": format!("{:#018x}", h.scene_hash),
-                    "blob_bytes": blob.len(),
-                }),
-                Err(e) => json!({ "error": e.to_string(), "blob_bytes": blob.len() }),
+                Ok(s) => SceneInfo::Decoded {
+                    name: s.name,
+                    vertices: s.positions.len(),
+                    triangles: s.triangles.len(),
+                    anchors: s.anchors.len(),
+                    rate_hz: s.rate_hz,
+                    scene_hash: format!("{:#018x}", h.scene_hash),
+                    blob_bytes: blob.len(),
+                },
+                Err(e) => SceneInfo::Undecodable {
+                    error: e.to_string(),
+                    blob_bytes: blob.len(),
+                },
             });
         }
     }
@@ -53,14 +164,18 @@ pub fn run(args: &InfoArgs) -> Result<()> {
     let reader = r.reader();
     let format = reader.format();
     let bytes = std::fs::metadata(&args.file).map_or(0, |m| m.len());
-    let channels: Vec<Value> = if format == RecordFormat::Mcap {
+    let channels: Vec<ChannelInfo> = if format == RecordFormat::Mcap {
         reader
             .channels()
             .iter()
-            .map(|c| {
-                json!({ "id": c.id, "topic": c.topic, "message_encoding": c.message_encoding,
-                        "schema_name": c.schema_name, "schema_encoding": c.schema_encoding,
-                        "messages": c.messages, "read_by_deform": c.raw_topic.is_some() })
+            .map(|c| ChannelInfo {
+                id: Some(c.id),
+                topic: c.topic.clone(),
+                message_encoding: c.message_encoding.clone(),
+                schema_name: c.schema_name.clone(),
+                schema_encoding: c.schema_encoding.clone(),
+                messages: c.messages,
+                read_by_deform: c.raw_topic.is_some(),
             })
             .collect()
     } else {
@@ -68,16 +183,26 @@ pub fn run(args: &InfoArgs) -> Result<()> {
             .iter()
             .filter_map(|t| {
                 let n = *topics.get(t.as_str())?;
-                Some(json!({ "topic": t.as_str(), "message_encoding": "bincode",
-                             "schema_name": TypeLayout::of(*t).type_name, "schema_encoding": "",
-                             "messages": n, "read_by_deform": true }))
+                Some(ChannelInfo {
+                    id: None,
+                    topic: t.as_str().to_string(),
+                    message_encoding: "bincode".into(),
+                    schema_name: TypeLayout::of(*t).type_name.to_string(),
+                    schema_encoding: String::new(),
+                    messages: n,
+                    read_by_deform: true,
+                })
             })
             .collect()
     };
-    let attachments: Vec<Value> = reader
+    let attachments: Vec<AttachmentInfo> = reader
         .attachments()
         .iter()
-        .map(|a| json!({ "name": a.name, "media_type": a.media_type, "bytes": a.bytes }))
+        .map(|a| AttachmentInfo {
+            name: a.name.clone(),
+            media_type: a.media_type.clone(),
+            bytes: a.bytes,
+        })
         .collect();
     let truncation = reader.truncation().map(|t| t.to_string());
     let finished = match reader.finalised() {
@@ -85,31 +210,47 @@ pub fn run(args: &InfoArgs) -> Result<()> {
         None => truncation.is_none() && r.damage().is_none(),
     };
     let duration_s = span.map_or(0.0, |(a, b)| (b - a) as f64 * 1e-9);
-    let v = json!({
-        "file": args.file,
-        "format": format.as_str(),
-        "record_version": header.record_version,
-        "bytes": bytes,
-        "prefix": header.prefix,
-        "scene_name": header.scene,
-        "started_ns": header.started_ns,
-        "first_ns": span.map(|s| s.0),
-        "last_ns": span.map(|s| s.1),
-        "duration_s": duration_s,
-        "samples": samples,
-        "topics": topics,
-        "channels": channels,
-        "attachments": attachments,
-        "scene": scene,
-        "finished": finished,
-        "truncation": truncation,
-        "invalid_entries": r.invalid(),
-        "damage": r.damage(),
-    });
+    let report = InfoReport {
+        file: args.file.clone(),
+        format: format.as_str().to_string(),
+        record_version: header.record_version,
+        bytes,
+        prefix: header.prefix.clone(),
+        scene_name: header.scene.clone(),
+        started_ns: header.started_ns,
+        first_ns: span.map(|s| s.0),
+        last_ns: span.map(|s| s.1),
+        duration_s,
+        samples,
+        topics,
+        channels,
+        attachments,
+        scene,
+        finished,
+        truncation,
+        invalid_entries: r.invalid(),
+        damage: r.damage().map(str::to_string),
+    };
     if args.json {
-        println!("{v}");
+        println!("{}", serde_json::to_string(&report)?);
         return Ok(());
     }
+    // the table reads the same values, through their JSON form
+    let scene: Option<Value> = report
+        .scene
+        .as_ref()
+        .map(serde_json::to_value)
+        .transpose()?;
+    let channels: Vec<Value> = report
+        .channels
+        .iter()
+        .map(serde_json::to_value)
+        .collect::<Result<_, _>>()?;
+    let attachments: Vec<Value> = report
+        .attachments
+        .iter()
+        .map(serde_json::to_value)
+        .collect::<Result<_, _>>()?;
     let mut out = String::new();
     let mut line = |k: &str, v: String| out.push_str(&format!("{k:<14}{v}\n"));
     line("File:", args.file.display().to_string());

@@ -3,7 +3,7 @@
 //!
 //! ```text
 //! install the SIGINT/SIGTERM/SIGQUIT latch (iceoryx2-bb-posix's handler), say "recording ..."
-//! until --seconds have passed (or, without --seconds, forever):
+//! until --duration-s has passed (or, without it, forever):
 //!   drain every topic (invalid samples are skipped and counted, TopicReader)
 //!   write each sample as one message (and its JSON twin); finish the chunk and flush at
 //!   least every 100 ms
@@ -20,13 +20,33 @@ use std::time::{Duration, Instant};
 
 use anyhow::Result;
 use iceoryx2_bb_posix::signal::{NonFatalFetchableSignal, SignalHandler};
-use serde_json::json;
 use shm_protocol::Topic;
 use shm_protocol::record::{McapRecordWriter, McapWriteOptions, RecordEntry, RecordHeader};
 
-use super::InputError;
 use super::shm::{self, TopicReader};
+use super::{NoSuchTopic, RuntimeError};
 use crate::cli::RecordArgs;
+
+/// `deform record --json`: what was written.
+#[derive(Debug, serde::Serialize, schemars::JsonSchema)]
+pub struct RecordSummary {
+    /// The file written.
+    pub file: std::path::PathBuf,
+    /// Always `mcap`.
+    pub format: String,
+    /// File size [bytes].
+    pub bytes: u64,
+    /// How long it recorded [s].
+    pub seconds: f64,
+    /// Samples written.
+    pub samples: u64,
+    /// Samples written per topic.
+    pub topics: BTreeMap<String, u64>,
+    /// Samples skipped as invalid (another protocol or layout, inconsistent lengths).
+    pub rejected: u64,
+    /// `duration` (--duration-s ended) or `signal` (SIGINT, SIGTERM or SIGQUIT).
+    pub stopped: String,
+}
 
 /// Whether SIGINT, SIGTERM or SIGQUIT arrived since the last call (other captured signals,
 /// e.g. SIGTSTP, are ignored).
@@ -42,7 +62,7 @@ fn stop_requested() -> bool {
 }
 
 /// How long `record` waits for a free subscriber slot of each topic when other readers hold
-/// them all (then one line naming the fix, exit 2).
+/// them all (then one line naming the fix, exit 1).
 const SLOT_WAIT: Duration = Duration::from_secs(5);
 
 /// Buffered entries reach the file at least this often.
@@ -61,17 +81,12 @@ pub fn run(args: &RecordArgs) -> Result<()> {
     for t in wanted {
         match TopicReader::open_waiting(&node, &names, t, "record", SLOT_WAIT) {
             Ok(r) => readers.push((t, r)),
-            Err(e)
-                if e.downcast_ref::<InputError>().is_some()
-                    && e.to_string().starts_with("no such topic") =>
-            {
-                absent.push(t.as_str())
-            }
+            Err(e) if e.downcast_ref::<NoSuchTopic>().is_some() => absent.push(t.as_str()),
             Err(e) => return Err(e),
         }
     }
     if readers.is_empty() {
-        return Err(InputError(format!(
+        return Err(NoSuchTopic(format!(
             "none of the topics exist under {}/{}; is haptic-server running? (`deform topics` lists what exists)",
             names.prefix(),
             names.scene()
@@ -162,7 +177,7 @@ pub fn run(args: &RecordArgs) -> Result<()> {
     let total: u64 = counts.values().sum();
     let rejected: u64 = readers.iter().map(|(_, r)| r.rejected()).sum();
     if total == 0 {
-        return Err(InputError(format!(
+        return Err(RuntimeError(format!(
             "nothing published under {}/{} within {seconds:.1} s; the file {} holds no sample",
             names.prefix(),
             names.scene(),
@@ -173,12 +188,17 @@ pub fn run(args: &RecordArgs) -> Result<()> {
     let stopped = if signalled { "signal" } else { "duration" };
     let bytes = std::fs::metadata(&args.output).map_or(0, |m| m.len());
     if args.json {
-        println!(
-            "{}",
-            json!({ "file": args.output, "format": "mcap", "bytes": bytes, "seconds": seconds,
-                    "samples": total, "topics": counts,
-                    "rejected": rejected, "stopped": stopped })
-        );
+        let summary = RecordSummary {
+            file: args.output.clone(),
+            format: "mcap".into(),
+            bytes,
+            seconds,
+            samples: total,
+            topics: counts.iter().map(|(k, v)| ((*k).to_string(), *v)).collect(),
+            rejected,
+            stopped: stopped.into(),
+        };
+        println!("{}", serde_json::to_string(&summary)?);
     } else {
         let per: Vec<String> = counts.iter().map(|(k, v)| format!("{k} {v}")).collect();
         println!(

@@ -21,17 +21,31 @@ use std::time::{Duration, Instant};
 use anyhow::Result;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::{AllocationStrategy, PortFactory as _};
-use serde_json::json;
 use shm_protocol::record::{RecordedHeader, RecordedSample};
 use shm_protocol::service::{self as svc, ServiceCreateError};
 use shm_protocol::{
     AnchorFrame, DeviceFrame, Header, MeshHeader, SceneHeader, ServiceNames, TelemetryFrame, Topic,
 };
 
-use super::InputError;
 use super::recording::Recording;
 use super::shm::{self, S};
+use super::{InputError, RuntimeError};
 use crate::cli::ReplayArgs;
+
+/// `deform replay --json`: what was sent.
+#[derive(Debug, serde::Serialize, schemars::JsonSchema)]
+pub struct ReplaySummary {
+    /// The recording replayed.
+    pub file: std::path::PathBuf,
+    /// Samples published.
+    pub sent: u64,
+    /// Entries in the recording.
+    pub entries: u64,
+    /// How long the replay took, linger included [s].
+    pub seconds: f64,
+    /// The --speed.
+    pub speed: f64,
+}
 
 struct Scan {
     topics: BTreeSet<&'static str>,
@@ -134,7 +148,7 @@ fn scan(path: &Path, max_gap_s: f64) -> Result<Scan> {
 
 fn create_err(e: ServiceCreateError) -> anyhow::Error {
     match e {
-        e @ ServiceCreateError::AlreadyServed { .. } => InputError(format!(
+        e @ ServiceCreateError::AlreadyServed { .. } => RuntimeError(format!(
             "{e} (replay under another namespace with --prefix, or stop the server first)"
         ))
         .into(),
@@ -242,7 +256,7 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
             break;
         }
         if now >= wait_end && subs < args.wait_subscribers {
-            return Err(InputError(format!(
+            return Err(RuntimeError(format!(
                 "only {subs} of {} subscribers on {} within {:.1} s",
                 args.wait_subscribers,
                 names.name(Topic::Anchors),
@@ -340,11 +354,14 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
         std::thread::sleep(Duration::from_millis(5));
     }
     if args.json {
-        println!(
-            "{}",
-            json!({ "file": args.file, "sent": sent, "entries": scan.entries,
-                    "seconds": start.elapsed().as_secs_f64(), "speed": args.speed })
-        );
+        let summary = ReplaySummary {
+            file: args.file.clone(),
+            sent,
+            entries: scan.entries,
+            seconds: start.elapsed().as_secs_f64(),
+            speed: args.speed,
+        };
+        println!("{}", serde_json::to_string(&summary)?);
     } else {
         println!(
             "replayed {sent} samples in {:.2} s (speed {})",

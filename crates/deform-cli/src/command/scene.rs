@@ -107,8 +107,7 @@ fn load_timed(file: &Path, overrides: Overrides<'_>) -> Result<(Scene, HeadlessR
         dir,
         &fem::precompute::default_cache_dir(),
         &mut |done, total| {
-            use std::io::IsTerminal;
-            if std::io::stderr().is_terminal() && (done == total || done % 10 == 0) {
+            if super::progress_enabled() && (done == total || done % 10 == 0) {
                 eprint!("\rprecomputing the response tables: {done}/{total} solves");
                 if done == total {
                     eprintln!();
@@ -117,9 +116,8 @@ fn load_timed(file: &Path, overrides: Overrides<'_>) -> Result<(Scene, HeadlessR
         },
     )
     .map_err(|e| InputError(format!("{}: {e}", file.display())))?;
-    use std::io::IsTerminal;
     use std::time::Instant;
-    let tty = std::io::stderr().is_terminal();
+    let tty = super::progress_enabled();
     let started = Instant::now();
     let mut last = (Instant::now(), LoadPhase::Object);
     let mut times = LoadTimes::default();
@@ -366,7 +364,7 @@ fn peak_resident_bytes() -> Option<u64> {
 
 fn play(file: &Path, seconds: f64, rows_per_s: f64) -> Result<()> {
     if !(seconds.is_finite() && seconds > 0.0) {
-        return Err(InputError(format!("--seconds = {seconds}: must be a number > 0")).into());
+        return Err(InputError(format!("--duration-s = {seconds}: must be a number > 0")).into());
     }
     if !(rows_per_s.is_finite() && rows_per_s > 0.0) {
         return Err(
@@ -444,7 +442,7 @@ fn figures(
     }
     if !(forces_seconds.is_finite() && forces_seconds > 0.0) {
         return Err(InputError(format!(
-            "--forces-seconds = {forces_seconds}: must be a number > 0"
+            "--forces-duration-s = {forces_seconds}: must be a number > 0"
         ))
         .into());
     }

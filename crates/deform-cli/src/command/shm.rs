@@ -1,5 +1,5 @@
 //! What the inspector subcommands share: the iceoryx2 node, opening a topic with errors a
-//! user can act on (exit code 2), the clock, and the JSON form of every payload.
+//! user can act on (exit code 1, a bad name 2), the clock, and the JSON form of every payload.
 use std::time::{Duration, Instant};
 
 use anyhow::Result;
@@ -13,7 +13,7 @@ use shm_protocol::{
     Topic,
 };
 
-use super::InputError;
+use super::{InputError, NoSuchTopic, RuntimeError};
 use crate::cli::{NamespaceArgs, TopicArg};
 
 /// The service type of the inspector (single-threaded; tokio is not needed for polling).
@@ -49,19 +49,20 @@ pub fn names(ns: &NamespaceArgs) -> Result<ServiceNames> {
     ServiceNames::new(&ns.prefix, &ns.scene).map_err(|e| InputError(e.to_string()).into())
 }
 
-/// Maps an open error to a message the user can act on; "no such topic" and protocol
-/// mismatches are input errors (exit 2).
+/// Maps an open error to a message the user can act on: "no such topic" ([`NoSuchTopic`]) and
+/// a protocol or QoS mismatch ([`RuntimeError`]) exit 1, a bad name ([`InputError`]) 2.
 pub fn open_error(e: ServiceOpenError, names: &ServiceNames) -> anyhow::Error {
     match e {
-        ServiceOpenError::NotFound { service } => InputError(format!(
-            "no such topic {service:?}; is haptic-server running with --prefix {} and scene {}? (`deform topics` lists what exists)",
+        ServiceOpenError::NotFound { service } => NoSuchTopic(format!(
+            "no such topic {service:?}; is haptic-server running with --prefix {} --scene-name {}? (`deform topics` lists what exists)",
             names.prefix(),
             names.scene()
         ))
         .into(),
-        e @ (ServiceOpenError::ProtocolMismatch { .. }
-        | ServiceOpenError::QosMismatch { .. }
-        | ServiceOpenError::InvalidName { .. }) => InputError(e.to_string()).into(),
+        e @ (ServiceOpenError::ProtocolMismatch { .. } | ServiceOpenError::QosMismatch { .. }) => {
+            RuntimeError(e.to_string()).into()
+        }
+        e @ ServiceOpenError::InvalidName { .. } => InputError(e.to_string()).into(),
         e => e.into(),
     }
 }
@@ -69,11 +70,13 @@ pub fn open_error(e: ServiceOpenError, names: &ServiceNames) -> anyhow::Error {
 /// `CLOCK_MONOTONIC` \[ns\] (the time base of every header): the workspace's one clock.
 pub use wire_bridge::clock::monotonic_ns as now_ns;
 
-/// Prints a progress line on stderr at most once per second.
+/// Prints a progress line on stderr at most once per second, when progress lines are wanted
+/// ([`progress_enabled`](super::progress_enabled): stderr is a terminal, or `-v`).
 #[derive(Debug)]
 pub struct Progress {
     what: &'static str,
     next: Instant,
+    enabled: bool,
 }
 
 impl Progress {
@@ -82,12 +85,13 @@ impl Progress {
         Self {
             what,
             next: Instant::now() + Duration::from_secs(1),
+            enabled: super::progress_enabled(),
         }
     }
 
     /// Prints `message()` if a second has passed since the last line.
     pub fn tick(&mut self, message: impl FnOnce() -> String) {
-        if Instant::now() >= self.next {
+        if self.enabled && Instant::now() >= self.next {
             eprintln!("deform {}: {}", self.what, message());
             self.next += Duration::from_secs(1);
         }
@@ -373,7 +377,7 @@ impl TopicReader {
             match Self::open(node, names, topic, command) {
                 Err(e) if e.downcast_ref::<SlotsTaken>().is_some() => {
                     if std::time::Instant::now() >= deadline {
-                        return Err(InputError(e.to_string()).into());
+                        return Err(RuntimeError(e.to_string()).into());
                     }
                     if !said {
                         said = true;
@@ -395,7 +399,7 @@ impl TopicReader {
     ///
     /// # Errors
     ///
-    /// No such topic, protocol mismatch (input errors), iceoryx2 failures; every subscriber
+    /// No such topic, protocol mismatch, iceoryx2 failures; every subscriber
     /// slot taken ([`SlotsTaken`], which [`open_waiting`](Self::open_waiting) waits out).
     pub fn open(
         node: &Node<S>,

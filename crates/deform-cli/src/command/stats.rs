@@ -18,18 +18,23 @@ use hdrhistogram::Histogram;
 use serde::Serialize;
 use shm_protocol::Topic;
 
-use super::InputError;
 use super::shm::{self, TopicReader};
+use super::{InputError, RuntimeError};
 use crate::cli::StatsArgs;
 
 /// Percentiles of one histogram \[us\].
-#[derive(Debug, Serialize)]
-struct Percentiles {
-    p50: u64,
-    p99: u64,
-    p999: u64,
-    max: u64,
-    samples: u64,
+#[derive(Debug, Serialize, schemars::JsonSchema)]
+pub struct Percentiles {
+    /// Median.
+    pub p50: u64,
+    /// 99th percentile.
+    pub p99: u64,
+    /// 99.9th percentile.
+    pub p999: u64,
+    /// Largest.
+    pub max: u64,
+    /// Values in the histogram.
+    pub samples: u64,
 }
 
 fn percentiles(h: &Histogram<u64>) -> Percentiles {
@@ -42,24 +47,39 @@ fn percentiles(h: &Histogram<u64>) -> Percentiles {
     }
 }
 
-#[derive(Debug, Serialize)]
-struct Report {
-    topic: &'static str,
-    service: String,
-    seconds: f64,
-    samples: u64,
-    rate_hz: f64,
-    interarrival_us: Percentiles,
-    jitter_us: f64,
-    latency_us: Percentiles,
-    end_to_end_us: Percentiles,
-    sequence_gaps: u64,
-    missing: u64,
-    restarts: u64,
-    first_sequence: Option<u64>,
-    last_sequence: Option<u64>,
+/// `deform stats --json`: one topic measured.
+#[derive(Debug, Serialize, schemars::JsonSchema)]
+pub struct Report {
+    /// The topic (`anchors`, `device`, `telemetry`, `scene`, `mesh`).
+    pub topic: &'static str,
+    /// Its service name, `<prefix>/<scene>/<topic>`.
+    pub service: String,
+    /// How long it measured [s].
+    pub seconds: f64,
+    /// Samples received.
+    pub samples: u64,
+    /// samples / seconds [Hz].
+    pub rate_hz: f64,
+    /// Time between two received samples [us].
+    pub interarrival_us: Percentiles,
+    /// Standard deviation of the inter-arrival time [us].
+    pub jitter_us: f64,
+    /// Receive time - publish time [us] (includes up to one poll interval).
+    pub latency_us: Percentiles,
+    /// Receive time - device time [us].
+    pub end_to_end_us: Percentiles,
+    /// Sequence jumps > 1.
+    pub sequence_gaps: u64,
+    /// Samples missing in those jumps.
+    pub missing: u64,
+    /// Sequence going back (a publisher restarted).
+    pub restarts: u64,
+    /// The first sequence number received.
+    pub first_sequence: Option<u64>,
+    /// The last sequence number received.
+    pub last_sequence: Option<u64>,
     /// Samples skipped as invalid (wrong protocol or layout, inconsistent lengths).
-    rejected_samples: u64,
+    pub rejected_samples: u64,
 }
 
 fn histogram() -> Result<Histogram<u64>> {
@@ -68,7 +88,7 @@ fn histogram() -> Result<Histogram<u64>> {
 
 pub fn run(args: &StatsArgs) -> Result<()> {
     if !(args.seconds.is_finite() && args.seconds > 0.0) {
-        return Err(InputError(format!("--seconds {} must be > 0", args.seconds)).into());
+        return Err(InputError(format!("--duration-s {} must be > 0", args.seconds)).into());
     }
     let names = shm::names(&args.ns)?;
     let topic = Topic::from(args.topic);
@@ -85,7 +105,7 @@ pub fn run(args: &StatsArgs) -> Result<()> {
     let (mut first_seq, mut last_seq) = (None::<u64>, None::<u64>);
     let (mut gaps, mut missing, mut restarts) = (0u64, 0u64, 0u64);
     let mut progress = shm::Progress::new("stats");
-    // Wait for the first sample (up to --timeout-s), then measure for --seconds.
+    // Wait for the first sample (up to --timeout-s), then measure for --duration-s.
     let wait_until = Instant::now() + Duration::from_secs_f64(args.timeout_s.max(0.0));
     let mut end: Option<Instant> = None;
     // The history sample (if any) was published before we subscribed: not a latency sample.
@@ -94,7 +114,7 @@ pub fn run(args: &StatsArgs) -> Result<()> {
         let now = Instant::now();
         match end {
             None if now > wait_until => {
-                return Err(InputError(format!(
+                return Err(RuntimeError(format!(
                     "nothing published on {} within {:.1} s; is the server running?",
                     names.name(topic),
                     args.timeout_s

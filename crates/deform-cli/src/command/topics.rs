@@ -11,20 +11,29 @@ use shm_protocol::{AnchorFrame, DeviceFrame, SceneSnapshot, ServiceNames, Teleme
 use super::shm::{self, S};
 use crate::cli::TopicsArgs;
 
-/// One row of the listing (the `--json` objects).
-#[derive(Debug, Serialize)]
-struct Row {
-    name: String,
-    pattern: String,
-    payload: String,
-    publishers: Option<usize>,
-    subscribers: Option<usize>,
-    history: Option<usize>,
-    nodes: Option<usize>,
-    ours: bool,
+/// One row of the listing (`deform topics --json` prints an array of them).
+#[derive(Debug, Serialize, schemars::JsonSchema)]
+pub struct Row {
+    /// The service name.
+    pub name: String,
+    /// Its messaging pattern.
+    pub pattern: String,
+    /// Its payload type's name (ours: `beamskel.*`, a header type `+ [payload]` for the
+    /// scene and mesh topics).
+    pub payload: String,
+    /// Publishers (our services only, else null).
+    pub publishers: Option<usize>,
+    /// Subscribers (our services only, else null).
+    pub subscribers: Option<usize>,
+    /// History size (publish-subscribe services, else null).
+    pub history: Option<usize>,
+    /// Nodes attached (null when iceoryx2 does not say).
+    pub nodes: Option<usize>,
+    /// Whether it is one of ours.
+    pub ours: bool,
     /// The model tier of the scene's snapshot (`paper`, `skeleton`, `precomputed`): scene topics
     /// with a publisher only.
-    tier: Option<String>,
+    pub tier: Option<String>,
 }
 
 pub fn run(args: &TopicsArgs) -> Result<()> {
