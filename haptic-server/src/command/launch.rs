@@ -7,8 +7,17 @@
 //!                     is printed on stderr]
 //! every 20 ms   SIGINT/SIGTERM to launch -> the same signal to both children
 //!               the server exits 0 (its --duration-s ended) -> SIGTERM to the worker
-//!               the server exits otherwise -> "haptic-server exited early with code C: <its
-//!                 last error line>", SIGTERM to the worker, exit 1
+//!               the server exits with a code (1: a fault it stopped on, a panic; 2: bad
+//!                 input) -> "haptic-server exited early with exit code C: <its last error
+//!                 line>", SIGTERM to the worker, exit 1 (never restarted: the server made the
+//!                 force safe and stopped on purpose)
+//!               the server is killed by a signal unasked (SIGKILL, a crash) with the
+//!                 simulated or replay device -> restarted after the worker's back-off (0.25 s,
+//!                 doubling, at most 8 s; reset once a server has run 30 s), the worker keeps
+//!                 running and follows the new server; after 5 restarts in a row
+//!                 ($HAPTIC_SERVER_SERVER_RESTARTS) -> "haptic-server exited early ...", exit 1.
+//!                 With `--device openhaptics` never: a real device is re-opened by a person
+//!                 ([`server_exit_action`])
 //!               the worker exits with code 2 (bad input: a restart would fail the same way)
 //!                 -> "mesh-worker exited early with exit code 2: <its last error line>",
 //!                 SIGTERM to the server, exit 1
@@ -69,11 +78,61 @@ pub const WORKER_BACKOFF_MAX: Duration = Duration::from_secs(8);
 /// A worker that ran this long resets the back-off and the count of restarts in a row.
 pub const WORKER_STABLE: Duration = Duration::from_secs(30);
 
-/// The back-off before restart number `n` in a row (0-based).
+/// Environment variable overriding [`SERVER_RESTARTS`].
+pub const SERVER_RESTARTS_ENV: &str = "HAPTIC_SERVER_SERVER_RESTARTS";
+/// Restarts of a server killed by a signal, in a row (without a run of [`WORKER_STABLE`]
+/// between), before launch gives up.
+pub const SERVER_RESTARTS: u32 = 5;
+
+/// The back-off before restart number `n` in a row (0-based), of the worker and of the
+/// server alike.
 pub fn worker_backoff(n: u32) -> Duration {
     WORKER_BACKOFF_FIRST
         .saturating_mul(1u32 << n.min(16))
         .min(WORKER_BACKOFF_MAX)
+}
+
+/// What launch does with a server child that ended without being asked to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ServerExit {
+    /// Exit 0: its `--duration-s` ended; the run is over.
+    Finished,
+    /// Killed by a signal (SIGKILL, a crash) with a device that has no motors a person holds
+    /// (simulated, replay): start a new server after the back-off.
+    Restart,
+    /// Anything else ends the run; the reason it is not restarted.
+    Fail(&'static str),
+}
+
+/// Whether a server that ended unasked with `status` is restarted (`real_device`: the run
+/// drives `--device openhaptics`).
+///
+/// - An exit code is the server's own decision: 0 is the end of its run; 1 is a fault it
+///   stopped on (a panic, a device that failed) after it ramped the force to zero and released
+///   the device, on purpose - a restart would drive the same fault again with nobody told; 2
+///   is bad input, which fails the same way every time.
+/// - A signal (SIGKILL, SIGSEGV, an abort) means the process died without a word. Its device
+///   died with it: the simulated PHANTOM and its amplifier live in the process, the replay
+///   driver has no motors. A new server opens its device afresh with the limiter's gain at
+///   zero and ramps the force in over `ramp_in_s` (0.5 s), so nothing jumps; it comes up within
+///   a bounded time (`tests/server_restart.rs`) and the worker follows it. Restarted.
+/// - With a real device (OpenHaptics) the process's death ended the HD scheduler and the
+///   force with it, but a restart would re-initialise the device and ramp a force back in on
+///   a hand that may have moved anywhere, with nobody there to decide: never restarted.
+pub fn server_exit_action(status: &ExitStatus, real_device: bool) -> ServerExit {
+    use std::os::unix::process::ExitStatusExt;
+    match (status.code(), status.signal()) {
+        (Some(0), _) => ServerExit::Finished,
+        (Some(2), _) => ServerExit::Fail("bad input fails the same way on every restart"),
+        (Some(_), _) => ServerExit::Fail(
+            "the server stopped on a fault it made safe itself; a restart would meet it again",
+        ),
+        (None, Some(_)) if real_device => {
+            ServerExit::Fail("a real device is re-opened by a person, never restarted by launch")
+        }
+        (None, Some(_)) => ServerExit::Restart,
+        (None, None) => ServerExit::Fail("an unknown exit status"),
+    }
 }
 
 /// How long a child gets to exit after SIGTERM before it is killed.
@@ -145,6 +204,9 @@ impl LaunchError {
 pub struct LaunchSummary {
     /// Exactly the object `haptic-server run --json` prints.
     pub server: serde_json::Value,
+    /// Times the server was restarted after a signal killed it (`server` is the last
+    /// server's summary).
+    pub server_restarts: u64,
     /// The worker's figures.
     pub worker: WorkerFigures,
     /// End-to-end latency device sample -> published mesh \[us\] (module docs).
@@ -363,41 +425,45 @@ pub fn execute(args: &LaunchArgs) -> Result<LaunchSummary, LaunchError> {
         source,
     })?;
 
-    let mut server_cmd = Command::new(&server_bin);
-    let _ = server_cmd
-        .arg("run")
-        .arg("--json")
-        .args([
-            "--await-worker-s",
-            &run.await_worker_s.unwrap_or(AWAIT_WORKER_S).to_string(),
-        ])
-        .args(["--prefix", &run.prefix])
-        .args(["--scene-name", &config.scene_name]);
-    if let Some(s) = &run.scene {
-        let _ = server_cmd.arg("--scene").arg(s);
-    }
-    if let Some(d) = run.device {
-        let _ = server_cmd.args([
-            "--device",
-            match d {
-                DeviceArg::Simulated => "simulated",
-                DeviceArg::Openhaptics => "openhaptics",
-                DeviceArg::Replay => "replay",
-            },
-        ]);
-    }
-    if let Some(r) = &run.recording {
-        let _ = server_cmd.arg("--recording").arg(r);
-    }
-    if let Some(r) = run.rate_hz {
-        let _ = server_cmd.args(["--rate-hz", &r.to_string()]);
-    }
-    if let Some(d) = run.duration_s {
-        let _ = server_cmd.args(["--duration-s", &d.to_string()]);
-    }
-    if run.rt {
-        let _ = server_cmd.arg("--rt");
-    }
+    let server_cmd = || {
+        let mut server_cmd = Command::new(&server_bin);
+        let _ = server_cmd
+            .arg("run")
+            .arg("--json")
+            .args([
+                "--await-worker-s",
+                &run.await_worker_s.unwrap_or(AWAIT_WORKER_S).to_string(),
+            ])
+            .args(["--prefix", &run.prefix])
+            .args(["--scene-name", &config.scene_name]);
+        if let Some(s) = &run.scene {
+            let _ = server_cmd.arg("--scene").arg(s);
+        }
+        if let Some(d) = run.device {
+            let _ = server_cmd.args([
+                "--device",
+                match d {
+                    DeviceArg::Simulated => "simulated",
+                    DeviceArg::Openhaptics => "openhaptics",
+                    DeviceArg::Replay => "replay",
+                },
+            ]);
+        }
+        if let Some(r) = &run.recording {
+            let _ = server_cmd.arg("--recording").arg(r);
+        }
+        if let Some(r) = run.rate_hz {
+            let _ = server_cmd.args(["--rate-hz", &r.to_string()]);
+        }
+        if let Some(d) = run.duration_s {
+            let _ = server_cmd.args(["--duration-s", &d.to_string()]);
+        }
+        if run.rt {
+            let _ = server_cmd.arg("--rt");
+        }
+        server_cmd
+    };
+    let real_device = matches!(config.device, crate::config::DeviceChoice::OpenHaptics(_));
 
     let worker_cmd = || {
         let mut worker_cmd = Command::new(&worker_bin);
@@ -417,6 +483,10 @@ pub fn execute(args: &LaunchArgs) -> Result<LaunchSummary, LaunchError> {
         .ok()
         .and_then(|v| v.parse::<u32>().ok())
         .unwrap_or(WORKER_RESTARTS);
+    let max_server_restarts = std::env::var(SERVER_RESTARTS_ENV)
+        .ok()
+        .and_then(|v| v.parse::<u32>().ok())
+        .unwrap_or(SERVER_RESTARTS);
 
     // The signal watcher: iceoryx2's handler catches SIGINT/SIGTERM from the first wait on.
     iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
@@ -425,7 +495,7 @@ pub fn execute(args: &LaunchArgs) -> Result<LaunchSummary, LaunchError> {
         .map_err(|e| LaunchError::Signals(format!("{e:?}")))?;
     let _ = node.wait(Duration::ZERO);
 
-    let mut server = Running::spawn("haptic-server", "server", server_cmd, server_bin)?;
+    let mut server = Running::spawn("haptic-server", "server", server_cmd(), server_bin.clone())?;
     let mut worker = match Running::spawn("mesh-worker", "worker", worker_cmd(), worker_bin.clone())
     {
         Ok(w) => w,
@@ -458,6 +528,10 @@ pub fn execute(args: &LaunchArgs) -> Result<LaunchSummary, LaunchError> {
     let mut in_a_row = 0u32;
     let mut restarts = 0u64;
     let mut restart_at: Option<Instant> = None;
+    let mut server_started = Instant::now();
+    let mut server_in_a_row = 0u32;
+    let mut server_restarts = 0u64;
+    let mut server_restart_at: Option<Instant> = None;
     loop {
         match node.wait(Duration::from_millis(20)) {
             Ok(()) => {}
@@ -479,11 +553,71 @@ pub fn execute(args: &LaunchArgs) -> Result<LaunchSummary, LaunchError> {
                 worker.signal(libc::SIGTERM);
             }
         }
-        if let Some(s) = server.poll() {
-            if !(s.success()) {
+        if let Some(at) = server_restart_at {
+            if server.asked_to_stop {
+                // asked to stop while it was down: the run ends with the server's last exit
                 failure = Some("haptic-server");
+                break;
             }
-            break;
+            if Instant::now() >= at {
+                match Running::spawn("haptic-server", "server", server_cmd(), server_bin.clone()) {
+                    Ok(s) => {
+                        eprintln!(
+                            "haptic-server launch: haptic-server restarted (pid {}, restart {server_restarts})",
+                            s.child.id()
+                        );
+                        let _ = std::mem::replace(&mut server, s).finish();
+                        server_started = Instant::now();
+                        server_restart_at = None;
+                    }
+                    Err(e) => {
+                        eprintln!("haptic-server launch: {e}");
+                        failure = Some("haptic-server");
+                        break;
+                    }
+                }
+            }
+        } else if let Some(s) = server.poll() {
+            if server.asked_to_stop {
+                if !s.success() {
+                    failure = Some("haptic-server");
+                }
+                break;
+            }
+            match server_exit_action(&s, real_device) {
+                ServerExit::Finished => break,
+                ServerExit::Fail(why) => {
+                    if !s.success() && s.code().is_none() {
+                        eprintln!("haptic-server launch: haptic-server not restarted: {why}");
+                    }
+                    failure = Some("haptic-server");
+                    break;
+                }
+                ServerExit::Restart => {
+                    let ran = server_started.elapsed();
+                    if ran >= WORKER_STABLE {
+                        server_in_a_row = 0;
+                    }
+                    if server_in_a_row >= max_server_restarts {
+                        eprintln!(
+                            "haptic-server launch: haptic-server exited {} times in a row; giving up",
+                            server_in_a_row + 1
+                        );
+                        failure = Some("haptic-server");
+                        break;
+                    }
+                    let wait = worker_backoff(server_in_a_row);
+                    server_in_a_row += 1;
+                    server_restarts += 1;
+                    eprintln!(
+                        "haptic-server launch: haptic-server exited unasked ({}) after {:.2} s; restarting it in {:.2} s ({server_in_a_row} of at most {max_server_restarts} in a row; the worker waits for it)",
+                        describe(&s),
+                        ran.as_secs_f64(),
+                        wait.as_secs_f64()
+                    );
+                    server_restart_at = Some(Instant::now() + wait);
+                }
+            }
         }
         if let Some(at) = restart_at {
             if worker.asked_to_stop {
@@ -587,6 +721,7 @@ pub fn execute(args: &LaunchArgs) -> Result<LaunchSummary, LaunchError> {
     let u = |k: &str| w.get(k).and_then(serde_json::Value::as_u64).unwrap_or(0);
     let summary = LaunchSummary {
         server: server_json,
+        server_restarts,
         worker: WorkerFigures {
             frames: u("frames"),
             skipped: u("skipped"),
@@ -625,7 +760,7 @@ impl LaunchSummary {
             v.as_f64().unwrap_or(f64::NAN)
         };
         format!(
-            "server: ticks {} | rate {:.1} Hz | lateness p50 {:.1} us, p99 {:.1} us, max {:.1} us | overruns {} | max force {:.3} N\n\
+            "server: ticks {} | rate {:.1} Hz | lateness p50 {:.1} us, p99 {:.1} us, max {:.1} us | overruns {} | max force {:.3} N | restarts {}\n\
              worker: frames {} | skipped {} | {:.1} fps | restarts {}\n\
              end-to-end latency (device sample -> published mesh, {} meshes): p50 {} us, p99 {} us, max {} us",
             f(&["ticks"]),
@@ -635,6 +770,7 @@ impl LaunchSummary {
             f(&["lateness_us", "max"]),
             f(&["overruns"]),
             f(&["max_force_n"]),
+            self.server_restarts,
             self.worker.frames,
             self.worker.skipped,
             self.worker.fps,
@@ -649,8 +785,32 @@ impl LaunchSummary {
 
 #[cfg(test)]
 mod tests {
-    use super::{WORKER_BACKOFF_MAX, view_url, worker_backoff};
+    use super::{ServerExit, WORKER_BACKOFF_MAX, server_exit_action, view_url, worker_backoff};
+    use std::os::unix::process::ExitStatusExt;
+    use std::process::ExitStatus;
     use std::time::Duration;
+
+    #[test]
+    fn only_a_server_killed_by_a_signal_without_a_real_device_is_restarted() {
+        let code = |c: i32| ExitStatus::from_raw(c << 8);
+        let signal = ExitStatus::from_raw;
+        for real in [false, true] {
+            assert_eq!(server_exit_action(&code(0), real), ServerExit::Finished);
+            for c in [1, 2, 3, 101] {
+                assert!(matches!(
+                    server_exit_action(&code(c), real),
+                    ServerExit::Fail(_)
+                ));
+            }
+        }
+        for sig in [libc::SIGKILL, libc::SIGSEGV, libc::SIGABRT, libc::SIGBUS] {
+            assert_eq!(server_exit_action(&signal(sig), false), ServerExit::Restart);
+            assert!(matches!(
+                server_exit_action(&signal(sig), true),
+                ServerExit::Fail(_)
+            ));
+        }
+    }
 
     #[test]
     fn the_worker_backoff_doubles_from_a_quarter_second_up_to_eight() {
