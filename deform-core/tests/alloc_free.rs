@@ -108,6 +108,45 @@ fn precomputed_tier_steps_allocate_nothing() {
     let allocations = counting_alloc::allocations();
     assert!(max_force > 0.1, "the probe never pressed: {max_force} N");
     assert_eq!(allocations, 0, "step allocated {allocations} times");
+    // the worker's frame for this tier: the load-path field through the tier's anchors
+    use deform_core::interp::{InterpParameters, SurfaceInterpolator};
+    use deform_core::math::Point3;
+    use deform_core::physical::{Calibration, PhysicalParameters, RingGeometry, Structure};
+    use deform_core::tiers::{SceneModel, TierSurface};
+    model.step(&[tool_at(2000), far], &mut out);
+    assert!(!out.regions.is_empty(), "the probe holds a region");
+    let model = SceneModel::Precomputed(model);
+    let interp = SurfaceInterpolator::new(
+        model.object(),
+        model.anchors(),
+        &InterpParameters {
+            max_contacts: 2,
+            ..InterpParameters::default()
+        },
+    )
+    .unwrap();
+    let skeleton = PhysicalParameters {
+        youngs_modulus: 3.0e6,
+        poisson_ratio: 0.47,
+        max_contacts: 2,
+        max_tools: 2,
+        rebuild_tolerance: 5.0e-4,
+        structure: Structure::Ring(RingGeometry {
+            centre: Point3::new(0.0, 0.0, 0.070),
+            axis: Vec3::y_axis(),
+            major_radius: 0.060,
+            tube_radius: 0.010,
+        }),
+        calibration: Calibration::default(),
+    };
+    let mut surface = TierSurface::new(&model, interp, Some(skeleton), 2).unwrap();
+    let mut field = vec![Vec3::zeros(); model.object().vertex_count()];
+    counting_alloc::arm();
+    surface.draw(&model, &out.regions, &out.anchor_displacements, &mut field);
+    counting_alloc::disarm();
+    let allocations = counting_alloc::allocations();
+    assert_eq!(allocations, 0, "the surface allocated {allocations} times");
+    assert!(field.iter().any(|u| u.norm() > 0.0), "the surface moves");
 }
 
 /// The skeleton tier's step allocates nothing either, on each of its structures (ring, shell,

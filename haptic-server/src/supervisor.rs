@@ -42,7 +42,7 @@ use iceoryx2_bb_lock_free::spsc::queue::Consumer;
 use shm_protocol::service::{self, FixedService, ServiceCreateError, SliceService};
 use shm_protocol::{
     AnchorFrame, DeviceFrame, Header, MeshHeader, SceneHeader, SceneSnapshot, ServiceNameError,
-    ServiceNames, TelemetryFrame, WirePayload,
+    ServiceNames, SnapshotField, TelemetryFrame, WirePayload,
 };
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -293,10 +293,15 @@ pub fn snapshot_of(model: &SceneModel, config: &ServerConfig, stages: &[&str]) -
                 .map(str::to_owned)
                 .collect(),
             parameters,
-            field: model
-                .physical_parameters()
-                .map(wire_bridge::snapshot::field_section)
-                .unwrap_or_default(),
+            // the skeleton tier's field; the precomputed tier's anchors carried by the load
+            // paths of the same object; the paper tier's interpolation
+            field: match model {
+                SceneModel::Skeleton(m) => wire_bridge::snapshot::field_section(m.parameters()),
+                SceneModel::Precomputed(m) => wire_bridge::snapshot::anchored_field_section(
+                    &scene.physical_parameters(m.object()),
+                ),
+                SceneModel::Paper(_) => SnapshotField::default(),
+            },
         },
     )
 }

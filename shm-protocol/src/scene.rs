@@ -16,8 +16,10 @@ pub const SNAPSHOT_VERSION: u32 = 3;
 /// with what that tier needs to rebuild its load paths.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SnapshotField {
-    /// 0 = interpolate the anchors (the `paper` and `precomputed` tiers), 1 = the `skeleton`
-    /// tier's field.
+    /// 0 = interpolate the anchors (the `paper` tier), 1 = the `skeleton` tier's field, 2 = the
+    /// same load-path field corrected to pass through each frame's anchor displacements (the
+    /// `precomputed` tier: `deform_core::physical::anchored`). Kind 2 came after version 3 was
+    /// fixed; a worker built before it refuses such a snapshot as out of range.
     pub kind: u8,
     /// Young's modulus \[Pa\].
     pub youngs_modulus: f64,
@@ -235,7 +237,7 @@ impl SceneSnapshot {
                 "the interpolation section is out of range",
             ));
         }
-        if s.field.kind > 1 || s.field.structure > 3 {
+        if s.field.kind > 2 || s.field.structure > 3 {
             return Err(SceneDecodeError::Inconsistent(
                 "the field section is out of range",
             ));
@@ -407,7 +409,7 @@ mod tests {
             Err(SceneDecodeError::Inconsistent(_))
         ));
         let mut s = sample();
-        s.field.kind = 2;
+        s.field.kind = 3;
         let (blob, hash) = s.encode().unwrap();
         assert!(matches!(
             SceneSnapshot::decode(&blob, hash),

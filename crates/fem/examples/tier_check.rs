@@ -1,14 +1,20 @@
 //! A model tier against the FEM, at one press of the scene given: the felt force at 0.5/1/2 mm
 //! sphere depth (tier vs FEM rigid-sphere contact) and the anchor displacements per newton
-//! (tier vs FEM patch load of the tier's force). The `precomputed` tier's tables are built at
-//! LEVEL, the reference FEM is one level finer.
+//! (tier vs FEM patch load of the tier's force), and at 1 mm the surface the worker draws for the
+//! tier (`deform_core::tiers::TierSurface`: for `precomputed` the anchors carried by the
+//! load-path field) and the plain anchor interpolation, against the FEM's surface under the same
+//! sphere at the same depth (area-weighted relative L2 over the vertices off the support). The
+//! `precomputed` tier's tables are built at LEVEL, the reference FEM is REF_LEVEL (default one
+//! level finer).
 //!
-//! `cargo run --release -p fem --example tier_check -- scenes/ring.toml 0.0,0.0,0.14 [LEVEL] [TIER]`
+//! `cargo run --release -p fem --example tier_check -- scenes/ring.toml 0.0,0.0,0.14 [LEVEL] [TIER] [REF_LEVEL]`
 //! (TIER: `precomputed`, the default, `skeleton` or `paper`)
 use deform_core::contact::{Probe, ToolState};
+use deform_core::interp::SurfaceInterpolator;
 use deform_core::math::{Iso3, Vec3};
 use deform_core::physics::{Physics, TickOutput};
 use deform_core::scene::{ModelKind, Scene};
+use deform_core::tiers::TierSurface;
 use fem::precompute::{PrecomputeOptions, response_tables};
 use fem::{Load, Model};
 
@@ -44,7 +50,13 @@ fn main() {
         tables
     });
     let mut model = scene.build_model(object, tables).unwrap();
-    let reference = Model::graded(&scene, level + 1, Some([at[0], at[1], at[2]])).unwrap();
+    let ref_level: usize = args.get(4).map_or(level + 1, |s| s.parse().unwrap());
+    let interp =
+        || SurfaceInterpolator::new(model.object(), model.anchors(), &scene.interp_parameters());
+    let mut plain = TierSurface::new(&model, interp().unwrap(), None, 2).unwrap();
+    let skeleton = scene.physical_parameters(model.object());
+    let mut drawn = TierSurface::new(&model, interp().unwrap(), Some(skeleton), 2).unwrap();
+    let reference = Model::graded(&scene, ref_level, Some([at[0], at[1], at[2]])).unwrap();
     let sp = reference.snap([at[0], at[1], at[2]]).unwrap();
     let n = Vec3::from(sp.normal);
     let p = Vec3::from(sp.x);
@@ -69,10 +81,44 @@ fn main() {
         println!(
             "depth {:.1} mm: tier {f_tier:.3} N, FEM (level {}) {f_fem:.3} N, ratio {:.2}",
             depth * 1e3,
-            level + 1,
+            ref_level,
             f_tier / f_fem
         );
         if depth == 1.0e-3 {
+            let vc = model.object().vertex_count();
+            let (mut u_drawn, mut u_plain) = (vec![Vec3::zeros(); vc], vec![Vec3::zeros(); vc]);
+            let t = std::time::Instant::now();
+            drawn.draw(
+                &model,
+                &out.regions,
+                &out.anchor_displacements,
+                &mut u_drawn,
+            );
+            let drawn_s = t.elapsed().as_secs_f64();
+            plain.draw(
+                &model,
+                &out.regions,
+                &out.anchor_displacements,
+                &mut u_plain,
+            );
+            let object = model.object();
+            let (mut e_drawn, mut e_plain, mut den) = (0.0, 0.0, 0.0);
+            for v in (0..vc).filter(|&v| !object.support()[v]) {
+                let x = object.positions()[v];
+                let Some(us) = sol.displacement_at([x.x, x.y, x.z]).map(Vec3::from) else {
+                    continue;
+                };
+                let w = object.vertex_areas()[v];
+                e_drawn += w * (u_drawn[v] - us).norm_squared();
+                e_plain += w * (u_plain[v] - us).norm_squared();
+                den += w * us.norm_squared();
+            }
+            println!(
+                "  surface at 1 mm vs FEM (same sphere, same depth), relative L2: drawn {:.3} ({:.2} ms), anchors interpolated {:.3}",
+                (e_drawn / den).sqrt(),
+                drawn_s * 1e3,
+                (e_plain / den).sqrt()
+            );
             let force = -out.tool_forces[0];
             let fsol = reference
                 .solve(&Load::Force {

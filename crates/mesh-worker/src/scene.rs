@@ -10,7 +10,11 @@
 //!   u(x)     = PhysicalSkeletonModel::surface_field(loads of frame.contacts)
 //!              (deform_core::physical::field: the load paths' displacement at every vertex plus
 //!              the Hertz dent; O(V K), in chunks of vertices on every core (rayon))
-//! per frame, the other tiers:
+//! per frame, the `precomputed` tier (field section kind 2, deform_core::physical::anchored):
+//!   u(x)     = the same load-path field for the frame's contacts, plus the residuals
+//!              frame.displacement[j] - u(A_j) at the anchors interpolated over the surface
+//!              (zero at the contacts), so the surface passes through the tier's anchors
+//! per frame, the `paper` tier:
 //!   U_j      = frame.displacement[j]                 (snapshot order -> interpolator order)
 //!   contact k: point P_k, displacement -d_k n_k, radius a_k  (frame.contacts[..contact_count])
 //!   u(x)     = SurfaceInterpolator::apply(U, contacts)        (deform_core::interp)
@@ -29,10 +33,10 @@ use deform_core::math::{Point3, Real, Vec3};
 use deform_core::mesh::GenerateError;
 use deform_core::mesh::generators::{self, RingParameters};
 use deform_core::mesh::{ElasticObject, MeshBuildError, ObjectBuildError, SurfaceKind, TriMesh};
-use deform_core::physical::{FieldLoad, PhysicalBuildError, PhysicalSkeletonModel};
+use deform_core::physical::{AnchoredField, FieldLoad, PhysicalBuildError, PhysicalSkeletonModel};
 use rayon::prelude::*;
 use shm_protocol::{AnchorFrame, MAX_ANCHORS, MAX_CONTACTS, SceneSnapshot};
-use wire_bridge::snapshot::{SnapshotRecord, interp_of, physical_of};
+use wire_bridge::snapshot::{SnapshotRecord, field_is_anchored, interp_of, physical_of};
 
 /// Why the scene could not be rebuilt from a snapshot.
 #[derive(Debug, thiserror::Error)]
@@ -93,6 +97,10 @@ pub struct DeformedScene {
     contacts: Vec<ContactInfluence>,
     /// The `skeleton` tier's load paths, when the snapshot's field section asks for its field.
     field: Option<PhysicalSkeletonModel>,
+    /// The anchor correction of that field (the `precomputed` tier's surface).
+    anchored: Option<AnchoredField>,
+    /// Snapshot anchor j's vertex.
+    anchor_vertices: Vec<u32>,
     loads: Vec<FieldLoad>,
     displacement: Vec<Vec3>,
 }
@@ -156,6 +164,8 @@ impl DeformedScene {
             None => None,
         };
         let n = object.vertex_count();
+        let anchored = (field.is_some() && field_is_anchored(s))
+            .then(|| AnchoredField::new(n, anchors.len(), MAX_CONTACTS));
         Ok(Self {
             name: s.name.clone(),
             scene_hash,
@@ -164,6 +174,8 @@ impl DeformedScene {
             anchor_disp: vec![Vec3::zeros(); anchors.len()],
             contacts: Vec::with_capacity(MAX_CONTACTS),
             field,
+            anchored,
+            anchor_vertices: vertices,
             loads: Vec::with_capacity(MAX_CONTACTS),
             displacement: vec![Vec3::zeros(); n],
             object,
@@ -235,12 +247,23 @@ impl DeformedScene {
             if chunk >= self.displacement.len() {
                 // one chunk: on this thread (a hand-over to the pool costs more than it saves)
                 field.surface_field(loads, &mut self.displacement);
-                return;
+            } else {
+                self.displacement
+                    .par_chunks_mut(chunk)
+                    .enumerate()
+                    .for_each(|(i, out)| field.surface_field_range(loads, i * chunk, out));
             }
-            self.displacement
-                .par_chunks_mut(chunk)
-                .enumerate()
-                .for_each(|(i, out)| field.surface_field_range(loads, i * chunk, out));
+            if let Some(anchored) = &mut self.anchored {
+                let count = (frame.anchor_count as usize).min(MAX_ANCHORS);
+                let anchors = self
+                    .to_interp
+                    .iter()
+                    .zip(&self.anchor_vertices)
+                    .zip(&frame.displacement)
+                    .take(count)
+                    .map(|((&j, &v), d)| (j, v, Vec3::new(d[0], d[1], d[2])));
+                anchored.correct(&mut self.interp, loads, anchors, &mut self.displacement);
+            }
             return;
         }
         let count = (frame.anchor_count as usize).min(MAX_ANCHORS);
@@ -564,6 +587,66 @@ mod tests {
             scene.max_displacement() < 0.01,
             "no anchor's 1 m displacement leaks in"
         );
+    }
+
+    /// A snapshot of the `precomputed` tier (field kind 2) makes the worker draw the same
+    /// load-path field corrected to the frame's anchor displacements: the drawn surface passes
+    /// through every anchor the frame moves, exactly, and is the plain field where the frame
+    /// moves no anchor beyond it.
+    #[test]
+    fn a_precomputed_snapshot_draws_the_field_through_the_frames_anchors() {
+        let mut s = ring_snapshot_with_field(32, 8);
+        let mut plain = DeformedScene::new(&s, 0, None).unwrap();
+        s.field.kind = 2;
+        let mut scene = DeformedScene::new(&s, 0, None).unwrap();
+        assert!(scene.draws_tier_field());
+        let g = RingParameters::default();
+        let top = 2.0 * (g.major_radius + g.tube_radius);
+        let mut f = AnchorFrame {
+            anchor_count: s.anchors.len() as u32,
+            contact_count: 1,
+            ..AnchorFrame::default()
+        };
+        f.contacts[0].point = [0.0, 0.0, top];
+        f.contacts[0].normal = [0.0, 0.0, 1.0];
+        f.contacts[0].depth = 1.0e-3;
+        f.contacts[0].radius = 2.0e-3;
+        f.contacts[0].force = [0.0, 0.0, -0.5];
+        plain.apply(&f);
+        for (j, a) in s.anchors.iter().enumerate() {
+            let u = plain.displacement()[a.vertex as usize];
+            // the tier's anchors: the field's own motion there, 30 % larger, plus 0.1 mm along x
+            f.displacement[j] = [1.3 * u.x + 1.0e-4, 1.3 * u.y, 1.3 * u.z];
+        }
+        scene.apply(&f);
+        let p = Point3::from(f.contacts[0].point);
+        let mut checked = 0;
+        for (j, a) in s.anchors.iter().enumerate() {
+            let got = scene.displacement()[a.vertex as usize];
+            if (Point3::from(a.position) - p).norm() < 0.01 {
+                // an anchor under the probe: the contact's field wins there (the drawn surface
+                // meets the probe)
+                let field = plain.displacement()[a.vertex as usize];
+                assert!((got - field).norm() < 1e-12, "anchor {j} under the probe");
+                continue;
+            }
+            checked += 1;
+            let want = Vec3::from(f.displacement[j]);
+            assert!(
+                (got - want).norm() < 1e-12,
+                "anchor {j}: drawn {got}, frame {want}"
+            );
+        }
+        assert!(checked >= 4, "{checked} anchors away from the probe");
+        // with the frame's anchors where the field puts them, nothing is corrected
+        for (j, a) in s.anchors.iter().enumerate() {
+            let u = plain.displacement()[a.vertex as usize];
+            f.displacement[j] = [u.x, u.y, u.z];
+        }
+        scene.apply(&f);
+        for (u, w) in scene.displacement().iter().zip(plain.displacement()) {
+            assert!((u - w).norm() <= 1e-15 + 1e-12 * w.norm(), "{u} vs {w}");
+        }
     }
 
     proptest::proptest! {

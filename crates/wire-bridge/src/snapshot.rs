@@ -128,13 +128,32 @@ pub fn field_section(p: &PhysicalParameters) -> SnapshotField {
     f
 }
 
+/// The field section of the `precomputed` tier: the load paths of `p` (the `skeleton` tier's
+/// parameters of the same object), which the worker corrects to each frame's anchor
+/// displacements (`deform_core::physical::anchored`).
+#[must_use]
+pub fn anchored_field_section(p: &PhysicalParameters) -> SnapshotField {
+    SnapshotField {
+        kind: 2,
+        ..field_section(p)
+    }
+}
+
+/// Whether the snapshot's field is corrected to the anchors (kind 2,
+/// [`anchored_field_section`]).
+#[must_use]
+pub fn field_is_anchored(s: &SceneSnapshot) -> bool {
+    s.field.kind == 2
+}
+
 /// The `skeleton` tier's parameters a snapshot's field section calls for (the inverse of
-/// [`field_section`]), `None` when the worker interpolates the anchors. The contact capacity is
-/// the interpolation section's; tools and rebuild tolerance do not enter the field.
+/// [`field_section`] and [`anchored_field_section`]), `None` when the worker interpolates the
+/// anchors. The contact capacity is the interpolation section's; tools and rebuild tolerance do
+/// not enter the field.
 #[must_use]
 pub fn physical_of(s: &SceneSnapshot) -> Option<PhysicalParameters> {
     let f = &s.field;
-    if f.kind != 1 {
+    if f.kind != 1 && f.kind != 2 {
         return None;
     }
     let structure = match f.structure {
@@ -282,6 +301,16 @@ mod tests {
             let (blob, hash) = s.encode().unwrap();
             let back = SceneSnapshot::decode(&blob, hash).unwrap();
             assert_eq!(physical_of(&back), Some(p), "{}", structure.name());
+            assert!(!field_is_anchored(&back));
+            // the precomputed tier's section: the same load paths, anchored
+            let record = SnapshotRecord {
+                field: anchored_field_section(&p),
+                ..SnapshotRecord::default()
+            };
+            let (blob, hash) = of(&ring, &anchors, &interp, record).encode().unwrap();
+            let back = SceneSnapshot::decode(&blob, hash).unwrap();
+            assert_eq!(physical_of(&back), Some(p), "{}", structure.name());
+            assert!(field_is_anchored(&back));
         }
     }
 }

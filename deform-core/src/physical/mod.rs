@@ -85,6 +85,7 @@
 //! S. Timoshenko, *Strength of Materials* I, §§ 83-84 (rings); E. Reissner, J. Math. Phys. 25
 //! (1946) (shells); K. L. Johnson, *Contact Mechanics*, 1985, §§ 3.2, 4.2 (Boussinesq, Hertz).
 
+pub mod anchored;
 pub mod builds;
 pub mod field;
 pub mod path;
@@ -102,6 +103,7 @@ pub use builds::{
     BuildRequest, BuildResult, BuildService, BuildSite, InlineBuilds, MAX_BUILD_ANCHORS,
     MAX_BUILD_PARTNERS,
 };
+pub use anchored::AnchoredField;
 pub use field::FieldLoad;
 use path::{Arc, BeamSection};
 use shell::{PointLoadedShell, SampledShell};

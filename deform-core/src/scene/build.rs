@@ -6,9 +6,7 @@ use super::types::*;
 use crate::anchors::{AnchorParameters, AnchorSelectError, AnchorSet, DirectionSet};
 use crate::contact::{Probe, ToolState};
 use crate::force::ForceLawKind;
-use crate::interp::{
-    ContactInfluence, Falloff, InterpBuildError, InterpParameters, SurfaceInterpolator,
-};
+use crate::interp::{Falloff, InterpBuildError, InterpParameters, SurfaceInterpolator};
 use crate::math::{Iso3, Point3, Real, UnitVec3, Vec3};
 use crate::mesh::generators::{
     self, EllipsoidParameters, GenerateError, HalfShellParameters, HoledCylinderParameters,
@@ -18,8 +16,8 @@ use crate::mesh::io::{self, MeshLoadError};
 use crate::mesh::{ElasticObject, ObjectBuildError, SurfaceKind};
 use crate::model::{AnchorChoice, BeamSkeletonModel, ModelBuildError, ModelParameters};
 use crate::physical::{
-    Calibration, FieldLoad, PhysicalBuildError, PhysicalParameters, PhysicalSkeletonModel,
-    RingGeometry, Structure, TubeGeometry,
+    Calibration, PhysicalBuildError, PhysicalParameters, PhysicalSkeletonModel, RingGeometry,
+    Structure, TubeGeometry,
 };
 use crate::physics::{Physics, TickOutput};
 use crate::pipeline::{EffectCoefficients, ServoPipeline};
@@ -27,7 +25,7 @@ use crate::precomputed::{
     PrecomputedBuildError, PrecomputedModel, PrecomputedParameters, ResponseTables,
 };
 use crate::skeleton::{AnchorRule, SkeletonParameters};
-use crate::tiers::SceneModel;
+use crate::tiers::{SceneModel, TierSurface};
 
 /// Why a valid scene could not be turned into a running model.
 #[derive(Debug, thiserror::Error)]
@@ -437,11 +435,9 @@ impl LoadPhase {
 pub struct HeadlessRun {
     scene: Scene,
     pipeline: ServoPipeline<SceneModel>,
-    interp: SurfaceInterpolator,
+    surface: TierSurface,
     out: TickOutput,
     tools: Vec<ToolState>,
-    contacts: Vec<ContactInfluence>,
-    loads: Vec<FieldLoad>,
     displacements: Vec<Vec3>,
     time: Real,
 }
@@ -486,6 +482,9 @@ impl HeadlessRun {
         progress(LoadPhase::Interpolation);
         let interp =
             SurfaceInterpolator::new(model.object(), model.anchors(), &scene.interp_parameters())?;
+        let skeleton = scene.physical_parameters(model.object());
+        let surface =
+            TierSurface::new(&model, interp, Some(skeleton), 2 * scene.tools.len().max(1))?;
         progress(LoadPhase::Done);
         let tools = scene
             .probes()
@@ -502,11 +501,9 @@ impl HeadlessRun {
         Ok(Self {
             scene: scene.clone(),
             pipeline,
-            interp,
+            surface,
             out,
             tools,
-            contacts: Vec::with_capacity(2 * scene.tools.len()),
-            loads: Vec::with_capacity(2 * scene.tools.len()),
             displacements: vec![Vec3::zeros(); n],
             time: 0.0,
         })
@@ -525,26 +522,14 @@ impl HeadlessRun {
         self.pipeline.step(&self.tools, &mut self.out);
     }
 
-    /// The whole mesh from the latest step, as the worker draws it: the tier's own surface
-    /// field where it has one (`skeleton`), else the anchors interpolated; the vertex
-    /// displacements \[m\].
+    /// The whole mesh from the latest step, as the worker draws it ([`TierSurface`]): the
+    /// tier's own surface field (`skeleton`), the anchors carried by the load-path field
+    /// (`precomputed`), else the anchors interpolated; the vertex displacements \[m\].
     pub fn interpolate(&mut self) -> &[Vec3] {
-        self.loads.clear();
-        self.loads
-            .extend(self.out.regions.iter().map(|r| r.field_load()));
-        if self
-            .pipeline
-            .model()
-            .surface_field(&self.loads, &mut self.displacements)
-        {
-            return &self.displacements;
-        }
-        self.contacts.clear();
-        self.contacts
-            .extend(self.out.regions.iter().map(|r| r.influence()));
-        self.interp.apply(
+        self.surface.draw(
+            self.pipeline.model(),
+            &self.out.regions,
             &self.out.anchor_displacements,
-            &self.contacts,
             &mut self.displacements,
         );
         &self.displacements

@@ -209,3 +209,90 @@ fn tables_of_another_mesh_or_with_bad_entries_are_refused() {
         Err(PrecomputedBuildError::BadEntry(_))
     ));
 }
+
+/// What the worker draws for the precomputed tier (`deform_core::physical::anchored`): the
+/// skeleton tier's load-path field of the same object, corrected so that it passes through the
+/// tier's own anchor displacements, zero on the support, and the load-path field itself at the
+/// contact (the correction fades there). Synthetic tables: the anchors move by the tables, not
+/// by the load paths, so the residuals are large and the correction is exercised.
+#[test]
+fn the_drawn_surface_passes_through_the_anchors_and_is_the_load_path_field_at_the_contact() {
+    use deform_core::interp::SurfaceInterpolator;
+    use deform_core::scene::Scene;
+    use deform_core::tiers::{SceneModel, TierSurface};
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes");
+    let scene = Scene::load(dir.join("ring.toml")).unwrap();
+    let object = scene.build_object(&dir).unwrap();
+    let anchors = scene.anchor_set(&object).unwrap();
+    let t = tables(&object, &anchors);
+    let model = SceneModel::Precomputed(
+        PrecomputedModel::new(object, anchors, t, scene.precomputed_parameters()).unwrap(),
+    );
+    let interp = || {
+        SurfaceInterpolator::new(model.object(), model.anchors(), &scene.interp_parameters())
+            .unwrap()
+    };
+    let skeleton = scene.physical_parameters(model.object());
+    let mut drawn = TierSurface::new(&model, interp(), Some(skeleton), 2).unwrap();
+    let mut plain = TierSurface::new(&model, interp(), None, 2).unwrap();
+    assert!(drawn.is_field(&model) && !plain.is_field(&model));
+    let mut m = model;
+    let mut out = TickOutput::for_physics(&m, 1);
+    m.step(&[top(1.0e-3)], &mut out);
+    assert_eq!(out.regions.len(), 1);
+    let nv = m.object().vertex_count();
+    let (mut u, mut u_plain) = (vec![Vec3::zeros(); nv], vec![Vec3::zeros(); nv]);
+    drawn.draw(&m, &out.regions, &out.anchor_displacements, &mut u);
+    plain.draw(&m, &out.regions, &out.anchor_displacements, &mut u_plain);
+    assert!(u.iter().all(|x| x.iter().all(|c| c.is_finite())));
+    // through every anchor, exactly
+    for (j, a) in m.anchors().as_slice().iter().enumerate() {
+        let want = out.anchor_displacements[j];
+        let got = u[a.vertex as usize];
+        assert!(
+            (got - want).norm() <= 1e-12 * want.norm().max(1e-9),
+            "anchor {j}: drawn {got}, tier {want}"
+        );
+    }
+    // nothing moves on the support
+    let support = m.object().support();
+    assert!(
+        (0..nv)
+            .filter(|&v| support[v])
+            .all(|v| u[v] == Vec3::zeros())
+    );
+    // at the contact: the load-path field (skeleton tier of the same object, same force), not
+    // the anchors' interpolation
+    let SceneModel::Precomputed(pm) = &m else {
+        unreachable!()
+    };
+    let field = deform_core::physical::PhysicalSkeletonModel::new(
+        pm.object().clone(),
+        pm.anchors().clone(),
+        skeleton,
+    )
+    .unwrap();
+    let loads: Vec<_> = out.regions.iter().map(|r| r.field_load()).collect();
+    let mut u_field = vec![Vec3::zeros(); nv];
+    field.surface_field(&loads, &mut u_field);
+    let p = out.regions[0].point;
+    let near = (0..nv)
+        .min_by(|&a, &b| {
+            let d = |v: usize| (m.object().positions()[v] - p).norm();
+            d(a).total_cmp(&d(b))
+        })
+        .unwrap();
+    let correction = (u[near] - u_field[near]).norm();
+    assert!(
+        correction <= 1e-3 * u_field[near].norm(),
+        "the correction at the contact is {correction} m against a field of {} m",
+        u_field[near].norm()
+    );
+    // between the anchors and the contact it is not the plain interpolation of the anchors
+    let (mut differ, mut size) = (0.0, 0.0);
+    for v in 0..nv {
+        differ += (u[v] - u_plain[v]).norm_squared();
+        size += u[v].norm_squared();
+    }
+    assert!(differ > 1e-4 * size, "{differ} vs {size}");
+}

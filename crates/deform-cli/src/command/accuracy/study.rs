@@ -41,7 +41,7 @@ use deform_core::model::{AnchorChoice, BeamSkeletonModel, ModelParameters};
 use deform_core::physics::{Physics, TickOutput};
 use deform_core::scene::{ModelKind, MotionSpec, Scene, ToolShape};
 use deform_core::skeleton::AnchorRule;
-use deform_core::tiers::SceneModel;
+use deform_core::tiers::{SceneModel, TierSurface};
 use serde::{Deserialize, Serialize};
 
 /// A string of the report: borrowed when computed, owned when read back from JSON.
@@ -964,8 +964,17 @@ fn run_model(
 ) -> Result<ModelRun> {
     let t0 = Instant::now();
     let mut model = build_tier(scene, object, cfg)?;
-    let mut interp = SurfaceInterpolator::new(model.object(), model.anchors(), &cfg.params.interp)
+    let interp = SurfaceInterpolator::new(model.object(), model.anchors(), &cfg.params.interp)
         .with_context(|| format!("configuration `{}`: interpolation", cfg.name))?;
+    // what the worker draws for the tier (the precomputed tier's anchors carried by the
+    // skeleton tier's load-path field of the same object)
+    let mut surface = TierSurface::new(
+        &model,
+        interp,
+        Some(scene.physical_parameters(object)),
+        model.max_regions(),
+    )
+    .with_context(|| format!("configuration `{}`: surface", cfg.name))?;
     let precompute_s = t0.elapsed().as_secs_f64();
     let mut out = TickOutput::for_physics(&model, 1);
     let mut faults = false;
@@ -1026,16 +1035,11 @@ fn run_model(
         None => (Vec3::zeros(), case.p0),
     };
     let anchors_u = out.anchor_displacements.clone();
-    let contacts: Vec<_> = out.regions.iter().map(|r| r.influence()).collect();
-    let loads: Vec<_> = out.regions.iter().map(|r| r.field_load()).collect();
     let mut field = vec![Vec3::zeros(); model.object().vertex_count()];
     let mut frames = Vec::with_capacity(opts.frames);
     for _ in 0..opts.frames.max(1) {
-        // what the worker draws: the tier's own field where it has one, else the interpolation
         let t = Instant::now();
-        if !model.surface_field(&loads, &mut field) {
-            interp.apply(&anchors_u, &contacts, &mut field);
-        }
+        surface.draw(&model, &out.regions, &anchors_u, &mut field);
         frames.push(t.elapsed().as_secs_f64());
     }
     let built = model.beams_built();
