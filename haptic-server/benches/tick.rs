@@ -8,7 +8,16 @@
 //! PHANTOM plays its press-hold-release (1.5 s cycle) and iterations cycle through free
 //! motion, region formation, holding and release.
 //!
-//! Run: `cargo bench -p haptic-server --bench tick`
+//! `scene_cycle` and `scene_pressed` serve each shipped scene (`scenes/*.toml`) exactly as
+//! `haptic-server run` does (`ServerConfig::from_scene`, `ServerConfig::physics`: the scene's
+//! own tier - the default `skeleton` - its effects, its scripted fingers): `scene_cycle` plays
+//! the scene's own device motion (its median is a tick of whatever the cycle spends most time
+//! in), `scene_pressed` holds the device at the motion's deepest point (every tick a contact
+//! tick). `pressed_tick` also runs the ellipsoid refined to about one million vertices
+//! (issue 13's "<= 3 us at 1M vertices"; building that object takes about a minute).
+//!
+//! Run: `cargo bench -p haptic-server --bench tick` (one group: `-- scene_pressed`)
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use deform_core::contact::Probe;
@@ -19,6 +28,8 @@ use deform_core::mesh::generators::{
 };
 use deform_core::model::{BeamSkeletonModel, ModelParameters};
 use deform_core::physics::NoPhysics;
+use deform_core::scene::MotionSpec;
+use haptic_server::config::{DeviceChoice, ServerConfig};
 use haptic_server::device::{Script, SimulatedDevice, SimulatedParameters};
 use haptic_server::ipc::{HandoffSink, frame_queue};
 use haptic_server::math::{Iso3, Point3, Vec3};
@@ -56,6 +67,19 @@ fn scene(name: &str) -> (ElasticObject, Iso3) {
             ellipsoid(&EllipsoidParameters {
                 longitude_segments: 448,
                 latitude_segments: 448,
+                ..EllipsoidParameters::default()
+            })
+            .unwrap(),
+            Iso3::new(
+                Vec3::new(0.070, 0.0, 0.040),
+                Vec3::new(0.0, std::f64::consts::FRAC_PI_2, 0.0),
+            ),
+        ),
+        // the same refined to 1001 x 1001 segments (1 001 002 vertices)
+        "ellipsoid-1m" => (
+            ellipsoid(&EllipsoidParameters {
+                longitude_segments: 1001,
+                latitude_segments: 1001,
                 ..EllipsoidParameters::default()
             })
             .unwrap(),
@@ -105,7 +129,7 @@ fn full_tick(bencher: divan::Bencher, name: &str) {
 /// hold 2 mm below its origin): every tick has a contact region, one skeleton build at the
 /// first. The median of `full_tick` is a tick of the free part of the press cycle when the
 /// contact test costs little; this one is the contact tick.
-#[divan::bench(args = ["ring", "shell", "cylinder", "ellipsoid", "ellipsoid-200k"], sample_count = 30, sample_size = 100)]
+#[divan::bench(args = ["ring", "shell", "cylinder", "ellipsoid", "ellipsoid-200k", "ellipsoid-1m"], sample_count = 30, sample_size = 100)]
 fn pressed_tick(bencher: divan::Bencher, name: &str) {
     let (object, world_t_device) = scene(name);
     let model = BeamSkeletonModel::new(object, &ModelParameters::default()).unwrap();
@@ -156,4 +180,83 @@ fn empty_tick(bencher: divan::Bencher) {
         let _ = consumer.pop();
         divan::black_box(r)
     });
+}
+
+/// The shipped scenes' files (`scenes/*.toml`, not the `study/` and `tiers/` variants).
+const SCENES: [&str; 6] = [
+    "ring",
+    "ring-two-contacts",
+    "half-ellipse-shell",
+    "holed-cylinder-grasp",
+    "ellipsoid",
+    "rubber-block",
+];
+
+fn scene_path(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../scenes")
+        .join(format!("{name}.toml"))
+}
+
+/// The deepest point of a scene's device motion, relative to its start (the device's origin)
+/// [m]: sampled every millisecond over the first 10 s.
+fn deepest_offset(motion: &MotionSpec) -> Point3 {
+    let p0 = motion.position(0.0);
+    let mut best = Point3::origin();
+    for i in 0..10_000 {
+        let p = motion.position(f64::from(i) * 1e-3);
+        let d = Point3::new(p[0] - p0[0], p[1] - p0[1], p[2] - p0[2]);
+        if d.coords.norm() > best.coords.norm() {
+            best = d;
+        }
+    }
+    best
+}
+
+/// A shipped scene served as `haptic-server run` serves it, its device playing its own motion
+/// (`held = false`) or held at the motion's deepest point.
+fn scene_bench(bencher: divan::Bencher, name: &str, held: bool) {
+    let config = ServerConfig::from_scene(&scene_path(name)).unwrap();
+    let physics = config.physics().unwrap();
+    let DeviceChoice::Simulated(mut params) = config.device.clone() else {
+        panic!("{name}: the shipped scenes use the simulated device");
+    };
+    if held {
+        let motion = config.scene.device.motion.as_ref().unwrap();
+        params.script = Script::Hold(deepest_offset(motion));
+    }
+    let device = SimulatedDevice::new(params).unwrap();
+    let queue = frame_queue();
+    let mut consumer = queue.acquire_consumer().unwrap();
+    let sink = HandoffSink::new(&queue).unwrap();
+    let mut servo = Servo::new(
+        config.servo.clone(),
+        device,
+        physics,
+        sink,
+        Arc::new(ServoStats::default()),
+    )
+    .unwrap();
+    servo.start().unwrap();
+    let clock = MockClock::new(1_000_000_000);
+    let period_ns = (1e9 / config.servo.rate_hz).round() as u64;
+    bencher.bench_local(|| {
+        clock.advance(period_ns);
+        let r = servo.tick(&clock, 0, false);
+        let _ = consumer.pop();
+        divan::black_box(r)
+    });
+}
+
+/// A shipped scene's own press cycle (scene tier, effects and fingers).
+#[divan::bench(args = SCENES, sample_count = 30, sample_size = 100)]
+fn scene_cycle(bencher: divan::Bencher, name: &str) {
+    scene_bench(bencher, name, false);
+}
+
+/// A shipped scene with the device held at its motion's deepest point: every tick a contact
+/// tick.
+#[divan::bench(args = SCENES, sample_count = 30, sample_size = 100)]
+fn scene_pressed(bencher: divan::Bencher, name: &str) {
+    scene_bench(bencher, name, true);
 }

@@ -85,7 +85,25 @@
 //! (tests/model/issue_13_contact_cost.rs). Where many slivers meet at one vertex (the pole of a
 //! latitude-longitude mesh) they tie for nearest and the count follows that vertex's valence.
 //! The hierarchy is built with the tracker, when the scene loads, never on the servo thread;
-//! [`ContactTracker::update`] allocates nothing.
+//! [`ContactTracker::update`] allocates nothing. The 1 000 000-vertex counts are asserted by a
+//! release build only (`cargo test --release -p deform-core --test lib issue_13`); the debug
+//! build asserts the same bound at about 50 000 vertices, where building the object is quick.
+//!
+//! Measured time (docs/performance.md, "The servo tick"; `nice cargo bench -p haptic-server
+//! --bench tick`): `scene_pressed` serves each shipped scene as `haptic-server run` does with
+//! the device held at its motion's deepest point, `pressed_tick` holds the paper tier's probe
+//! 2 mm into the generated objects up to 1 001 002 vertices (not yet measured with these
+//! groups: see there). Two changes here and in the hierarchy cut work without changing a
+//! result bit: the oriented boxes' tangent frames are computed once at the build instead of
+//! at every box test, and only the proxies of tools that may be in use are reset each tick
+//! (all 64 were).
+//!
+//! Grazing (tests/model/issue_16_sweep_and_area.rs): sliding at 0.1 m/s across the diagonal
+//! between two triangles of a 12-triangle cube's face, around its edge, into its corner and
+//! off it, and across a sliver prism's ridge, its sliver diagonal and off its end, in the
+//! `paper` and `skeleton` tiers, every tick's force step stays within the server limiter's
+//! `slew / rate` (5000 N/s: 5 N at 1 kHz, 0.5 N at 10 kHz; largest measured 3.0 N and 0.35 N)
+//! and shrinks tenfold with the tick's travel (no jump).
 //!
 //! # Units and conventions
 //!
@@ -231,9 +249,11 @@ impl Probe {
     pub fn reach(&self, world_t_tool: &Iso3, p: &Point3, dir: &Vec3) -> Real {
         let r = self.radius();
         let (c0, c1) = self.core(world_t_tool);
-        let mut s = sphere_far_root(p, dir, &c0, r).max(sphere_far_root(p, dir, &c1, r));
+        let mut s = sphere_far_root(p, dir, &c0, r);
         if c0 != c1 {
-            s = s.max(cylinder_far_root(p, dir, &c0, &c1, r));
+            s = s
+                .max(sphere_far_root(p, dir, &c1, r))
+                .max(cylinder_far_root(p, dir, &c0, &c1, r));
         }
         if s.is_finite() { s.max(0.0) } else { 0.0 }
     }
@@ -478,6 +498,8 @@ pub struct ContactTracker {
     bbox_diagonal: Real,
     vertex_count: usize,
     proxies: Vec<Proxy>,
+    /// Proxies at and beyond this index are `Proxy::default()`.
+    live_proxies: usize,
     candidates: Vec<Candidate>,
     regions: Vec<ContactRegion>,
     next_regions: Vec<ContactRegion>,
@@ -562,6 +584,7 @@ impl ContactTracker {
             bbox_diagonal: object.bbox_diagonal(),
             vertex_count: n,
             proxies: vec![Proxy::default(); MAX_TRACKED_TOOLS], // rt-ok: sized once in new
+            live_proxies: 0,
             candidates: Vec::with_capacity(MAX_CANDIDATES),
             regions: Vec::with_capacity(max_regions),
             next_regions: Vec::with_capacity(max_regions),
@@ -611,6 +634,7 @@ impl ContactTracker {
         self.candidates.clear();
         self.slot_used.iter_mut().for_each(|s| *s = false);
         self.proxies.iter_mut().for_each(|p| *p = Proxy::default());
+        self.live_proxies = 0;
     }
 
     /// Detects the contacts of `tools` with the surface of `object` (the object the tracker
@@ -641,9 +665,15 @@ impl ContactTracker {
             }
             self.detect_tool(object, t, tool);
         }
-        for p in self.proxies.iter_mut().skip(tools.len()) {
-            *p = Proxy::default();
+        // the proxies of tools beyond this tick's are forgotten: only those that may be in use
+        // (not all 64, 7 KB, every tick)
+        let live = tools.len().min(MAX_TRACKED_TOOLS);
+        if self.live_proxies > live {
+            self.proxies[live..self.live_proxies]
+                .iter_mut()
+                .for_each(|p| *p = Proxy::default());
         }
+        self.live_proxies = live;
         self.group_patches();
         events.released = self.match_previous();
         let (created, dropped) = self.create_new();

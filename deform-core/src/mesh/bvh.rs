@@ -73,6 +73,9 @@ struct Node {
     half: Vec3,
     /// Unit area-weighted mean normal of the node's triangles (zero when they cancel out).
     mean: Vec3,
+    /// `tangents(axis)` of an oriented box's axis (the box's other two axes), computed once at
+    /// the build: the queries read them for every box they test.
+    frame: (Vec3, Vec3),
     /// The cosine of the widest angle between `mean` and a triangle's normal, rounded down
     /// (-1 without a mean): the normals lie in this cone.
     cone: f32,
@@ -89,7 +92,7 @@ impl Node {
     fn local(&self, p: &Point3) -> Vec3 {
         let d = p - self.centre;
         if self.oriented {
-            let (t1, t2) = tangents(&self.mean);
+            let (t1, t2) = self.frame;
             Vec3::new(d.dot(&self.mean), d.dot(&t1), d.dot(&t2))
         } else {
             d
@@ -99,7 +102,7 @@ impl Node {
     /// A direction in the box's frame.
     fn local_dir(&self, v: &Vec3) -> Vec3 {
         if self.oriented {
-            let (t1, t2) = tangents(&self.mean);
+            let (t1, t2) = self.frame;
             Vec3::new(v.dot(&self.mean), v.dot(&t1), v.dot(&t2))
         } else {
             *v
@@ -169,6 +172,12 @@ fn bound(
         }
     }
     best.mean = mean;
+    // an oriented box's axes: its fit's axis is `mean`
+    best.frame = if best.oriented {
+        tangents(&mean)
+    } else {
+        (Vec3::zeros(), Vec3::zeros())
+    };
     // rounded down so that the cone still holds every normal
     best.cone = ((cone as f32) - 1e-6).max(-1.0);
     best
@@ -180,6 +189,7 @@ fn fit(positions: &[Point3], triangles: &[[u32; 3]], faces: &[u32], axis: &Vec3)
         centre: Point3::origin(),
         half: Vec3::zeros(),
         mean: *axis,
+        frame: (Vec3::zeros(), Vec3::zeros()),
         cone: -1.0,
         oriented: *axis != Vec3::zeros(),
         first: 0,

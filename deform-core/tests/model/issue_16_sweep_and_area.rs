@@ -12,7 +12,7 @@
 //! continuous in the pose gives about 0.1; a jump gives 1). Every force and every region's
 //! values must be finite at every tick. Paths: across the diagonal between the two triangles of
 //! a 12-triangle cube's top face and off its edge (the depth going to zero: grazing), around the
-//! edge at a constant depth, along the top face's diagonal into its corner and off it, across
+//! edge and down its side, along the top face's diagonal into its corner and off it, across
 //! the ridge and the sliver diagonal of a prism of long sliver triangles and off its end; in the
 //! `paper` and the `skeleton` tier.
 //!
@@ -159,8 +159,10 @@ fn sliding_across_the_cube_s_top_diagonal_and_off_its_edge_is_continuous() {
     );
 }
 
+/// The centre on a quarter circle of radius `r - 1 mm` about a line 4 mm inside the edge:
+/// 1 mm deep on the top, P over the edge, then 5 mm deep into the side face.
 #[test]
-fn sliding_around_the_cube_s_edge_at_a_constant_depth_is_continuous() {
+fn sliding_around_the_cube_s_edge_and_down_its_side_is_continuous() {
     let cube = cuboid(0.1, 0.1, 0.1);
     let h = R - 0.001;
     let corners: Vec<Point3> = (0..=40)
