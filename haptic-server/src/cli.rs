@@ -69,7 +69,7 @@ pub fn parse_rate_hz(s: &str) -> Result<f64, String> {
     }
 }
 
-/// A graphics rate in `[0.001, 10000]` Hz (mesh-worker's `--fps` range).
+/// A graphics rate in `[0.001, 10000]` Hz (mesh-worker's `--graphics-hz` range).
 ///
 /// # Errors
 ///
@@ -98,6 +98,35 @@ pub struct Cli {
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
+    /// More log lines: -v debug, -vv trace. RUST_LOG, when set, wins (iceoryx2's own log
+    /// level is IOX2_LOG_LEVEL).
+    #[arg(short, long, action = clap::ArgAction::Count, global = true, conflicts_with = "quiet")]
+    pub verbose: u8,
+    /// Fewer log lines: -q warnings and errors only, -qq errors only.
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    pub quiet: u8,
+}
+
+impl Cli {
+    /// The `tracing` filter `-v` / `-q` ask for (`info` without either); `RUST_LOG`, when
+    /// set, is used instead (docs/cli.md).
+    #[must_use]
+    pub fn log_filter(&self) -> &'static str {
+        log_filter(self.verbose, self.quiet)
+    }
+}
+
+/// The `tracing` filter of `verbose` (`-v` count) and `quiet` (`-q` count): `info` by
+/// default, `debug` / `trace` with -v / -vv, `warn` / `error` with -q / -qq.
+#[must_use]
+pub fn log_filter(verbose: u8, quiet: u8) -> &'static str {
+    match (verbose, quiet) {
+        (0, 0) => "info",
+        (1, _) => "debug",
+        (v, _) if v >= 2 => "trace",
+        (_, 1) => "warn",
+        _ => "error",
+    }
 }
 
 /// Subcommands.
@@ -125,8 +154,8 @@ pub struct LaunchArgs {
     /// so launch can read its summary).
     #[command(flatten)]
     pub run: RunArgs,
-    /// The worker's graphics rate in Hz, 0.001 to 10000.
-    #[arg(long, default_value_t = 60.0, value_parser = parse_fps)]
+    /// The worker's graphics rate in Hz, 0.001 to 10000 (mesh-worker --graphics-hz).
+    #[arg(long = "graphics-hz", alias = "fps", value_name = "HZ", default_value_t = 60.0, value_parser = parse_fps)]
     pub fps: f64,
     /// The worker declares the server stale after this many milliseconds without an anchor
     /// frame.
@@ -149,7 +178,7 @@ pub const VIEW_ADDR: &str = "127.0.0.1:8088";
 #[derive(Debug, clap::Args)]
 pub struct BaselineArgs {
     /// Loop rate in Hz, 1..=10000.
-    #[arg(long, default_value_t = 1000.0, value_parser = parse_rate_hz)]
+    #[arg(long = "servo-hz", alias = "rate-hz", value_name = "HZ", default_value_t = 1000.0, value_parser = parse_rate_hz)]
     pub rate_hz: f64,
     /// Run time in seconds, more than 0 and at most 1e6.
     #[arg(long, default_value_t = 10.0, value_parser = parse_positive_seconds)]
@@ -178,7 +207,7 @@ pub enum DeviceArg {
 #[derive(Debug, clap::Args)]
 pub struct RunArgs {
     /// Scene file (TOML, e.g. scenes/ring.toml); absent: the built-in paper's ring.
-    #[arg(long)]
+    #[arg(long, value_name = "FILE")]
     pub scene: Option<PathBuf>,
     /// Device driver (default: the scene's, else simulated; --recording implies replay).
     #[arg(long, value_enum)]
@@ -190,8 +219,8 @@ pub struct RunArgs {
     /// --duration-s the run stops there (reported once).
     #[arg(long, value_name = "FILE")]
     pub recording: Option<PathBuf>,
-    /// Servo rate in Hz, 1..=10000 (default: the scene's, else 1000).
-    #[arg(long, value_parser = parse_rate_hz)]
+    /// Servo rate in Hz, 1..=10000 (default: the scene's `servo_hz`, else 1000).
+    #[arg(long = "servo-hz", alias = "rate-hz", value_name = "HZ", value_parser = parse_rate_hz)]
     pub rate_hz: Option<f64>,
     /// Run for this many seconds (more than 0, at most 1e6), then stop cleanly; absent: until
     /// SIGINT/SIGTERM.
@@ -207,7 +236,7 @@ pub struct RunArgs {
     #[arg(long, default_value = shm_protocol::names::DEFAULT_PREFIX)]
     pub prefix: String,
     /// Scene name, the namespace component after the prefix (default: the scene's, else "ring").
-    #[arg(long)]
+    #[arg(long, value_name = "NAME")]
     pub scene_name: Option<String>,
     /// Before the servo loop starts, wait up to S seconds for a mesh worker to publish on the
     /// `mesh` topic (startup only; `launch` uses it so --duration-s covers the worker too);

@@ -4,14 +4,15 @@ use haptic_server::cli::{Cli, Command};
 use haptic_server::command;
 
 fn main() -> anyhow::Result<()> {
+    let cli = Cli::parse();
+    // RUST_LOG wins over -v / -q (docs/cli.md)
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(cli.log_filter())),
         )
         .with_writer(std::io::stderr)
         .init();
-    let cli = Cli::parse();
     if let Command::Run(args) = &cli.command
         && args.check
     {

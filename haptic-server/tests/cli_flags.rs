@@ -38,7 +38,10 @@ fn out_of_range_and_non_finite_flags_are_clap_errors_not_panics() {
             "not finite",
         ),
         (&["run", "--duration-s", "0"], "--duration-s", "more than 0"),
-        (&["run", "--rate-hz", "1e300"], "--rate-hz", "1..=10000 Hz"),
+        // --rate-hz and --fps are the old spellings of --servo-hz and --graphics-hz (hidden
+        // aliases): clap names the new ones
+        (&["run", "--rate-hz", "1e300"], "--servo-hz", "1..=10000 Hz"),
+        (&["run", "--servo-hz", "0"], "--servo-hz", "1..=10000 Hz"),
         (
             &["baseline", "--duration-s", "1e300"],
             "--duration-s",
@@ -46,11 +49,19 @@ fn out_of_range_and_non_finite_flags_are_clap_errors_not_panics() {
         ),
         (
             &["baseline", "--rate-hz", "0.5"],
-            "--rate-hz",
+            "--servo-hz",
             "1..=10000 Hz",
         ),
-        (&["launch", "--fps", "1e-300"], "--fps", "0.001 to 10000 Hz"),
-        (&["launch", "--fps", "1e300"], "--fps", "0.001 to 10000 Hz"),
+        (
+            &["launch", "--fps", "1e-300"],
+            "--graphics-hz",
+            "0.001 to 10000 Hz",
+        ),
+        (
+            &["launch", "--graphics-hz", "1e300"],
+            "--graphics-hz",
+            "0.001 to 10000 Hz",
+        ),
         (
             &["run", "--inject-fault", "melt@1..2"],
             "--inject-fault",
