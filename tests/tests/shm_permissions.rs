@@ -102,7 +102,8 @@ fn a_served_scene_s_shared_memory_is_open_to_its_user_only() {
         checked += 1;
     }
     assert!(
-        new.iter().any(|p| !p.to_string_lossy().ends_with(".global_mgmt")),
+        new.iter()
+            .any(|p| !p.to_string_lossy().ends_with(".global_mgmt")),
         "new segments: {new:?}"
     );
     assert!(checked >= 5, "only {checked} segments checked");
