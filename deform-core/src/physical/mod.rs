@@ -99,11 +99,11 @@ use crate::math::{Mat3, Point3, Real, UnitVec3, Vec3};
 use crate::mesh::ElasticObject;
 use crate::physics::{Physics, TickOutput};
 use crate::precomputed::{hertz_radius, series_force};
+pub use anchored::AnchoredField;
 pub use builds::{
     BuildRequest, BuildResult, BuildService, BuildSite, InlineBuilds, MAX_BUILD_ANCHORS,
     MAX_BUILD_PARTNERS,
 };
-pub use anchored::AnchoredField;
 pub use field::FieldLoad;
 use path::{Arc, BeamSection};
 use shell::{PointLoadedShell, SampledShell};
