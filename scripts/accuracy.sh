@@ -8,6 +8,8 @@
 #   LEVELS=3 bash scripts/accuracy.sh        # fewer FEM levels
 #   bash scripts/accuracy.sh --render        # re-render docs/ from the committed JSON only
 #   bash scripts/accuracy.sh scenes/ring.toml  # other scenes (their own study; same outputs)
+#   RESUME=1 bash scripts/accuracy.sh        # go on after a run of this commit was cut short
+#                                            # (keeps the objects it finished: --resume)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=docs/accuracy
@@ -36,9 +38,22 @@ else
     if ! git diff --quiet HEAD -- crates/deform-cli crates/fem deform-core; then
         commit="$commit (built with uncommitted changes in crates/deform-cli, crates/fem or deform-core)"
     fi
+    resume=()
+    if [ "${RESUME:-0}" = 1 ]; then
+        # only a run of the same sources goes on: the report must not mix two models
+        if [ "$(cat "$out/running-commit.txt" 2>/dev/null)" != "$commit" ]; then
+            echo "accuracy: RESUME=1 but $out/running-commit.txt is not $commit (the cut run was of other sources); run without RESUME" >&2
+            exit 2
+        fi
+        resume=(--resume)
+    fi
+    echo "$commit" > "$out/running-commit.txt"
     start=$(date +%s)
-    "$deform" accuracy "$@" --levels "$levels" --out "$out" > "$out/table.txt"
+    "$deform" accuracy "$@" --levels "$levels" --out "$out" "${resume[@]}" > "$out/table.txt"
     elapsed="$(( $(date +%s) - start )) s"
+    if [ "${#resume[@]}" -gt 0 ]; then
+        elapsed="$elapsed (after --resume: the objects kept from the cut run are not counted)"
+    fi
     machine=$(uname -a)
     date=$(date -u +%Y-%m-%dT%H:%M:%SZ)
     echo "$cmd" > "$out/command.txt"

@@ -27,4 +27,5 @@ pub mod pipeline;
 pub mod precomputed;
 pub mod scene;
 pub mod skeleton;
+pub mod surface;
 pub mod tiers;

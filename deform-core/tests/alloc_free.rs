@@ -112,7 +112,8 @@ fn precomputed_tier_steps_allocate_nothing() {
     use deform_core::interp::{InterpParameters, SurfaceInterpolator};
     use deform_core::math::Point3;
     use deform_core::physical::{Calibration, PhysicalParameters, RingGeometry, Structure};
-    use deform_core::tiers::{SceneModel, TierSurface};
+    use deform_core::surface::TierSurface;
+    use deform_core::tiers::SceneModel;
     model.step(&[tool_at(2000), far], &mut out);
     assert!(!out.regions.is_empty(), "the probe holds a region");
     let model = SceneModel::Precomputed(model);

@@ -526,6 +526,11 @@ pub struct AccuracyArgs {
     /// Also write accuracy.json, the plots and tables.md into this folder.
     #[arg(long, value_name = "DIR")]
     pub out: Option<std::path::PathBuf>,
+    /// With --out: keep the objects that an earlier run with the same settings already wrote to
+    /// DIR/accuracy.json (the report is rewritten after each object) and study only the others,
+    /// so a long study that was cut short goes on where it stopped.
+    #[arg(long, requires = "out", conflicts_with = "from")]
+    pub resume: bool,
     /// Do not compute: read the report of an earlier `--json` or `--out` run and print or
     /// write it again (re-rendering the tables and plots).
     #[arg(long, value_name = "JSON", conflicts_with_all = ["files", "quick", "levels"])]

@@ -345,3 +345,75 @@ fn bad_input_is_one_line_exit_2() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `--resume` keeps the objects an earlier run with the same settings wrote and studies only
+/// the others: given the quick study's report, nothing is recomputed (no FEM level on stderr)
+/// and the rows come back unchanged; a report of other settings is refused in one line.
+#[test]
+fn resume_keeps_the_finished_objects_and_refuses_other_settings() {
+    let v = quick();
+    let dir = std::env::temp_dir().join(format!("deform-accuracy-resume-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("accuracy.json"), v.to_string()).unwrap();
+    let scene = workspace_file("scenes/ellipsoid.toml");
+    let out_dir = dir.to_string_lossy().into_owned();
+    let args = |levels: &'static str| {
+        vec![
+            "accuracy".to_owned(),
+            scene.clone(),
+            "--quick".into(),
+            "--levels".into(),
+            levels.into(),
+            "--out".into(),
+            out_dir.clone(),
+            "--resume".into(),
+            "--json".into(),
+        ]
+    };
+    let a = args("3");
+    let out = run(DEFORM, &a.iter().map(String::as_str).collect::<Vec<_>>());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("kept from the earlier run"), "{stderr}");
+    assert!(
+        !stderr.contains("FEM level"),
+        "nothing recomputed: {stderr}"
+    );
+    let back: Value = serde_json::from_slice(&out.stdout).unwrap();
+    // the same report, up to the last bit of a decimal float read back twice
+    assert_close(&back["rows"], &v["rows"], "rows");
+    assert_close(&back["objects"], &v["objects"], "objects");
+    let a = args("2");
+    let out = run(DEFORM, &a.iter().map(String::as_str).collect::<Vec<_>>());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("other settings"), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `a` and `b` are the same JSON, numbers equal to 1e-12 relative.
+fn assert_close(a: &Value, b: &Value, at: &str) {
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) => {
+            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            assert!(
+                (x - y).abs() <= 1e-12 * x.abs().max(y.abs()),
+                "{at}: {x} vs {y}"
+            );
+        }
+        (Value::Array(x), Value::Array(y)) => {
+            assert_eq!(x.len(), y.len(), "{at}: lengths");
+            for (i, (x, y)) in x.iter().zip(y).enumerate() {
+                assert_close(x, y, &format!("{at}[{i}]"));
+            }
+        }
+        (Value::Object(x), Value::Object(y)) => {
+            assert_eq!(x.len(), y.len(), "{at}: keys");
+            for (k, x) in x {
+                assert_close(x, &y[k], &format!("{at}.{k}"));
+            }
+        }
+        _ => assert_eq!(a, b, "{at}"),
+    }
+}

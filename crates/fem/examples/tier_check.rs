@@ -14,7 +14,7 @@ use deform_core::interp::SurfaceInterpolator;
 use deform_core::math::{Iso3, Vec3};
 use deform_core::physics::{Physics, TickOutput};
 use deform_core::scene::{ModelKind, Scene};
-use deform_core::tiers::TierSurface;
+use deform_core::surface::TierSurface;
 use fem::precompute::{PrecomputeOptions, response_tables};
 use fem::{Load, Model};
 

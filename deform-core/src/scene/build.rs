@@ -25,7 +25,8 @@ use crate::precomputed::{
     PrecomputedBuildError, PrecomputedModel, PrecomputedParameters, ResponseTables,
 };
 use crate::skeleton::{AnchorRule, SkeletonParameters};
-use crate::tiers::{SceneModel, TierSurface};
+use crate::surface::TierSurface;
+use crate::tiers::SceneModel;
 
 /// Why a valid scene could not be turned into a running model.
 #[derive(Debug, thiserror::Error)]

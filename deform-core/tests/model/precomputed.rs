@@ -219,7 +219,8 @@ fn tables_of_another_mesh_or_with_bad_entries_are_refused() {
 fn the_drawn_surface_passes_through_the_anchors_and_is_the_load_path_field_at_the_contact() {
     use deform_core::interp::SurfaceInterpolator;
     use deform_core::scene::Scene;
-    use deform_core::tiers::{SceneModel, TierSurface};
+    use deform_core::surface::TierSurface;
+    use deform_core::tiers::SceneModel;
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes");
     let scene = Scene::load(dir.join("ring.toml")).unwrap();
     let object = scene.build_object(&dir).unwrap();

@@ -114,10 +114,20 @@ pub fn run(args: &AccuracyArgs) -> Result<()> {
         objects: Vec::new(),
         rows: Vec::new(),
     };
+    let done = match (&args.out, args.resume) {
+        (Some(dir), true) => resume_from(dir, &mut report, &files, &opts)?,
+        _ => Vec::new(),
+    };
+    for name in &done {
+        say(&format!("{name}: kept from the earlier run (--resume)"));
+    }
     // An object that fails (other than by bad input) is reported and skipped; the others are
     // still studied, their files written, and the exit code is 1.
     let mut failed = Vec::new();
     for (f, scene) in files.iter().zip(&scenes) {
+        if done.contains(&scene.name) {
+            continue;
+        }
         match study::study_object(f, scene, &opts, &say) {
             Ok((obj, rows)) => {
                 say(&format!("{}: done ({} rows)", scene.name, rows.len()));
@@ -146,6 +156,56 @@ pub fn run(args: &AccuracyArgs) -> Result<()> {
             failed.join(", ")
         ))
     }
+}
+
+/// `--resume`: moves the objects of `files` that `dir/accuracy.json` already holds, with their
+/// rows, into `report` and returns their names. No file is no object; a report written with
+/// other settings is an input error (it would mix two studies).
+fn resume_from(
+    dir: &Path,
+    report: &mut study::Report,
+    files: &[PathBuf],
+    opts: &study::Options,
+) -> Result<Vec<String>> {
+    let path = dir.join("accuracy.json");
+    let text = match std::fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => return Err(InputError(format!("{}: {e}", path.display())).into()),
+    };
+    let earlier: study::Report = serde_json::from_str(&text).map_err(|e| {
+        InputError(format!(
+            "{}: not a report of `deform accuracy` ({e}); remove it or drop --resume",
+            path.display()
+        ))
+    })?;
+    if earlier.quick != opts.quick || earlier.fem_levels != report.fem_levels {
+        return Err(InputError(format!(
+            "{}: written with other settings (quick {}, FEM levels {:?}; now quick {}, levels \
+             {:?}); remove it or drop --resume",
+            path.display(),
+            earlier.quick,
+            earlier.fem_levels,
+            opts.quick,
+            report.fem_levels
+        ))
+        .into());
+    }
+    let wanted = |file: &str| files.iter().any(|f| Path::new(file) == f.as_path());
+    let mut done = Vec::new();
+    for object in earlier.objects {
+        if wanted(&object.file) && !done.contains(&object.name) {
+            done.push(object.name.clone());
+            report.objects.push(object);
+        }
+    }
+    report.rows.extend(
+        earlier
+            .rows
+            .into_iter()
+            .filter(|r| done.contains(&r.object)),
+    );
+    Ok(done)
 }
 
 fn output(args: &AccuracyArgs, report: &study::Report) -> Result<()> {

@@ -41,7 +41,8 @@ use deform_core::model::{AnchorChoice, BeamSkeletonModel, ModelParameters};
 use deform_core::physics::{Physics, TickOutput};
 use deform_core::scene::{ModelKind, MotionSpec, Scene, ToolShape};
 use deform_core::skeleton::AnchorRule;
-use deform_core::tiers::{SceneModel, TierSurface};
+use deform_core::surface::TierSurface;
+use deform_core::tiers::SceneModel;
 use serde::{Deserialize, Serialize};
 
 /// A string of the report: borrowed when computed, owned when read back from JSON.
