@@ -1,7 +1,7 @@
 //! A model tier against the FEM, at one press of the scene given: the felt force at 0.5/1/2 mm
 //! sphere depth (tier vs FEM rigid-sphere contact) and the anchor displacements per newton
 //! (tier vs FEM patch load of the tier's force), and at 1 mm the surface the worker draws for the
-//! tier (`deform_core::tiers::TierSurface`: for `precomputed` the anchors carried by the
+//! tier (`deform_core::surface::TierSurface`: for `precomputed` the anchors carried by the
 //! load-path field) and the plain anchor interpolation, against the FEM's surface under the same
 //! sphere at the same depth (area-weighted relative L2 over the vertices off the support). The
 //! `precomputed` tier's tables are built at LEVEL, the reference FEM is REF_LEVEL (default one
