@@ -116,18 +116,7 @@ impl Cli {
     }
 }
 
-/// The `tracing` filter of `verbose` (`-v` count) and `quiet` (`-q` count): `info` by
-/// default, `debug` / `trace` with -v / -vv, `warn` / `error` with -q / -qq.
-#[must_use]
-pub fn log_filter(verbose: u8, quiet: u8) -> &'static str {
-    match (verbose, quiet) {
-        (0, 0) => "info",
-        (1, _) => "debug",
-        (v, _) if v >= 2 => "trace",
-        (_, 1) => "warn",
-        _ => "error",
-    }
-}
+pub use cli_support::log_filter;
 
 /// Subcommands.
 #[derive(Debug, Subcommand)]

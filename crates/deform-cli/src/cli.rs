@@ -36,13 +36,7 @@ impl Cli {
     /// `trace` with -v / -vv, `warn` / `error` with -q / -qq.
     #[must_use]
     pub fn log_filter(&self) -> &'static str {
-        match self.verbosity() {
-            0 => "info",
-            1 => "debug",
-            v if v >= 2 => "trace",
-            -1 => "warn",
-            _ => "error",
-        }
+        cli_support::log_filter(self.verbose, self.quiet)
     }
 }
 
@@ -835,58 +829,7 @@ pub fn parse() -> Result<Cli, ExitCode> {
     }
 }
 
-/// The blocks of a text, separated by blank lines, each as its trimmed lines.
-fn blocks(text: &str) -> Vec<Vec<&str>> {
-    let mut out = Vec::new();
-    let mut current = Vec::new();
-    for line in text.lines() {
-        if line.trim().is_empty() {
-            if !current.is_empty() {
-                out.push(std::mem::take(&mut current));
-            }
-        } else {
-            current.push(line.trim());
-        }
-    }
-    if !current.is_empty() {
-        out.push(current);
-    }
-    out
-}
-
-/// clap's rendered error as one line: its message (the first block: a list of missing
-/// arguments or the possible values continue on indented lines, folded in), then each of its
-/// tips (`tip: a similar argument exists: '--count'`), separated by `; `. The usage and the
-/// "For more information" blocks are left out (the caller names the help to read).
-pub fn fold_clap_error(rendered: &str) -> String {
-    let blocks = blocks(rendered);
-    let mut parts: Vec<String> = Vec::new();
-    if let Some(first) = blocks.first() {
-        let message = first.join(" ");
-        parts.push(
-            message
-                .strip_prefix("error: ")
-                .unwrap_or(&message)
-                .to_string(),
-        );
-    }
-    for block in blocks.iter().skip(1) {
-        if !block[0].starts_with("tip:") {
-            continue;
-        }
-        for line in block {
-            let continues = !line.starts_with("tip:") && parts.len() > 1;
-            match parts.last_mut() {
-                Some(last) if continues => {
-                    last.push(' ');
-                    last.push_str(line);
-                }
-                _ => parts.push((*line).to_string()),
-            }
-        }
-    }
-    parts.join("; ")
-}
+pub use cli_support::fold_clap_error;
 
 /// The command whose help fits the arguments: `deform`, `deform echo`, `deform scene check`
 /// (the subcommands named in `args`, which start with the program name).
@@ -915,30 +858,10 @@ fn help_command(args: &[String]) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::{fold_clap_error, help_command};
+    use super::help_command;
 
     fn args(s: &str) -> Vec<String> {
         s.split_whitespace().map(str::to_string).collect()
-    }
-
-    #[test]
-    fn clap_errors_fold_into_one_line_with_their_tips() {
-        let similar = "error: unexpected argument '--coun' found\n\n  tip: a similar argument exists: '--count'\n\nUsage: deform echo --count <COUNT> <TOPIC>\n\nFor more information, try '--help'.\n";
-        assert_eq!(
-            fold_clap_error(similar),
-            "unexpected argument '--coun' found; tip: a similar argument exists: '--count'"
-        );
-        let missing = "error: the following required arguments were not provided:\n  --output <FILE>\n  --x <X>\n\nUsage: deform record --output <FILE>\n\nFor more information, try '--help'.\n";
-        assert_eq!(
-            fold_clap_error(missing),
-            "the following required arguments were not provided: --output <FILE> --x <X>"
-        );
-        let two = "error: unexpected argument '-x' found\n\n  tip: to pass '-x' as a value, use '-- -x'\n  tip: a similar argument exists: '--xy'\n\nUsage: a\n";
-        assert_eq!(
-            fold_clap_error(two),
-            "unexpected argument '-x' found; tip: to pass '-x' as a value, use '-- -x'; tip: a similar argument exists: '--xy'"
-        );
-        assert_eq!(fold_clap_error("error: plain\n"), "plain");
     }
 
     #[test]

@@ -79,13 +79,7 @@ impl WorkerArgs {
     /// (docs/cli.md).
     #[must_use]
     pub fn log_filter(&self) -> &'static str {
-        match (self.verbose, self.quiet) {
-            (0, 0) => "info",
-            (1, _) => "debug",
-            (v, _) if v >= 2 => "trace",
-            (_, 1) => "warn",
-            _ => "error",
-        }
+        cli_support::log_filter(self.verbose, self.quiet)
     }
 }
 
@@ -157,53 +151,7 @@ pub fn parse() -> Result<WorkerArgs, std::process::ExitCode> {
     }
 }
 
-/// clap's rendered error as one line: its message (the first block: a list of missing
-/// arguments or the possible values continue on indented lines, folded in), then each of its
-/// tips (`tip: a similar argument exists: '--fps'`), separated by `; `. The usage and the
-/// "For more information" blocks are left out (the caller names the help to read).
-#[must_use]
-pub fn fold_clap_error(rendered: &str) -> String {
-    let mut blocks: Vec<Vec<&str>> = Vec::new();
-    let mut current = Vec::new();
-    for line in rendered.lines() {
-        if line.trim().is_empty() {
-            if !current.is_empty() {
-                blocks.push(std::mem::take(&mut current));
-            }
-        } else {
-            current.push(line.trim());
-        }
-    }
-    if !current.is_empty() {
-        blocks.push(current);
-    }
-    let mut parts: Vec<String> = Vec::new();
-    if let Some(first) = blocks.first() {
-        let message = first.join(" ");
-        parts.push(
-            message
-                .strip_prefix("error: ")
-                .unwrap_or(&message)
-                .to_string(),
-        );
-    }
-    for block in blocks.iter().skip(1) {
-        if !block[0].starts_with("tip:") {
-            continue;
-        }
-        for line in block {
-            let continues = !line.starts_with("tip:") && parts.len() > 1;
-            match parts.last_mut() {
-                Some(last) if continues => {
-                    last.push(' ');
-                    last.push_str(line);
-                }
-                _ => parts.push((*line).to_string()),
-            }
-        }
-    }
-    parts.join("; ")
-}
+pub use cli_support::fold_clap_error;
 
 /// Why the arguments do not make worker parameters.
 #[derive(Debug, thiserror::Error)]
@@ -325,23 +273,8 @@ pub fn print_summary(s: &crate::WorkerSummary, json: bool) {
 
 #[cfg(test)]
 mod tests {
-    use super::{exit_code, fold_clap_error};
+    use super::exit_code;
     use crate::WorkerRunError;
-
-    #[test]
-    fn clap_errors_fold_into_one_line_with_their_tips() {
-        let similar = "error: unexpected argument '--fp' found\n\n  tip: a similar argument exists: '--fps'\n\nUsage: mesh-worker --fps <FPS>\n\nFor more information, try '--help'.\n";
-        assert_eq!(
-            fold_clap_error(similar),
-            "unexpected argument '--fp' found; tip: a similar argument exists: '--fps'"
-        );
-        let value = "error: invalid value 'ply2' for '--export-format <EXPORT_FORMAT>'\n  [possible values: obj, ply]\n\n  tip: a similar value exists: 'ply'\n\nFor more information, try '--help'.\n";
-        assert_eq!(
-            fold_clap_error(value),
-            "invalid value 'ply2' for '--export-format <EXPORT_FORMAT>' [possible values: obj, ply]; tip: a similar value exists: 'ply'"
-        );
-        assert_eq!(fold_clap_error("error: plain\n"), "plain");
-    }
 
     #[test]
     fn bad_parameters_exit_2_and_runtime_failures_exit_1() {

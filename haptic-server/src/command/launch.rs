@@ -2,7 +2,7 @@
 //!
 //! ```text
 //! launch ── spawn ──> haptic-server run --json --await-worker-s 20 <run args>  (this exe)
-//!        └─ spawn ──> mesh-worker --prefix P --scene S --fps N --json  (next to this executable)
+//!        └─ spawn ──> mesh-worker --prefix P --scene-name S --graphics-hz N --json  (next to this executable)
 //!                     [--serve ADDR with --view ADDR: the live view, docs/view.md; its URL
 //!                     is printed on stderr]
 //! every 20 ms   SIGINT/SIGTERM to launch -> the same signal to both children
@@ -416,7 +416,9 @@ pub fn execute(args: &LaunchArgs) -> Result<LaunchSummary, LaunchError> {
     let run = &args.run;
     let config = config_from(run)?;
     if !(args.fps.is_finite() && args.fps > 0.0) {
-        return Err(crate::supervisor::RunError::BadConfig("--fps must be > 0".into()).into());
+        return Err(
+            crate::supervisor::RunError::BadConfig("--graphics-hz must be > 0".into()).into(),
+        );
     }
     let worker_bin = worker_binary()?;
     let server_bin = std::env::current_exe().map_err(|source| LaunchError::Spawn {
@@ -453,7 +455,7 @@ pub fn execute(args: &LaunchArgs) -> Result<LaunchSummary, LaunchError> {
             let _ = server_cmd.arg("--recording").arg(r);
         }
         if let Some(r) = run.rate_hz {
-            let _ = server_cmd.args(["--rate-hz", &r.to_string()]);
+            let _ = server_cmd.args(["--servo-hz", &r.to_string()]);
         }
         if let Some(d) = run.duration_s {
             let _ = server_cmd.args(["--duration-s", &d.to_string()]);
@@ -469,8 +471,8 @@ pub fn execute(args: &LaunchArgs) -> Result<LaunchSummary, LaunchError> {
         let mut worker_cmd = Command::new(&worker_bin);
         let _ = worker_cmd
             .args(["--prefix", &run.prefix])
-            .args(["--scene", &config.scene_name])
-            .args(["--fps", &args.fps.to_string()])
+            .args(["--scene-name", &config.scene_name])
+            .args(["--graphics-hz", &args.fps.to_string()])
             .args(["--stale-ms", &args.stale_ms.to_string()])
             .arg("--json")
             .args(&args.worker_args);
