@@ -111,8 +111,9 @@ pub fn assert_every_help_is_plain(bin: &str, name: &str, expected: &[&str]) {
 
 /// Every help text of `bin` as `(file name, text)` for [`crate::snapshot::assert_snapshots`]:
 /// `deform.txt`, `deform-echo.txt`, `deform-scene-check.txt`. Each text is what
-/// `name ... --help` prints (clap's help does not depend on the terminal's width here: the
-/// workspace does not enable clap's `wrap_help`).
+/// `name ... --help` prints, wrapped at 100 columns ([`help`] fixes COLUMNS; the workspace
+/// enables clap's `wrap_help` for every binary, so that a build of one package and of the
+/// whole workspace print the same help - divan, a dev-dependency, enables it too).
 pub fn help_snapshots(bin: &str, name: &str) -> Vec<(String, String)> {
     every_help(bin, name)
         .into_iter()
